@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.20)
+project(ringjump VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Every dependency is a Debian package (see tools/setup).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# Debian ships the C++ API's config in its own folder; look there first.
+find_package(NLopt REQUIRED CONFIG
+  HINTS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx)
+find_package(Ceres REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+
+add_library(ringjump_warnings INTERFACE)
+target_compile_options(ringjump_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+
+add_library(ringjump_sim
+  sim/model.cpp
+  sim/geometry.cpp
+  sim/bending.cpp
+  sim/ground.cpp
+  sim/constraints.cpp
+  sim/integrator.cpp
+  sim/shapes.cpp
+  sim/simulate.cpp)
+target_include_directories(ringjump_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim)
+target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen PRIVATE ringjump_warnings)
+
+add_executable(ringjump tools/ringjump.cpp)
+target_link_libraries(ringjump PRIVATE ringjump_sim CLI11::CLI11 nlohmann_json::nlohmann_json
+  OpenMP::OpenMP_CXX ringjump_warnings)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,45 @@
+// The fixed edge length l between neighbouring particles, enforced exactly (RATTLE):
+// positions by SHAKE after each drift, velocities by projection onto the constraint tangent.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <vector>
+
+#include "model.hpp"
+#include "state.hpp"
+
+namespace ringjump {
+
+// With g_k = (|e_k|^2 - l^2) / 2 and M = m I, both projections solve with A = G M^-1 G^T,
+// a cyclic tridiagonal SPD matrix at the reference positions, factorised once per step: the
+// factorisation at the end of one step serves the next step's SHAKE.
+class EdgeConstraints {
+public:
+    // Factorise A at positions x (call before the first project_positions).
+    void factorize(const Model& model, const Points& x);
+
+    // Moves x_new along M^-1 G(x_ref)^T lambda until every edge has length l to `tolerance`
+    // (relative), x_ref being the positions last factorised. Returns false when it does not
+    // converge in a few iterations (the step was far too large).
+    bool project_positions(const Model& model, Points& x_new, double tolerance = 1e-13);
+
+    // Removes from v the component that would change edge lengths at x (the positions last
+    // factorised): v -= M^-1 G^T mu with A mu = G v.
+    void project_velocities(const Model& model, Points& v);
+
+    // Forget the analysed sparsity pattern (the particle count may change).
+    void reset() { analysed_ = false; }
+
+private:
+    Points reference_;
+    Eigen::SparseMatrix<double> system_;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
+    std::vector<Eigen::Triplet<double>> entries_;
+    bool analysed_ = false;
+};
+
+// Largest |(|e_k| / l) - 1| over the edges.
+double max_edge_strain(const Model& model, const Points& x);
+
+}  // namespace ringjump

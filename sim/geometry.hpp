@@ -1,0 +1,45 @@
+// Pure geometry of a closed polygon: edges, turning angles and their gradients, centre of
+// gravity, orientation and self-intersection. No forces, no constants.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "state.hpp"
+
+namespace ringjump {
+
+inline int wrap(int j, int n) { return ((j % n) + n) % n; }
+
+// Edge j runs from particle j to particle j + 1.
+inline Eigen::Vector2d edge(const Points& x, int j) {
+    const int n = static_cast<int>(x.cols());
+    return x.col(wrap(j + 1, n)) - x.col(j);
+}
+
+// Left normal of a vector scaled by 1/|e|^2: the gradient of the edge's direction angle
+// atan2(e_y, e_x) with respect to e.
+inline Eigen::Vector2d angle_gradient(const Eigen::Vector2d& e) {
+    return Eigen::Vector2d(-e.y(), e.x()) / e.squaredNorm();
+}
+
+// Signed turning angle at particle j, from edge j-1 to edge j (positive: turning left, as on a
+// counterclockwise circle). The circle of N particles turns 2 pi / N at each.
+double turning_angle(const Points& x, int j);
+Eigen::VectorXd turning_angles(const Points& x);
+
+// Gradient of turning_angle(x, j) with respect to particles j-1, j, j+1 (these sum to zero:
+// the angle does not change under translation).
+struct TurningGradient {
+    Eigen::Vector2d previous, self, next;
+};
+TurningGradient turning_gradient(const Points& x, int j);
+
+Eigen::Vector2d centre_of_gravity(const Points& x);
+double signed_area(const Points& x);  // positive when counterclockwise
+double perimeter(const Points& x);
+
+// Smallest distance between two edges that are not neighbours (share no particle, nor are next
+// but one), 0 when two such edges cross. A measure of how far the polygon is from touching itself.
+double min_self_distance(const Points& x);
+
+}  // namespace ringjump

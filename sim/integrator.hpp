@@ -1,0 +1,103 @@
+// One time step of the ring: the default integrator and its energy ledger.
+//
+// The scheme is RATTLE (velocity Verlet with exact edge constraints) for the conservative
+// forces -- bending springs, ground springs, gravity -- with the dissipative forces applied
+// implicitly as velocity stages between the first half kick and the drift:
+//
+//   1. half kick        v += dt/2m F(x_n)                 (bending + ground spring + gravity)
+//   2. bending damper   (M + dt b J^T J) v+ = M v         (backward Euler, one sparse solve)
+//   3. ground damper    v_y / (1 + dt b_g / m), clamped so the Voigt element never pulls
+//   4. friction         Coulomb, implicit: stick exactly or slide with mu_kinetic
+//   5. drift + SHAKE    x_n+1 = x_n + dt v, projected to exact edge lengths (v follows)
+//   6. half kick        v += dt/2m F(x_n+1), then v projected onto the constraint tangent
+//
+// Why: the stiff parts of the model are all dissipative or local. The ground damper alone
+// (b/m = 1.4e7 1/s) would need a 1e-7 s explicit step, the bending damper about 1e-5 s; both
+// are implicit here and cost one per-particle formula and one banded solve. What remains
+// explicit is the bending spring (stable below about 5e-5 s at N = 64) and the overdamped ground
+// spring (stable below about 2 ms with its damper implicit). Stages 2-4 change only velocities,
+// so the kinetic energy they remove is exactly what each dissipated: the ledger is exact for
+// them, and the energy residual measures only the Verlet error of the conservative part.
+// The scheme is first order overall (the dissipative stages are backward Euler).
+#pragma once
+
+#include "bending.hpp"
+#include "constraints.hpp"
+#include "ground.hpp"
+#include "model.hpp"
+#include "state.hpp"
+
+namespace ringjump {
+
+// Energy dissipated since the start of a run, per source (J).
+struct Dissipation {
+    double bending_damper_J = 0;
+    double ground_damper_J = 0;
+    double friction_J = 0;
+    [[nodiscard]] double total() const { return bending_damper_J + ground_damper_J + friction_J; }
+};
+
+// The energies held by a state (J). Gravitational energy is M g y_cog, zero at the ground.
+struct StateEnergy {
+    double kinetic_J = 0;
+    double bending_J = 0;
+    double gravitational_J = 0;
+    double ground_spring_J = 0;
+    [[nodiscard]] double potential() const { return bending_J + gravitational_J + ground_spring_J; }
+    [[nodiscard]] double total() const { return kinetic_J + potential(); }
+};
+
+StateEnergy state_energy(const Model& model, const RingState& state);
+double kinetic_energy(const Model& model, const Points& v);
+
+// Sum of the conservative forces: bending springs, ground springs, gravity.
+void conservative_forces(const Model& model, const Points& x, Points& force);
+
+// The energy ledger, kept in the integrator's own terms so that it closes.
+//
+// Kinetic energy at whole steps, 1/2 m |v_n|^2, is the wrong measure for a stiff contact: a
+// particle resting on the ground is kicked down by gravity and bending and pushed back by the
+// ground every step, so v_n carries a velocity it never moves with, and the ground's stage seems
+// to dissipate it. The ledger uses the drift velocities u = (x_n+1 - x_n) / dt instead:
+//   E_n = 1/2 m u_n-1/2 . u_n+1/2 + U(x_n),
+// which leapfrog conserves exactly when the conservative forces are linear (the ground springs,
+// gravity) and to O(dt^2) otherwise (bending); an impulse P applied between the two drifts
+// then does the work P . (u_n-1/2 + u_n+1/2) / 2. The dissipated energies are those works for
+// the bending damper, the ground damper and friction, so E_n + dissipated - E_0 is what the
+// balance fails to account for.
+struct Ledger {
+    double time_s = 0;         // t_n, one step behind the state
+    double energy_J = 0;       // E_n
+    Dissipation dissipated;    // up to and including the impulses at t_n
+    // Work of the edge constraints' impulses in the same terms. Ideal constraints do none;
+    // the discrete ones do a little, which is part of the residual (a diagnostic).
+    double constraint_work_J = 0;
+};
+
+struct StepReport {
+    ContactStep contact;
+    bool constraints_held = true;  // false: SHAKE did not converge (step far too large)
+};
+
+// Buffers of one integrating thread: the force at the current positions, the previous drift
+// velocity, the ledger, and the solvers' factorisations. One per thread; reset by start().
+class Integrator {
+public:
+    // Prepares a run from `state` with step dt (projects its velocities onto the constraints).
+    void start(const Model& model, double dt, RingState& state);
+    StepReport step(const Model& model, double dt, RingState& state);
+    [[nodiscard]] const Ledger& ledger() const { return ledger_; }
+
+private:
+    Points force_;       // conservative force at the current positions
+    double potential_J_ = 0;  // U at the current positions
+    Points drift_in_;    // u_n-1/2, the drift velocity that brought the ring here
+    Points drift_;       // buffer for x + dt v before SHAKE
+    Points before_stage_;
+    Points impulse_damper_, impulse_contact_;  // m dv of the stages at this step
+    Ledger ledger_;
+    BendingDamper damper_;
+    EdgeConstraints constraints_;
+};
+
+}  // namespace ringjump

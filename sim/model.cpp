@@ -1,0 +1,82 @@
+#include "model.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "errors.hpp"
+
+namespace ringjump {
+
+namespace {
+
+// Appends "name = value must be ..." to `out` when `ok` is false or the value is not finite.
+void check(std::ostringstream& out, bool ok, const char* name, double value, const char* rule) {
+    if (!ok || !std::isfinite(value)) {
+        if (out.tellp() > 0) out << "; ";
+        out << name << " = " << value << " must be " << rule;
+    }
+}
+
+}  // namespace
+
+std::string PhysicalConstants::validate() const {
+    std::ostringstream out;
+    check(out, diameter_m > 0, "diameter_m", diameter_m, "positive");
+    check(out, mass_kg > 0, "mass_kg", mass_kg, "positive");
+    check(out, flexural_rigidity_Nm2 > 0, "flexural_rigidity_Nm2", flexural_rigidity_Nm2,
+          "positive");
+    check(out, bend_damping_Nm2s >= 0, "bend_damping_Nm2s", bend_damping_Nm2s, "non-negative");
+    check(out, ground_stiffness_N_per_m > 0, "k_ground", ground_stiffness_N_per_m, "positive");
+    check(out, ground_damping_Ns_per_m >= 0, "b_ground", ground_damping_Ns_per_m, "non-negative");
+    check(out, mu_static >= 0, "mu_static", mu_static, "non-negative");
+    check(out, mu_kinetic >= 0, "mu_kinetic", mu_kinetic, "non-negative");
+    check(out, mu_kinetic <= mu_static, "mu_kinetic", mu_kinetic,
+          "at most mu_static (kinetic friction cannot exceed static)");
+    check(out, gravity_m_per_s2 > 0, "gravity_m_per_s2", gravity_m_per_s2, "positive");
+    return out.str();
+}
+
+PhysicalConstants with_paper_bending(PhysicalConstants constants, double k_bend_at_64,
+                                     double b_bend_at_64) {
+    const double edge_at_64 = kPi * constants.diameter_m / 64.0;
+    constants.flexural_rigidity_Nm2 = k_bend_at_64 * edge_at_64;
+    constants.bend_damping_Nm2s = b_bend_at_64 * edge_at_64;
+    return constants;
+}
+
+Model make_model(const PhysicalConstants& constants, int particles) {
+    if (const std::string problem = constants.validate(); !problem.empty())
+        throw InputError("non-physical constant: " + problem);
+    if (particles < 8)
+        throw InputError("particles = " + std::to_string(particles) +
+                         ": a ring needs at least 8 particles");
+    Model model;
+    model.constants = constants;
+    model.particles = particles;
+    model.circumference_m = kPi * constants.diameter_m;
+    model.edge_length_m = model.circumference_m / particles;
+    model.particle_mass_kg = constants.mass_kg / particles;
+    model.k_bend = constants.flexural_rigidity_Nm2 / model.edge_length_m;
+    model.b_bend = constants.bend_damping_Nm2s / model.edge_length_m;
+    const double ground_scale =
+        static_cast<double>(PhysicalConstants::kGroundReferenceParticles) / particles;
+    model.k_ground = constants.ground_stiffness_N_per_m * ground_scale;
+    model.b_ground = constants.ground_damping_Ns_per_m * ground_scale;
+    model.rest_turning_rad = 2.0 * kPi / particles;
+    return model;
+}
+
+double estimate_stable_step(const Model& model) {
+    const double m = model.particle_mass_kg;
+    // Bending spring, explicit in the Verlet kicks: the stiffest mode is the zig-zag of normal
+    // displacements w_j, whose turning angles are (w_{j-1} - 2 w_j + w_{j+1}) / l, so its
+    // stiffness is 16 k_bend / l^2 and leapfrog needs dt < 2 / omega = l sqrt(m / k_bend) / 2.
+    const double bending = 0.5 * model.edge_length_m * std::sqrt(m / model.k_bend);
+    // Ground spring, explicit, followed by its damper, implicit: for one particle the step map
+    // is stable while dt^2 k / m < 4 + 2 dt b / m, i.e. dt < (b + sqrt(b^2 + 4 k m)) / k.
+    const double k = model.k_ground, b = model.b_ground;
+    const double ground = (b + std::sqrt(b * b + 4.0 * k * m)) / k;
+    return std::min(bending, ground);
+}
+
+}  // namespace ringjump

@@ -1,0 +1,65 @@
+// Model constants: the ring's material and the ground as measured (PhysicalConstants), and the
+// immutable per-particle constants of one discretisation derived from them (Model).
+#pragma once
+
+#include <string>
+
+namespace ringjump {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// What a user sets: the paper's values by default (Section III, IV-E; NOTES items 1, 5, 6).
+// Everything here is a property of the strip or the ground, independent of the particle count.
+struct PhysicalConstants {
+    double diameter_m = 0.100;             // undeformed ring diameter
+    double mass_kg = 0.0046;               // whole ring (NOTES 5: 4.6 g, not 64 x 0.071 g)
+    double flexural_rigidity_Nm2 = 6.95e-4;  // R_flex = E I; k_bend = R_flex / l (NOTES 1)
+    // b_bend times the edge length, the material's bending viscosity: the paper's
+    // b_bend = 2e-5 N m s/rad at N = 64, so b_bend * l = 2e-5 * (pi * 0.1 / 64).
+    double bend_damping_Nm2s = 2e-5 * (kPi * 0.100 / 64.0);
+    // Ground Voigt constants per particle *at the paper's spacing* (N = 64). For another N they
+    // scale with the edge length, so the ground's stiffness per unit length is kept.
+    double ground_stiffness_N_per_m = 1.0e6;
+    double ground_damping_Ns_per_m = 1.0e3;
+    double mu_static = 0.5;
+    double mu_kinetic = 0.3;
+    double gravity_m_per_s2 = 9.81;
+
+    // The particle count at which the ground constants above are per particle.
+    static constexpr int kGroundReferenceParticles = 64;
+
+    // Empty when every constant is physical; otherwise what is wrong, naming the constant.
+    [[nodiscard]] std::string validate() const;
+};
+
+// The paper's k_bend and b_bend at N = 64, as a user might type them: converting keeps the
+// discretisation rule (k_bend = R_flex / l) in one place.
+PhysicalConstants with_paper_bending(PhysicalConstants constants, double k_bend_at_64,
+                                     double b_bend_at_64);
+
+// Constants of one discretisation into N particles. Immutable during a run.
+struct Model {
+    PhysicalConstants constants;
+    int particles = 64;
+    double circumference_m = 0;  // L = pi d
+    double edge_length_m = 0;    // l = L / N, fixed by the constraints
+    double particle_mass_kg = 0;  // M / N
+    double k_bend = 0;           // N m / rad, = R_flex / l
+    double b_bend = 0;           // N m s / rad, = (b_bend l) / l
+    double k_ground = 0;         // N / m per particle, scaled with l
+    double b_ground = 0;         // N s / m per particle, scaled with l
+    double rest_turning_rad = 0;  // 2 pi / N: the circle is the rest shape
+
+    [[nodiscard]] double total_mass() const { return particle_mass_kg * particles; }
+    [[nodiscard]] double weight_N() const { return total_mass() * constants.gravity_m_per_s2; }
+};
+
+// Throws InputError when the constants are not physical or N is too small.
+Model make_model(const PhysicalConstants& constants, int particles);
+
+// Largest step at which the explicit parts of the default integrator stay stable, estimated
+// from the stiffest bending mode and the ground spring with its implicit damper (see
+// integrator.hpp for the derivation).
+double estimate_stable_step(const Model& model);
+
+}  // namespace ringjump

@@ -1,0 +1,235 @@
+#include "simulate.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "bending.hpp"
+#include "constraints.hpp"
+#include "errors.hpp"
+#include "geometry.hpp"
+
+namespace ringjump {
+
+namespace {
+
+void validate(const Scene& scene, const RunOptions& options) {
+    const Model& model = scene.model;
+    if (!(options.dt_s > 0) || !std::isfinite(options.dt_s))
+        throw InputError("dt = " + std::to_string(options.dt_s) + " s must be positive");
+    if (!(options.max_time_s > 0) || !std::isfinite(options.max_time_s))
+        throw InputError("max_time = " + std::to_string(options.max_time_s) +
+                         " s must be positive");
+    if (options.record_every < 1) throw InputError("record_every must be at least 1");
+    const Points& x = scene.initial_position;
+    if (x.cols() != model.particles)
+        throw InputError("the initial shape has " + std::to_string(x.cols()) +
+                         " particles, the model " + std::to_string(model.particles));
+    if (!x.allFinite()) throw InputError("the initial shape has non-finite coordinates");
+    if (const double strain = max_edge_strain(model, x); strain > 1e-9) {
+        std::ostringstream out;
+        out << "the initial shape's edges differ from l = " << model.edge_length_m * 1e3
+            << " mm by up to " << strain << " (relative); build it with the shape functions";
+        throw InputError(out.str());
+    }
+    if (x.row(1).minCoeff() < -1e-9)
+        throw InputError("the initial shape starts below the ground (lowest y = " +
+                         std::to_string(x.row(1).minCoeff()) + " m); place it on the ground");
+}
+
+std::string describe_step(const Model& model, double dt) {
+    std::ostringstream out;
+    const double stable = estimate_stable_step(model);
+    out << " (dt = " << dt << " s; the estimated largest stable step for these constants is "
+        << stable << " s";
+    if (dt > 0.5 * stable) out << ": try --dt " << 0.25 * stable;
+    out << ")";
+    return out.str();
+}
+
+}  // namespace
+
+Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recording) {
+    validate(scene, options);
+    const auto clock_start = std::chrono::steady_clock::now();
+    const Model& model = scene.model;
+    const double dt = options.dt_s;
+
+    RingState state{scene.initial_position, Points::Zero(2, model.particles), 0.0};
+    Integrator integrator;
+    integrator.start(model, dt, state);
+    double ledger_start = 0;  // E_0 in the ledger's terms, known after the first step
+
+    const StateEnergy initial = state_energy(model, state);
+    Outcome outcome;
+    outcome.dt_s = dt;
+    outcome.particles = model.particles;
+    outcome.stored_energy_J = initial.bending_J;
+    outcome.start_height_m = centre_of_gravity(state.position).y();
+    outcome.apex_height_m = outcome.start_height_m;
+    const double ring_radius = model.circumference_m / (2 * kPi);
+    // Residuals are fractions of dU; a ring storing next to nothing is measured against a
+    // hundredth of M g R instead (22 uJ for the paper's ring), so rounding is not an instability.
+    const double energy_scale = std::max(initial.bending_J, 0.01 * model.weight_N() * ring_radius);
+    // No particle of a closed loop of length L is farther than L/2 from its centre of gravity
+    // (NOTES item 9): above that height the ring is certainly in flight.
+    const double clear_height = 0.5 * model.circumference_m;
+
+    double last_contact_time = -1;  // none yet
+    bool apex_in_flight = false;
+    double impulse = 0;
+    double worst_strain = 0;
+
+    double residual = 0;
+    auto record = [&](const ContactStep& contact, const StateEnergy& energy) {
+        if (!recording) return;
+        SeriesRow row;
+        row.time_s = state.time_s;
+        row.cog_height_m = centre_of_gravity(state.position).y();
+        row.cog_velocity_m_per_s = state.velocity.row(1).mean();
+        row.normal_force_N = state.time_s > 0 ? contact.normal_impulse_Ns / dt : 0.0;
+        row.impulse_Ns = impulse;
+        row.contacts = contact.contacts;
+        row.energy = energy;
+        row.dissipated = integrator.ledger().dissipated;
+        row.energy_residual = residual;
+        recording->series.push_back(row);
+        recording->frame_times_s.push_back(state.time_s);
+        recording->frames.push_back(state.position);
+    };
+    if (recording) *recording = Recording{};
+    const bool recording_on = recording != nullptr;
+    if (recording_on) record(ContactStep{}, initial);
+
+    auto fail = [&](const std::string& why) {
+        outcome.status = RunStatus::unstable;
+        std::ostringstream out;
+        out << why << " at t = " << state.time_s << " s after " << outcome.steps << " steps"
+            << describe_step(model, dt);
+        outcome.message = out.str();
+    };
+
+    while (state.time_s < options.max_time_s) {
+        const StepReport report = integrator.step(model, dt, state);
+        ++outcome.steps;
+        if (!report.constraints_held) {
+            fail("the edge-length constraints could not be restored");
+            break;
+        }
+        if (!state.position.allFinite() || !state.velocity.allFinite()) {
+            fail("the state became non-finite");
+            break;
+        }
+        if (outcome.steps % 16 == 0) {
+            worst_strain = std::max(worst_strain, max_edge_strain(model, state.position));
+            if (worst_strain > options.edge_strain_tolerance) {
+                fail("edge lengths drifted by " + std::to_string(worst_strain));
+                break;
+            }
+        }
+        const bool in_contact = report.contact.contacts > 0;
+        if (in_contact) last_contact_time = state.time_s;
+        impulse += report.contact.normal_impulse_Ns;
+        outcome.peak_ground_force_N =
+            std::max(outcome.peak_ground_force_N, report.contact.normal_impulse_Ns / dt);
+
+        const StateEnergy energy = state_energy(model, state);
+        const Ledger& ledger = integrator.ledger();
+        if (outcome.steps == 1) ledger_start = ledger.energy_J;
+        residual = (ledger.energy_J + ledger.dissipated.total() - ledger.constraint_work_J -
+                    ledger_start) /
+                   energy_scale;
+        outcome.max_energy_residual = std::max(outcome.max_energy_residual, std::abs(residual));
+        if (residual > options.energy_growth_tolerance) {
+            std::ostringstream why;
+            why << "the energy grew by " << residual * 100 << " % of the "
+                << (energy_scale == initial.bending_J ? "stored energy" : "energy scale M g R / 100")
+                << " with no source";
+            fail(why.str());
+            break;
+        }
+        if (recording_on && outcome.steps % options.record_every == 0) record(report.contact, energy);
+
+        const double height = centre_of_gravity(state.position).y();
+        if (height > outcome.apex_height_m) {
+            outcome.apex_height_m = height;
+            outcome.apex_time_s = state.time_s;
+            apex_in_flight = !in_contact;
+            if (apex_in_flight) {
+                outcome.takeoff_time_s = last_contact_time;
+                outcome.ground_impulse_Ns = impulse;
+            }
+        }
+        const double rising = state.velocity.row(1).mean();
+        if (!in_contact && rising <= 0 && height >= clear_height) {
+            outcome.stop_reason = "apex reached in flight";
+            break;
+        }
+        // Whatever happens next, the centre of gravity can rise no higher than all the
+        // mechanical energy allows.
+        if (energy.total() / model.weight_N() <= outcome.apex_height_m) {
+            outcome.stop_reason = "the remaining energy cannot lift the ring higher";
+            break;
+        }
+    }
+    if (outcome.stop_reason.empty() && outcome.status == RunStatus::ok)
+        outcome.stop_reason = "time limit";
+
+    outcome.took_off = apex_in_flight && last_contact_time >= 0;
+    if (!outcome.took_off) {
+        outcome.takeoff_time_s = 0;
+        outcome.ground_impulse_Ns = impulse;
+    }
+    outcome.final_energy = state_energy(model, state);
+    const Ledger& ledger = integrator.ledger();
+    outcome.dissipated = ledger.dissipated;
+    outcome.constraint_work_J = ledger.constraint_work_J;
+    outcome.energy_error =
+        (ledger.energy_J + ledger.dissipated.total() - ledger_start) / energy_scale;
+    outcome.energy_residual = outcome.energy_error - ledger.constraint_work_J / energy_scale;
+    outcome.max_edge_strain = std::max(worst_strain, max_edge_strain(model, state.position));
+    outcome.simulated_time_s = state.time_s;
+    if (initial.bending_J > 0) {
+        outcome.conversion =
+            model.weight_N() * (outcome.apex_height_m - outcome.start_height_m) / initial.bending_J;
+        outcome.conversion_paper =
+            outcome.apex_height_m * kPaperConversionWeight_N / initial.bending_J;
+    }
+    if (recording_on && (recording->series.empty() ||
+                         recording->series.back().time_s != state.time_s))
+        record(ContactStep{}, outcome.final_energy);
+    outcome.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+    return outcome;
+}
+
+void write_recording(const std::string& directory, const Recording& recording) {
+    std::filesystem::create_directories(directory);
+    const std::string series_path = directory + "/series.csv";
+    std::ofstream series(series_path);
+    if (!series) throw InputError("cannot write '" + series_path + "'");
+    series << std::setprecision(12)
+           << "time_s,cog_height_m,cog_velocity_m_per_s,normal_force_N,impulse_Ns,contacts,"
+              "kinetic_J,bending_J,gravitational_J,ground_spring_J,bending_damper_J,"
+              "ground_damper_J,friction_J,energy_residual\n";
+    for (const SeriesRow& r : recording.series)
+        series << r.time_s << ',' << r.cog_height_m << ',' << r.cog_velocity_m_per_s << ','
+               << r.normal_force_N << ',' << r.impulse_Ns << ',' << r.contacts << ','
+               << r.energy.kinetic_J << ',' << r.energy.bending_J << ','
+               << r.energy.gravitational_J << ',' << r.energy.ground_spring_J << ','
+               << r.dissipated.bending_damper_J << ',' << r.dissipated.ground_damper_J << ','
+               << r.dissipated.friction_J << ',' << r.energy_residual << '\n';
+    const std::string frames_path = directory + "/frames.csv";
+    std::ofstream frames(frames_path);
+    if (!frames) throw InputError("cannot write '" + frames_path + "'");
+    frames << std::setprecision(12) << "frame,time_s,particle,x_m,y_m\n";
+    for (std::size_t f = 0; f < recording.frames.size(); ++f)
+        for (int j = 0; j < recording.frames[f].cols(); ++j)
+            frames << f << ',' << recording.frame_times_s[f] << ',' << j << ','
+                   << recording.frames[f](0, j) << ',' << recording.frames[f](1, j) << '\n';
+}
+
+}  // namespace ringjump

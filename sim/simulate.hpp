@@ -1,0 +1,97 @@
+// The run loop: a scene (model + initial shape) and run options in, an outcome out; optionally
+// a recording of the time series.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "integrator.hpp"
+#include "model.hpp"
+#include "state.hpp"
+
+namespace ringjump {
+
+// The paper's Table II is the height times a fixed weight over the stored energy (NOTES
+// item 3): W = 63.8 mN, fitted to its 12 rows, not the ring's 45.1 mN.
+constexpr double kPaperConversionWeight_N = 0.0638;
+
+struct Scene {
+    Model model;
+    Points initial_position;  // at rest, on the ground
+};
+
+struct RunOptions {
+    double dt_s = 1e-5;        // time step
+    double max_time_s = 2.0;   // stop here at the latest
+    // Energy appearing from nowhere beyond this fraction of the energy scale (the stored
+    // energy, at least M g R / 100) is reported as an instability.
+    double energy_growth_tolerance = 0.02;
+    double edge_strain_tolerance = 1e-9;  // largest allowed |edge / l - 1|
+    int record_every = 10;      // steps between recorded rows and frames, when recording
+};
+
+enum class RunStatus { ok, unstable };
+
+// One recorded instant.
+struct SeriesRow {
+    double time_s;
+    double cog_height_m, cog_velocity_m_per_s;
+    double normal_force_N;  // ground reaction over the last step (impulse / dt)
+    double impulse_Ns;      // ground impulse accumulated since release
+    int contacts;
+    StateEnergy energy;
+    Dissipation dissipated;
+    double energy_residual;  // the ledger's imbalance so far, fraction of the energy scale
+};
+
+struct Recording {
+    std::vector<SeriesRow> series;
+    std::vector<double> frame_times_s;
+    std::vector<Points> frames;
+};
+
+struct Outcome {
+    RunStatus status = RunStatus::ok;
+    std::string message;          // why it went unstable; empty when ok
+
+    double apex_height_m = 0;     // highest centre of gravity over the run (Table I)
+    double apex_time_s = 0;
+    double start_height_m = 0;    // centre of gravity at release
+    bool took_off = false;        // the apex was reached in flight
+    double takeoff_time_s = 0;    // last loss of contact before the apex (valid if took_off)
+    double stored_energy_J = 0;   // dU, bending energy above the circle at release
+    double conversion = 0;        // M g (h_apex - h_start) / dU
+    double conversion_paper = 0;  // h_apex W / dU with W = 63.8 mN (NOTES item 3)
+    double ground_impulse_Ns = 0;   // total normal impulse up to take-off
+    double peak_ground_force_N = 0; // largest total normal force (does not converge in dt)
+
+    long steps = 0;
+    double simulated_time_s = 0;
+    double wall_time_s = 0;
+    double dt_s = 0;
+    int particles = 0;
+    // The energy balance at the end of the run, in the ledger's terms (integrator.hpp), one
+    // step behind the final state, as a fraction of dU (at least M g R / 100):
+    // energy_error = (E(t) + dissipated(t) - E(0)) / dU, everything the discrete system gained
+    // or lost beyond the physical dissipation; it includes the small work of the discrete edge
+    // constraints (constraint_work_J), which the ledger measures. energy_residual is what is
+    // left unexplained after that: energy_error - constraint_work_J / dU.
+    double energy_residual = 0;
+    double energy_error = 0;
+    double max_energy_residual = 0;  // largest |residual| over the run, same scale
+    double max_edge_strain = 0;
+    double constraint_work_J = 0;  // what the discrete edge constraints did (ideal: none)
+    std::string stop_reason;
+
+    StateEnergy final_energy;
+    Dissipation dissipated;
+};
+
+// Checks the scene and options (InputError if unusable), then runs it. Never throws for an
+// unstable run: the outcome says so. Time series are kept only when `recording` is given.
+Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recording = nullptr);
+
+// Writes series.csv and frames.csv into `directory` (created if needed).
+void write_recording(const std::string& directory, const Recording& recording);
+
+}  // namespace ringjump

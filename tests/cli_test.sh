@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Command-line behaviour of `ringjump`: exit codes and messages for good and bad input.
+# Usage: cli_test.sh PATH/TO/ringjump
+set -u
+ringjump=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+passed=0 failed=0
+
+# expect CODE PATTERN ARGS...: run ringjump ARGS, check the exit code and that stdout+stderr
+# contain PATTERN (an extended regex).
+expect() {
+    local code=$1 pattern=$2
+    shift 2
+    local out
+    out=$("$ringjump" "$@" 2>&1)
+    local got=$?
+    if [[ $got -eq $code ]] && grep -Eq -- "$pattern" <<<"$out"; then
+        passed=$((passed + 1))
+    else
+        failed=$((failed + 1))
+        echo "FAIL: ringjump $* -> exit $got (wanted $code), output:"
+        echo "$out" | head -5
+    fi
+}
+
+# A traced shape: the circle, 64 particles, counterclockwise, on the ground.
+python3 - "$work" <<'PY'
+import math, sys
+work = sys.argv[1]
+n, r = 64, 0.05
+pts = [(r * math.sin(2 * math.pi * j / n), r - r * math.cos(2 * math.pi * j / n)) for j in range(n)]
+def write(name, points, header="x,y"):
+    with open(f"{work}/{name}", "w") as f:
+        f.write(header + "\n")
+        f.writelines(f"{x!r},{y!r}\n" for x, y in points)
+write("circle.csv", pts)
+write("clockwise.csv", pts[::-1])
+write("header.csv", pts, header="x;y")
+write("short.csv", pts[:5])
+stretched = [(1.1 * x, y) for x, y in pts]
+write("stretched.csv", stretched)
+with open(f"{work}/garbage.csv", "w") as f:
+    f.write("x,y\n0,0\n0.001,abc\n")
+PY
+
+expect 0 '"apex_height_m"' simulate --shape oval --energy 0.0793 --json
+for key in takeoff_time_s conversion conversion_paper stored_energy_J steps wall_time_s energy_residual; do
+    expect 0 "\"$key\"" simulate --shape oval --level 1 --json
+done
+expect 0 'apex height' simulate --shape oval --level 1
+expect 0 'never left the ground' simulate --shape "$work/circle.csv"
+expect 0 '"took_off": false' simulate --shape "$work/circle.csv" --json
+expect 0 '"status": "ok"' simulate --shape oval --level 1 --record "$work/rec" --json --record-every 100
+for f in series.csv frames.csv outcome.json initial_shape.csv; do
+    if [[ -s "$work/rec/$f" ]]; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: --record wrote no $f"; fi
+done
+expect 2 "unknown shape 'blob'" simulate --shape blob
+expect 2 "does not exist" simulate --shape "$work/missing.csv"
+expect 2 ":1: expected the header 'x,y'" simulate --shape "$work/header.csv"
+expect 2 ":3: '0.001,abc' is not a pair" simulate --shape "$work/garbage.csv"
+expect 2 "a ring needs at least 8" simulate --shape "$work/short.csv"
+expect 2 "clockwise" simulate --shape "$work/clockwise.csv"
+expect 2 "edge 0 .* must be l" simulate --shape "$work/stretched.csv"
+expect 2 "has 64" simulate --shape "$work/circle.csv" --particles 32
+expect 2 "fixes its own stored energy" simulate --shape "$work/circle.csv" --energy 0.05
+expect 2 "non-physical constant: k_ground" simulate --shape oval --k-ground -5
+expect 2 "non-physical constant: mu_kinetic" simulate --shape oval --mu-kinetic 0.9
+expect 2 "comes within .* of itself" simulate --shape oval --energy 0.3
+expect 2 "must be finite and non-negative" simulate --shape oval --energy -1
+expect 2 "levels are 1, 2, 3" simulate --shape oval --level 4
+expect 2 "dt = .* must be positive" simulate --shape oval --dt 0
+expect 2 "nonsense" simulate --nonsense
+expect 3 "largest stable step .* try --dt" simulate --shape oval --dt 2e-4
+expect 0 "dU \[J\]" 
+
+echo "$passed passed, $failed failed"
+[[ $failed -eq 0 ]]

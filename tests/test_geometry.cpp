@@ -1,0 +1,60 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "geometry.hpp"
+#include "helpers.hpp"
+
+namespace ringjump {
+namespace {
+
+using testing::paper_model;
+
+TEST(Geometry, CircleTurnsTwoPiOverNAtEveryParticle) {
+    const Model model = paper_model(64);
+    const Points circle = oval_shape(model, 0.0);
+    const Eigen::VectorXd angles = turning_angles(circle);
+    EXPECT_NEAR(angles.minCoeff(), 2 * kPi / 64, 1e-13);
+    EXPECT_NEAR(angles.maxCoeff(), 2 * kPi / 64, 1e-13);
+    EXPECT_NEAR(perimeter(circle), kPi * 0.1, 1e-13);
+    // A regular 64-gon of perimeter pi d has area (N l^2 / 4) cot(pi / N).
+    const double l = kPi * 0.1 / 64;
+    EXPECT_NEAR(signed_area(circle), 64 * l * l / 4 / std::tan(kPi / 64), 1e-15);
+}
+
+TEST(Geometry, TurningGradientMatchesFiniteDifferences) {
+    const Model model = paper_model(16);
+    Points x = oval_shape(model, 0.01);
+    x += 1e-3 * Points::Random(2, 16);  // break every symmetry
+    const double h = 1e-7;
+    for (int j : {0, 5, 15}) {
+        const TurningGradient g = turning_gradient(x, j);
+        const int neighbours[3] = {wrap(j - 1, 16), j, wrap(j + 1, 16)};
+        const Eigen::Vector2d analytic[3] = {g.previous, g.self, g.next};
+        for (int k = 0; k < 3; ++k)
+            for (int axis = 0; axis < 2; ++axis) {
+                Points plus = x, minus = x;
+                plus(axis, neighbours[k]) += h;
+                minus(axis, neighbours[k]) -= h;
+                const double numeric = (turning_angle(plus, j) - turning_angle(minus, j)) / (2 * h);
+                EXPECT_NEAR(analytic[k](axis), numeric, 1e-5 * std::abs(numeric) + 1e-6);
+            }
+        EXPECT_LT((g.previous + g.self + g.next).norm(), 1e-9);  // translation invariant
+    }
+}
+
+TEST(Geometry, SelfDistanceSeesCrossingsAndNearTouches) {
+    Points square(2, 8);  // counterclockwise octagon-like square, edges 1
+    square << 0, 1, 2, 2, 2, 1, 0, 0,
+              0, 0, 0, 1, 2, 2, 2, 1;
+    // Edges two apart (0 and 2, meeting the corner particle 2 one edge away) are neighbours
+    // by that rule; the nearest others are edge 0 and edge 3, sqrt(2) apart.
+    EXPECT_NEAR(min_self_distance(square), std::sqrt(2.0), 1e-12);
+    EXPECT_GT(signed_area(square), 0);
+    Points bow = square;  // swap two particles: the polygon crosses itself
+    bow.col(2).swap(bow.col(6));
+    EXPECT_EQ(min_self_distance(bow), 0.0);
+}
+
+}  // namespace
+}  // namespace ringjump

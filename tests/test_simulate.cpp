@@ -1,0 +1,157 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "errors.hpp"
+#include "geometry.hpp"
+#include "helpers.hpp"
+#include "simulate.hpp"
+
+namespace ringjump {
+namespace {
+
+using testing::paper_model;
+using testing::rotated;
+
+constexpr double kLevel2_J = 7.93e-2;
+
+Scene oval_scene(double energy_J, int particles = 64) {
+    const Model model = paper_model(particles);
+    return {model, oval_shape(model, energy_J)};
+}
+
+TEST(Simulate, CircleAtRestOnTheGroundStaysAtRest) {
+    // The circle resting on an edge (two particles), the stable way for a polygon to lie. It is
+    // not in equilibrium under its own weight: it sags (about a millimetre) and vibrates in its
+    // second mode, which the dampers slowly take away. What must not happen: the ring creeping
+    // or rolling sideways, the supports sliding, energy appearing.
+    const Model model = paper_model(64);
+    Points circle = rotated(oval_shape(model, 0.0), kPi / 64);
+    place_on_ground(circle);
+    RingState state{circle, Points::Zero(2, 64), 0.0};
+    const double dt = 1e-5;
+    Integrator integrator;
+    integrator.start(model, dt, state);
+    int left = 0, right = 0;  // the two supports
+    circle.row(1).minCoeff(&left);
+    right = (left + 1) % 64;
+    if (circle(1, right) > 1e-12) right = (left + 63) % 64;
+    const double left_x = circle(0, left), right_x = circle(0, right);
+    const double start_energy = state_energy(model, state).total();
+
+    double ledger_start = 0, worst_ledger = 0, worst_gain = 0, worst_slide = 0, worst_cog = 0;
+    double early_kinetic = 0, late_kinetic = 0;
+    for (int n = 1; n <= 100000; ++n) {
+        integrator.step(model, dt, state);
+        const Ledger& ledger = integrator.ledger();
+        if (n == 1) ledger_start = ledger.energy_J;
+        worst_ledger = std::max(worst_ledger, std::abs(ledger.energy_J + ledger.dissipated.total() -
+                                                       ledger.constraint_work_J - ledger_start));
+        const StateEnergy energy = state_energy(model, state);
+        worst_gain = std::max(worst_gain, energy.total() - start_energy);
+        worst_slide = std::max({worst_slide, std::abs(state.position(0, left) - left_x),
+                                std::abs(state.position(0, right) - right_x)});
+        worst_cog = std::max(worst_cog, std::abs(centre_of_gravity(state.position).x()));
+        if (n <= 10000) early_kinetic = std::max(early_kinetic, energy.kinetic_J);
+        if (n > 90000) late_kinetic = std::max(late_kinetic, energy.kinetic_J);
+    }
+    EXPECT_LT(worst_slide, 1e-12);  // the supports stick
+    EXPECT_LT(worst_cog, 1e-12);    // no creep, no roll
+    EXPECT_LE(worst_gain, 1e-12);   // never more energy than at release
+    EXPECT_LT(worst_ledger, 1e-9);  // and the ledger accounts for what went (of ~0.5 mJ)
+    EXPECT_GT(early_kinetic, 1e-7);  // it did sag and vibrate ...
+    EXPECT_LT(late_kinetic, 0.1 * early_kinetic);  // ... and is settling
+    EXPECT_GT(state.position.row(1).minCoeff(), -1e-6);  // resting on the ground, not in it
+}
+
+TEST(Simulate, EnergyBalanceClosesOnAJump) {
+    const Outcome r = simulate(oval_scene(kLevel2_J), RunOptions{});
+    ASSERT_EQ(r.status, RunStatus::ok) << r.message;
+    ASSERT_TRUE(r.took_off);
+    EXPECT_GT(r.apex_height_m, 0.5);
+    // Every joule stored is held, or was dissipated by a damper or friction, to 1e-6 of dU.
+    EXPECT_LT(std::abs(r.energy_residual), 1e-6);
+    // What the discrete edge constraints did is measured and small.
+    EXPECT_LT(std::abs(r.energy_error), 1e-4);
+    // Sanity of the parts: the dampers and friction all took something, and the energies held
+    // at the end plus what was dissipated is what was there at release.
+    EXPECT_GT(r.dissipated.bending_damper_J, 0);
+    EXPECT_GT(r.dissipated.ground_damper_J, 0);
+    EXPECT_GT(r.dissipated.friction_J, 0);
+    EXPECT_NEAR(r.conversion,
+                paper_model().weight_N() * (r.apex_height_m - r.start_height_m) / kLevel2_J, 1e-12);
+}
+
+TEST(Simulate, SymmetricShapeStaysSymmetric) {
+    // The oval is symmetric about the vertical through particle 0: j <-> N - j.
+    Recording recording;
+    RunOptions options;
+    options.record_every = 50;
+    const Outcome r = simulate(oval_scene(kLevel2_J), options, &recording);
+    ASSERT_EQ(r.status, RunStatus::ok);
+    ASSERT_GT(recording.frames.size(), 100u);
+    double worst = 0;
+    for (const Points& x : recording.frames)
+        for (int j = 1; j < 64; ++j) {
+            worst = std::max(worst, std::abs(x(0, j) + x(0, 64 - j) - 2 * x.row(0).mean()));
+            worst = std::max(worst, std::abs(x(1, j) - x(1, 64 - j)));
+        }
+    EXPECT_LT(worst, 1e-9);
+}
+
+TEST(Simulate, ApexConvergesAsTheStepIsHalved) {
+    // The apex converges at first order or better (contact events are first order; the
+    // smooth parts second). Errors against a run at 2.5e-6 s.
+    auto apex = [](double dt) {
+        RunOptions options;
+        options.dt_s = dt;
+        const Outcome r = simulate(oval_scene(kLevel2_J), options);
+        EXPECT_EQ(r.status, RunStatus::ok);
+        return r.apex_height_m;
+    };
+    const double reference = apex(2.5e-6);
+    const double e40 = std::abs(apex(4e-5) - reference), e20 = std::abs(apex(2e-5) - reference),
+                 e10 = std::abs(apex(1e-5) - reference);
+    EXPECT_GT(e40 / e20, 1.6);
+    EXPECT_GT(e20 / e10, 1.6);
+    const double order = std::log2(e40 / e10) / 2;
+    EXPECT_GT(order, 0.8);
+    EXPECT_LT(e10 / reference, 1e-3);
+}
+
+TEST(Simulate, ARingThatCannotJumpStopsWithoutTakingOff) {
+    // The circle released on a vertex rocks and stays: nothing to jump with.
+    const Outcome r = simulate(oval_scene(0.0), RunOptions{});
+    ASSERT_EQ(r.status, RunStatus::ok);
+    EXPECT_FALSE(r.took_off);
+    EXPECT_EQ(r.stop_reason, "the remaining energy cannot lift the ring higher");
+}
+
+TEST(Simulate, AStepTooLargeIsReportedAsUnstableWithTheStableStep) {
+    RunOptions options;
+    options.dt_s = 2e-4;
+    const Outcome r = simulate(oval_scene(kLevel2_J), options);
+    EXPECT_EQ(r.status, RunStatus::unstable);
+    EXPECT_NE(r.message.find("largest stable step"), std::string::npos) << r.message;
+    EXPECT_TRUE(std::isfinite(r.apex_height_m));
+}
+
+TEST(Simulate, BadInputIsAnInputError) {
+    RunOptions bad_step;
+    bad_step.dt_s = -1e-5;
+    EXPECT_THROW(simulate(oval_scene(kLevel2_J), bad_step), InputError);
+    PhysicalConstants negative;
+    negative.ground_stiffness_N_per_m = -1;
+    EXPECT_THROW(make_model(negative, 64), InputError);
+    PhysicalConstants friction;
+    friction.mu_kinetic = 0.8;  // above mu_static
+    EXPECT_THROW(make_model(friction, 64), InputError);
+    EXPECT_THROW(oval_shape(paper_model(), 0.2), InputError);  // folds onto itself
+    EXPECT_THROW(oval_shape(paper_model(), -0.01), InputError);
+    Scene sunk = oval_scene(kLevel2_J);
+    sunk.initial_position.row(1).array() -= 1e-3;
+    EXPECT_THROW(simulate(sunk, RunOptions{}), InputError);
+}
+
+}  // namespace
+}  // namespace ringjump

@@ -1,0 +1,252 @@
+// The ringjump command line: subcommands over the simulator library.
+// Exit codes: 0 success, 2 bad input, 3 a run went unstable.
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
+#include "errors.hpp"
+#include "model.hpp"
+#include "shapes.hpp"
+#include "simulate.hpp"
+
+namespace {
+
+using ringjump::InputError;
+using Json = nlohmann::ordered_json;
+
+constexpr int kExitBadInput = 2;
+constexpr int kExitUnstable = 3;
+
+// The paper's three levels of stored energy above the circle (NOTES item 2).
+constexpr double kLevelEnergy_J[3] = {4.40e-2, 7.93e-2, 11.63e-2};
+
+// Constants a user may override, in the paper's units (k_bend, b_bend at N = 64).
+struct ConstantOptions {
+    std::optional<double> k_bend, b_bend, k_ground, b_ground, mu_static, mu_kinetic;
+
+    void add_to(CLI::App& app) {
+        app.add_option("--k-bend", k_bend, "bending stiffness at N = 64 [N m/rad] (paper 0.1417)");
+        app.add_option("--b-bend", b_bend, "bending damping at N = 64 [N m s/rad] (paper 2e-5)");
+        app.add_option("--k-ground", k_ground, "ground stiffness per particle at N = 64 [N/m] (1e6)");
+        app.add_option("--b-ground", b_ground, "ground damping per particle at N = 64 [N s/m] (1e3)");
+        app.add_option("--mu-static", mu_static, "static friction coefficient (0.5)");
+        app.add_option("--mu-kinetic", mu_kinetic, "kinetic friction coefficient (0.3)");
+    }
+
+    [[nodiscard]] ringjump::PhysicalConstants resolve() const {
+        ringjump::PhysicalConstants c;
+        const double edge_at_64 = ringjump::kPi * c.diameter_m / 64.0;
+        if (k_bend) c.flexural_rigidity_Nm2 = *k_bend * edge_at_64;
+        if (b_bend) c.bend_damping_Nm2s = *b_bend * edge_at_64;
+        if (k_ground) c.ground_stiffness_N_per_m = *k_ground;
+        if (b_ground) c.ground_damping_Ns_per_m = *b_ground;
+        if (mu_static) c.mu_static = *mu_static;
+        if (mu_kinetic) c.mu_kinetic = *mu_kinetic;
+        return c;
+    }
+};
+
+struct SimulateOptions {
+    std::string shape = "oval";
+    std::optional<double> energy_J;
+    std::optional<int> level;
+    std::optional<int> particles;
+    double dt_s = 1e-5;
+    double max_time_s = 2.0;
+    std::string record_dir;
+    int record_every = 10;
+    bool json = false;
+    ConstantOptions constants;
+};
+
+// Builds the scene a shape name or file describes.
+ringjump::Scene make_scene(const SimulateOptions& o) {
+    const ringjump::PhysicalConstants constants = o.constants.resolve();
+    if (o.shape == "oval") {
+        if (o.energy_J && o.level) throw InputError("give --energy or --level, not both");
+        double energy = kLevelEnergy_J[1];
+        if (o.level) {
+            if (*o.level < 1 || *o.level > 3)
+                throw InputError("--level " + std::to_string(*o.level) + ": levels are 1, 2, 3");
+            energy = kLevelEnergy_J[*o.level - 1];
+        }
+        if (o.energy_J) energy = *o.energy_J;
+        const ringjump::Model model = ringjump::make_model(constants, o.particles.value_or(64));
+        return {model, ringjump::oval_shape(model, energy)};
+    }
+    if (!std::filesystem::exists(o.shape)) {
+        const bool looks_like_path = o.shape.find('/') != std::string::npos ||
+                                     o.shape.find('.') != std::string::npos;
+        throw InputError(looks_like_path
+                             ? "shape file '" + o.shape + "' does not exist"
+                             : "unknown shape '" + o.shape +
+                                   "': give 'oval' or the path of a CSV file of particle "
+                                   "coordinates");
+    }
+    if (o.energy_J || o.level)
+        throw InputError("a shape file fixes its own stored energy; drop --energy/--level");
+    const ringjump::Points raw = ringjump::read_shape_csv(o.shape);
+    if (o.particles && *o.particles != raw.cols())
+        throw InputError("--particles " + std::to_string(*o.particles) + " but '" + o.shape +
+                         "' has " + std::to_string(raw.cols()));
+    const ringjump::Model model = ringjump::make_model(constants, static_cast<int>(raw.cols()));
+    return {model, ringjump::prepare_traced_shape(model, raw, o.shape)};
+}
+
+Json outcome_json(const ringjump::Outcome& r) {
+    Json j;
+    j["status"] = r.status == ringjump::RunStatus::ok ? "ok" : "unstable";
+    j["apex_height_m"] = r.apex_height_m;
+    j["apex_time_s"] = r.apex_time_s;
+    j["start_height_m"] = r.start_height_m;
+    j["took_off"] = r.took_off;
+    j["takeoff_time_s"] = r.took_off ? Json(r.takeoff_time_s) : Json(nullptr);
+    j["conversion"] = r.conversion;
+    j["conversion_paper"] = r.conversion_paper;
+    j["stored_energy_J"] = r.stored_energy_J;
+    j["ground_impulse_Ns"] = r.ground_impulse_Ns;
+    j["peak_ground_force_N"] = r.peak_ground_force_N;
+    j["steps"] = r.steps;
+    j["dt_s"] = r.dt_s;
+    j["particles"] = r.particles;
+    j["simulated_time_s"] = r.simulated_time_s;
+    j["wall_time_s"] = r.wall_time_s;
+    j["energy_residual"] = r.energy_residual;
+    j["energy_error"] = r.energy_error;
+    j["max_energy_residual"] = r.max_energy_residual;
+    j["max_edge_strain"] = r.max_edge_strain;
+    j["constraint_work_J"] = r.constraint_work_J;
+    j["stop_reason"] = r.stop_reason;
+    j["dissipated_J"] = {{"bending_damper", r.dissipated.bending_damper_J},
+                         {"ground_damper", r.dissipated.ground_damper_J},
+                         {"friction", r.dissipated.friction_J}};
+    j["final_energy_J"] = {{"kinetic", r.final_energy.kinetic_J},
+                           {"bending", r.final_energy.bending_J},
+                           {"gravitational", r.final_energy.gravitational_J},
+                           {"ground_spring", r.final_energy.ground_spring_J}};
+    return j;
+}
+
+void print_summary(const std::string& label, const ringjump::Outcome& r) {
+    std::cout << std::setprecision(4) << "shape            " << label << " (" << r.particles
+              << " particles, dt = " << r.dt_s << " s)\n"
+              << "stored energy    " << r.stored_energy_J << " J above the circle\n"
+              << "apex height      " << r.apex_height_m * 1e3 << " mm (centre of gravity; "
+              << "start " << r.start_height_m * 1e3 << " mm)\n";
+    if (r.took_off)
+        std::cout << "take-off         " << r.takeoff_time_s * 1e3 << " ms\n";
+    else
+        std::cout << "take-off         never left the ground\n";
+    std::cout << "conversion       " << r.conversion * 100 << " % (M g dh / dU); paper's "
+              << "convention " << r.conversion_paper * 100 << " %\n"
+              << "ground impulse   " << r.ground_impulse_Ns * 1e3 << " mN s\n"
+              << "energy residual  " << std::setprecision(2) << r.energy_residual
+              << " of dU unexplained (largest over the run " << r.max_energy_residual
+              << "); the constraints' numerical work " << r.constraint_work_J * 1e6
+              << " uJ\n"
+              << "run              " << r.steps << " steps, " << std::setprecision(4)
+              << r.simulated_time_s * 1e3 << " ms simulated in " << r.wall_time_s * 1e3
+              << " ms (" << r.stop_reason << ")\n";
+}
+
+int run_simulate(const SimulateOptions& o) {
+    const ringjump::Scene scene = make_scene(o);
+    ringjump::RunOptions run;
+    run.dt_s = o.dt_s;
+    run.max_time_s = o.max_time_s;
+    run.record_every = o.record_every;
+    ringjump::Recording recording;
+    const bool record = !o.record_dir.empty();
+    const ringjump::Outcome outcome =
+        ringjump::simulate(scene, run, record ? &recording : nullptr);
+    if (outcome.status != ringjump::RunStatus::ok) {
+        std::cerr << "ringjump: unstable: " << outcome.message << "\n";
+        return kExitUnstable;
+    }
+    if (record) {
+        ringjump::write_recording(o.record_dir, recording);
+        ringjump::write_shape_csv(o.record_dir + "/initial_shape.csv", scene.initial_position);
+        std::ofstream(o.record_dir + "/outcome.json") << outcome_json(outcome).dump(2) << "\n";
+    }
+    if (o.json)
+        std::cout << outcome_json(outcome).dump(2) << "\n";
+    else
+        print_summary(o.shape, outcome);
+    return 0;
+}
+
+// The main job until the optimiser exists: the oval at the paper's three energy levels.
+int run_default_job() {
+    std::cout << "ringjump: the oval (second curvature mode) at the paper's three stored "
+                 "energies, N = 64, dt = 1e-5 s\n\n"
+              << "  dU [J]   apex [mm]  take-off [ms]  conversion  paper conv.  residual    "
+                 "wall [ms]\n";
+    for (int level = 1; level <= 3; ++level) {
+        SimulateOptions o;
+        o.level = level;
+        const ringjump::Outcome r = ringjump::simulate(make_scene(o), ringjump::RunOptions{});
+        if (r.status != ringjump::RunStatus::ok) {
+            std::cerr << "ringjump: unstable: " << r.message << "\n";
+            return kExitUnstable;
+        }
+        char line[160];
+        std::snprintf(line, sizeof line, "  %.4f   %8.1f   %12s  %9.1f %%  %9.1f %%  %9.1e  %9.1f\n",
+                      r.stored_energy_J, r.apex_height_m * 1e3,
+                      r.took_off ? std::to_string(r.takeoff_time_s * 1e3).substr(0, 5).c_str()
+                                 : "-",
+                      r.conversion * 100, r.conversion_paper * 100, r.energy_residual,
+                      r.wall_time_s * 1e3);
+        std::cout << line;
+    }
+    std::cout << "\nSee `ringjump simulate --help` for one scene in detail.\n";
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"ringjump: simulate, optimise and calibrate the jump of an elastic ring"};
+    app.require_subcommand(0, 1);
+
+    SimulateOptions sim;
+    CLI::App* simulate = app.add_subcommand("simulate", "simulate one jump and report its outcome");
+    simulate->add_option("--shape", sim.shape, "'oval' or a CSV file of particle coordinates (x,y)");
+    simulate->add_option("--energy", sim.energy_J, "stored energy above the circle [J] (oval)");
+    simulate->add_option("--level", sim.level, "the paper's energy level 1, 2 or 3 (oval)");
+    simulate->add_option("--particles", sim.particles, "particle count N (oval; default 64)");
+    simulate->add_option("--dt", sim.dt_s, "time step [s]")->capture_default_str();
+    simulate->add_option("--max-time", sim.max_time_s, "longest simulated time [s]")
+        ->capture_default_str();
+    simulate->add_option("--record", sim.record_dir,
+                         "write series.csv, frames.csv, outcome.json into this folder");
+    simulate->add_option("--record-every", sim.record_every, "steps between recorded rows")
+        ->capture_default_str();
+    simulate->add_flag("--json", sim.json, "print one JSON object instead of the summary");
+    sim.constants.add_to(*simulate);
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        app.exit(e);
+        return kExitBadInput;
+    }
+
+    try {
+        if (*simulate) return run_simulate(sim);
+        return run_default_job();
+    } catch (const InputError& e) {
+        std::cerr << "ringjump: error: " << e.what() << "\n";
+        return kExitBadInput;
+    }
+}
