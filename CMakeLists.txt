@@ -27,6 +27,7 @@ target_compile_options(ringjump_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 add_library(ringjump_sim
   sim/model.cpp
   sim/geometry.cpp
+  sim/cyclic_band.cpp
   sim/bending.cpp
   sim/ground.cpp
   sim/constraints.cpp

@@ -3,44 +3,50 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/SparseCholesky>
 #include <vector>
 
+#include "cyclic_band.hpp"
+#include "geometry.hpp"
 #include "model.hpp"
 #include "state.hpp"
 
 namespace ringjump {
 
-// theta_j = turning angle at j minus its rest value 2 pi / N.
-Eigen::VectorXd bending_angles(const Model& model, const Points& x);
+// Turning angles and their gradients at one configuration, computed once a step and shared by
+// the spring forces, the stored energy and the damper.
+struct BendingGeometry {
+    Eigen::VectorXd theta;                 // turning angle minus its rest value 2 pi / N
+    std::vector<TurningGradient> gradient;  // of the turning angle at each particle
 
-// Stored bending energy above the circle: sum 1/2 k_bend theta_j^2 (NOTES item 2).
-double bending_energy(const Model& model, const Points& x);
+    void compute(const Model& model, const Points& x);
+    // Stored bending energy above the circle: sum 1/2 k_bend theta_j^2 (NOTES item 2).
+    [[nodiscard]] double energy(const Model& model) const;
+};
 
 // Adds the spring forces -dU/dx: torque k theta_j turned into the three forces of eq. (2),
 // which are exactly -k theta_j times the gradient of the turning angle.
-void add_bending_forces(const Model& model, const Points& x, Points& force);
-
+void add_bending_forces(const Model& model, const BendingGeometry& geometry, Points& force);
 // d(theta_j)/dt for the given velocities.
+void bending_rates(const BendingGeometry& geometry, const Points& v, Eigen::VectorXd& rates);
+
+// Conveniences on raw positions (tests, shapes); they compute the geometry each call.
+Eigen::VectorXd bending_angles(const Model& model, const Points& x);
+double bending_energy(const Model& model, const Points& x);
+void add_bending_forces(const Model& model, const Points& x, Points& force);
 Eigen::VectorXd bending_rates(const Points& x, const Points& v);
 
 // The bending damper, backward Euler: solves (M + dt b J^T J) v+ = M v- with J the Jacobian of
-// the turning angles at x. Explicitly the damper would limit the step to about m l^2 / (8 b),
-// 1e-5 s at the paper's constants and far less for finer rings or stronger damping.
-// Through Woodbury the solve is one sparse N x N system, (I + dt b/m J J^T) mu = dt b J v-,
-// then v+ = v- - J^T mu / m; J J^T is cyclic pentadiagonal. Keeps its factorisation buffers.
+// the turning angles. Explicitly the damper would limit the step to m l^2 / (8 b), 1e-5 s at
+// the paper's constants and far less for finer rings or stronger damping.
+// Through Woodbury the solve is one N x N system, (I + dt b/m J J^T) mu = dt b J v-, then
+// v+ = v- - J^T mu / m; J J^T is cyclic pentadiagonal (CyclicBandSolver, p = 2).
 class BendingDamper {
 public:
-    void apply(const Model& model, const Points& x, double dt, Points& v);
-
-    // Forget the analysed sparsity pattern (the particle count may change).
-    void reset() { analysed_ = false; }
+    void apply(const Model& model, const BendingGeometry& geometry, double dt, Points& v);
 
 private:
-    Eigen::SparseMatrix<double> system_;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
-    std::vector<Eigen::Triplet<double>> entries_;
-    bool analysed_ = false;
+    CyclicBandSolver solver_;
+    Eigen::VectorXd impulse_;
 };
 
 }  // namespace ringjump

@@ -9,47 +9,39 @@ namespace ringjump {
 void EdgeConstraints::factorize(const Model& model, const Points& x) {
     const int n = static_cast<int>(x.cols());
     const double inverse_mass = 1.0 / model.particle_mass_kg;
-    reference_ = x;
+    reference_edges_.resize(2, n);
+    for (int k = 0; k < n; ++k) reference_edges_.col(k) = edge(x, k);
     // grad g_k is -e_k on particle k and +e_k on particle k+1; rows k and k+1 share k+1.
-    entries_.clear();
+    solver_.resize(n, 1);
     for (int k = 0; k < n; ++k) {
-        const Eigen::Vector2d e = edge(x, k);
-        const Eigen::Vector2d next = edge(x, wrap(k + 1, n));
-        entries_.emplace_back(k, k, 2.0 * e.squaredNorm() * inverse_mass);
-        const double off = -e.dot(next) * inverse_mass;
-        entries_.emplace_back(k, wrap(k + 1, n), off);
-        entries_.emplace_back(wrap(k + 1, n), k, off);
+        const int next = wrap(k + 1, n);
+        solver_.set(k, k, 2.0 * reference_edges_.col(k).squaredNorm() * inverse_mass);
+        solver_.set(k, next, -reference_edges_.col(k).dot(reference_edges_.col(next)) * inverse_mass);
     }
-    system_.resize(n, n);
-    system_.setFromTriplets(entries_.begin(), entries_.end());
-    if (!analysed_) {
-        solver_.analyzePattern(system_);
-        analysed_ = true;
-    }
-    solver_.factorize(system_);
+    solver_.factorize();
 }
 
 bool EdgeConstraints::project_positions(const Model& model, Points& x_new, double tolerance) {
     const int n = static_cast<int>(x_new.cols());
     const double l2 = model.edge_length_m * model.edge_length_m;
     const double inverse_mass = 1.0 / model.particle_mass_kg;
-    Eigen::VectorXd violation(n);
+    work_.resize(n);
     // Quasi-Newton: the Jacobian G(x) M^-1 G(x_ref)^T is replaced by the factorised A(x_ref);
     // within one step x moves by far less than l, so each iteration gains several digits.
-    for (int iteration = 0; iteration < 12; ++iteration) {
+    for (int iteration = 0; iteration < 20; ++iteration) {
         double worst = 0;
         for (int k = 0; k < n; ++k) {
-            violation(k) = 0.5 * (edge(x_new, k).squaredNorm() - l2);
-            worst = std::max(worst, std::abs(violation(k)));
+            work_(k) = 0.5 * (edge(x_new, k).squaredNorm() - l2);
+            worst = std::max(worst, std::abs(work_(k)));
         }
         if (worst <= tolerance * l2) return true;
-        const Eigen::VectorXd lambda = solver_.solve(violation);
+        if (!std::isfinite(worst) || worst > l2) return false;  // hopeless: far too large a step
+        solver_.solve(work_);  // lambda
         for (int k = 0; k < n; ++k) {
-            const Eigen::Vector2d e = edge(reference_, k);
-            x_new.col(k) += inverse_mass * lambda(k) * e;
-            x_new.col(wrap(k + 1, n)) -= inverse_mass * lambda(k) * e;
+            const Eigen::Vector2d shift = inverse_mass * work_(k) * reference_edges_.col(k);
+            x_new.col(k) += shift;
+            x_new.col(wrap(k + 1, n)) -= shift;
         }
-        if (!x_new.allFinite()) return false;
     }
     return false;
 }
@@ -57,14 +49,14 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new, doubl
 void EdgeConstraints::project_velocities(const Model& model, Points& v) {
     const int n = static_cast<int>(v.cols());
     const double inverse_mass = 1.0 / model.particle_mass_kg;
-    Eigen::VectorXd rate(n);
+    work_.resize(n);
     for (int k = 0; k < n; ++k)
-        rate(k) = edge(reference_, k).dot(v.col(wrap(k + 1, n)) - v.col(k));
-    const Eigen::VectorXd mu = solver_.solve(rate);
+        work_(k) = reference_edges_.col(k).dot(v.col(wrap(k + 1, n)) - v.col(k));
+    solver_.solve(work_);  // mu
     for (int k = 0; k < n; ++k) {
-        const Eigen::Vector2d e = edge(reference_, k);
-        v.col(k) += inverse_mass * mu(k) * e;
-        v.col(wrap(k + 1, n)) -= inverse_mass * mu(k) * e;
+        const Eigen::Vector2d shift = inverse_mass * work_(k) * reference_edges_.col(k);
+        v.col(k) += shift;
+        v.col(wrap(k + 1, n)) -= shift;
     }
 }
 

@@ -3,9 +3,8 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/SparseCholesky>
-#include <vector>
 
+#include "cyclic_band.hpp"
 #include "model.hpp"
 #include "state.hpp"
 
@@ -20,23 +19,18 @@ public:
     void factorize(const Model& model, const Points& x);
 
     // Moves x_new along M^-1 G(x_ref)^T lambda until every edge has length l to `tolerance`
-    // (relative), x_ref being the positions last factorised. Returns false when it does not
-    // converge in a few iterations (the step was far too large).
+    // (relative, on |e|^2), x_ref being the positions last factorised. Returns false when it
+    // does not converge in a few iterations (the step was far too large).
     bool project_positions(const Model& model, Points& x_new, double tolerance = 1e-13);
 
     // Removes from v the component that would change edge lengths at x (the positions last
     // factorised): v -= M^-1 G^T mu with A mu = G v.
     void project_velocities(const Model& model, Points& v);
 
-    // Forget the analysed sparsity pattern (the particle count may change).
-    void reset() { analysed_ = false; }
-
 private:
-    Points reference_;
-    Eigen::SparseMatrix<double> system_;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
-    std::vector<Eigen::Triplet<double>> entries_;
-    bool analysed_ = false;
+    Points reference_edges_;  // e_k at the factorised positions
+    CyclicBandSolver solver_;
+    Eigen::VectorXd work_;
 };
 
 // Largest |(|e_k| / l) - 1| over the edges.

@@ -79,21 +79,27 @@ struct StepReport {
     bool constraints_held = true;  // false: SHAKE did not converge (step far too large)
 };
 
-// Buffers of one integrating thread: the force at the current positions, the previous drift
-// velocity, the ledger, and the solvers' factorisations. One per thread; reset by start().
+// Buffers of one integrating thread: the bending geometry and force at the current positions,
+// the previous drift velocity, the ledger, the solvers' factorisations. One per thread; reset
+// by start(); nothing is allocated by step() once a run of a given size has started.
 class Integrator {
 public:
     // Prepares a run from `state` with step dt (projects its velocities onto the constraints).
     void start(const Model& model, double dt, RingState& state);
     StepReport step(const Model& model, double dt, RingState& state);
     [[nodiscard]] const Ledger& ledger() const { return ledger_; }
+    // Energies of `state`, which must be the state last stepped (or started): the potentials
+    // are those already computed for the forces.
+    [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const;
 
 private:
-    Points force_;       // conservative force at the current positions
-    double potential_J_ = 0;  // U at the current positions
-    Points drift_in_;    // u_n-1/2, the drift velocity that brought the ring here
-    Points drift_;       // buffer for x + dt v before SHAKE
-    Points before_stage_;
+    void evaluate_forces(const Model& model, const Points& x);
+
+    BendingGeometry geometry_;  // at the current positions
+    Points force_;              // conservative force at the current positions
+    StateEnergy potential_;     // its potentials (kinetic_J unused)
+    Points drift_in_;           // u_n-1/2, the drift velocity that brought the ring here
+    Points drift_out_, drift_, start_, before_stage_;
     Points impulse_damper_, impulse_contact_;  // m dv of the stages at this step
     Ledger ledger_;
     BendingDamper damper_;

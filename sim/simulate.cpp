@@ -74,9 +74,14 @@ Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recor
     // Residuals are fractions of dU; a ring storing next to nothing is measured against a
     // hundredth of M g R instead (22 uJ for the paper's ring), so rounding is not an instability.
     const double energy_scale = std::max(initial.bending_J, 0.01 * model.weight_N() * ring_radius);
-    // No particle of a closed loop of length L is farther than L/2 from its centre of gravity
-    // (NOTES item 9): above that height the ring is certainly in flight.
-    const double clear_height = 0.5 * model.circumference_m;
+    // Height of the centre of gravity above which no particle can touch the ground. Every
+    // point of a closed loop of length L lies no higher above its lowest point than its arc
+    // distance s from it, nor than L - s; the mean of min(s, L - s) is L/4, so the centre of
+    // gravity is at most L/4 above the lowest point (NOTES item 9 gives L/2, the distance bound
+    // in any direction; vertically below the centre it is half that). For the paper's ring,
+    // 78.5 mm.
+    const double clear_height = 0.25 * model.circumference_m;
+    const double gravity = model.constants.gravity_m_per_s2;
 
     double last_contact_time = -1;  // none yet
     bool apex_in_flight = false;
@@ -136,7 +141,7 @@ Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recor
         outcome.peak_ground_force_N =
             std::max(outcome.peak_ground_force_N, report.contact.normal_impulse_Ns / dt);
 
-        const StateEnergy energy = state_energy(model, state);
+        const StateEnergy energy = integrator.energy(model, state);
         const Ledger& ledger = integrator.ledger();
         if (outcome.steps == 1) ledger_start = ledger.energy_J;
         residual = (ledger.energy_J + ledger.dissipated.total() - ledger.constraint_work_J -
@@ -164,9 +169,26 @@ Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recor
             }
         }
         const double rising = state.velocity.row(1).mean();
-        if (!in_contact && rising <= 0 && height >= clear_height) {
-            outcome.stop_reason = "apex reached in flight";
-            break;
+        if (!in_contact && height > clear_height) {
+            // In flight, and certain to stay so up to the apex: the centre of gravity only rises
+            // until then. Its path is a parabola whatever the ring's vibration does (the
+            // internal forces sum to zero), so the apex is exact from here.
+            if (!options.full && rising > 0) {
+                const double apex = height + rising * rising / (2 * gravity);
+                if (apex > outcome.apex_height_m) {
+                    outcome.apex_height_m = apex;
+                    outcome.apex_time_s = state.time_s + rising / gravity;
+                    apex_in_flight = true;
+                    outcome.takeoff_time_s = last_contact_time;
+                    outcome.ground_impulse_Ns = impulse;
+                }
+                outcome.stop_reason = "apex from the ballistic flight";
+                break;
+            }
+            if (rising <= 0) {
+                outcome.stop_reason = "apex reached in flight";
+                break;
+            }
         }
         // Whatever happens next, the centre of gravity can rise no higher than all the
         // mechanical energy allows.

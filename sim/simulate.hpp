@@ -28,6 +28,9 @@ struct RunOptions {
     double energy_growth_tolerance = 0.02;
     double edge_strain_tolerance = 1e-9;  // largest allowed |edge / l - 1|
     int record_every = 10;      // steps between recorded rows and frames, when recording
+    // Plain mode: simulate the flight step by step up to the apex instead of taking the apex
+    // from the ballistic flight (the check on the shortcut).
+    bool full = false;
 };
 
 enum class RunStatus { ok, unstable };

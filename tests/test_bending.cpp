@@ -54,7 +54,9 @@ TEST(Bending, DamperDissipatesAndKeepsMomenta) {
     const Points v_before = v;
     BendingDamper damper;
     const double dt = 1e-5;
-    damper.apply(model, x, dt, v);
+    BendingGeometry geometry;
+    geometry.compute(model, x);
+    damper.apply(model, geometry, dt, v);
     EXPECT_LT(bending_rates(x, v).norm(), rates_before);
     EXPECT_LT((v.rowwise().sum() - momentum).norm(), 1e-12);
     EXPECT_NEAR(angular(v), angular_before, 1e-12);

@@ -65,7 +65,11 @@ TEST(Simulate, CircleAtRestOnTheGroundStaysAtRest) {
 }
 
 TEST(Simulate, EnergyBalanceClosesOnAJump) {
-    const Outcome r = simulate(oval_scene(kLevel2_J), RunOptions{});
+    // The whole jump, release to apex, step by step. (The ledger's bending error oscillates
+    // at the 1e-6 level during the early flight; at the apex it is 3e-7.)
+    RunOptions full;
+    full.full = true;
+    const Outcome r = simulate(oval_scene(kLevel2_J), full);
     ASSERT_EQ(r.status, RunStatus::ok) << r.message;
     ASSERT_TRUE(r.took_off);
     EXPECT_GT(r.apex_height_m, 0.5);
@@ -82,11 +86,32 @@ TEST(Simulate, EnergyBalanceClosesOnAJump) {
                 paper_model().weight_N() * (r.apex_height_m - r.start_height_m) / kLevel2_J, 1e-12);
 }
 
+TEST(Simulate, BallisticApexAgreesWithTheFullFlight) {
+    // Skipping the flight is exact: the full run's apex is the highest sample of the same
+    // parabola, below its top by at most g dt^2 / 8.
+    for (double energy : {4.40e-2, 11.63e-2}) {
+        RunOptions full;
+        full.full = true;
+        const Outcome fast = simulate(oval_scene(energy), RunOptions{});
+        const Outcome plain = simulate(oval_scene(energy), full);
+        ASSERT_EQ(fast.status, RunStatus::ok);
+        ASSERT_EQ(plain.status, RunStatus::ok);
+        EXPECT_EQ(fast.stop_reason, "apex from the ballistic flight");
+        EXPECT_EQ(plain.stop_reason, "apex reached in flight");
+        EXPECT_LT(fast.steps * 10, plain.steps);
+        EXPECT_NEAR(fast.apex_height_m, plain.apex_height_m, 1e-9 * plain.apex_height_m);
+        EXPECT_NEAR(fast.apex_time_s, plain.apex_time_s, 1e-5);
+        EXPECT_EQ(fast.takeoff_time_s, plain.takeoff_time_s);
+        EXPECT_EQ(fast.ground_impulse_Ns, plain.ground_impulse_Ns);
+    }
+}
+
 TEST(Simulate, SymmetricShapeStaysSymmetric) {
     // The oval is symmetric about the vertical through particle 0: j <-> N - j.
     Recording recording;
     RunOptions options;
     options.record_every = 50;
+    options.full = true;  // through the flight as well
     const Outcome r = simulate(oval_scene(kLevel2_J), options, &recording);
     ASSERT_EQ(r.status, RunStatus::ok);
     ASSERT_GT(recording.frames.size(), 100u);

@@ -63,6 +63,7 @@ struct SimulateOptions {
     std::string record_dir;
     int record_every = 10;
     bool json = false;
+    bool full = false;
     ConstantOptions constants;
 };
 
@@ -162,6 +163,7 @@ int run_simulate(const SimulateOptions& o) {
     run.dt_s = o.dt_s;
     run.max_time_s = o.max_time_s;
     run.record_every = o.record_every;
+    run.full = o.full;
     ringjump::Recording recording;
     const bool record = !o.record_dir.empty();
     const ringjump::Outcome outcome =
@@ -229,6 +231,8 @@ int main(int argc, char** argv) {
     simulate->add_option("--record-every", sim.record_every, "steps between recorded rows")
         ->capture_default_str();
     simulate->add_flag("--json", sim.json, "print one JSON object instead of the summary");
+    simulate->add_flag("--full", sim.full,
+                       "no shortcuts: simulate the flight step by step to the apex");
     sim.constants.add_to(*simulate);
 
     try {
