@@ -24,6 +24,17 @@ find_package(benchmark REQUIRED)
 add_library(ringjump_warnings INTERFACE)
 target_compile_options(ringjump_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
 
+# The problems/ folder, embedded so presets and the paper's tables work from any folder.
+file(GLOB problem_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/problems/*.json)
+set(EMBEDDED_PROBLEMS "")
+foreach(problem_file ${problem_files})
+  file(READ ${problem_file} problem_text)
+  get_filename_component(problem_name ${problem_file} NAME_WE)
+  string(APPEND EMBEDDED_PROBLEMS "        {\"${problem_name}\", R\"json(${problem_text})json\"},\n")
+endforeach()
+configure_file(sim/embedded_problems.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${problem_files})
+
 add_library(ringjump_sim
   sim/model.cpp
   sim/geometry.cpp
@@ -32,12 +43,16 @@ add_library(ringjump_sim
   sim/ground.cpp
   sim/constraints.cpp
   sim/integrator.cpp
+  sim/profile.cpp
   sim/shapes.cpp
-  sim/simulate.cpp)
+  sim/simulate.cpp
+  sim/problem.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp)
 target_include_directories(ringjump_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim)
-target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen PRIVATE ringjump_warnings)
+target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE ringjump_warnings)
 
-add_executable(ringjump tools/ringjump.cpp)
+add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp)
 target_link_libraries(ringjump PRIVATE ringjump_sim CLI11::CLI11 nlohmann_json::nlohmann_json
   OpenMP::OpenMP_CXX ringjump_warnings)
 

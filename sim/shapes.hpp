@@ -1,11 +1,12 @@
-// Initial shapes: a ring built from its turning angles, the `oval`, and shapes read from CSV.
-// (The full curvature-profile family comes with the shape presets.)
+// Initial shapes: a ring built from a curvature profile at a stored energy (the family every
+// optimisation searches), the `oval`, and shapes read from CSV; their validity as numbers.
 #pragma once
 
 #include <Eigen/Core>
 #include <string>
 
 #include "model.hpp"
+#include "profile.hpp"
 #include "state.hpp"
 
 namespace ringjump {
@@ -24,9 +25,9 @@ Points ring_from_bending_angles(const Model& model, const Eigen::VectorXd& theta
 void place_on_ground(Points& x);
 
 // The circle squashed top and bottom by the second Fourier mode of curvature,
-// theta_j = -a cos(4 pi j / N), with a set so the stored energy is `stored_energy_J` (exactly:
-// sum 1/2 k a^2 cos^2 = k a^2 N / 4). It closes exactly by its two-fold symmetry. Throws
-// InputError when the ring would come closer to itself than `self_gap_m`.
+// theta_j = -a cos(4 pi j / N) (the fourier profile a_2 = -1), with a set so the stored energy
+// is `stored_energy_J`; it closes by its two-fold symmetry. Energy 0 gives the circle. Throws
+// InputError when the shape is not valid (touches itself, yields).
 Points oval_shape(const Model& model, double stored_energy_J,
                   double self_gap_m = kDefaultSelfGap_m);
 
@@ -41,5 +42,61 @@ Points prepare_traced_shape(const Model& model, const Points& raw, const std::st
                             double edge_tolerance = 0.02, double self_gap_m = kDefaultSelfGap_m);
 
 void write_shape_csv(const std::string& path, const Points& x);
+
+// Spring steel yields near 1.4 GPa with E = 206 GPa (the paper's R_flex = E w t^3 / 12 with
+// w = 12 mm, t = 0.15 mm gives E = 206 GPa): a yield strain of 6.8e-3.
+constexpr double kDefaultYieldStrain = 6.8e-3;
+constexpr double kStripThickness_m = 0.15e-3;
+
+// A shape to build: the profile f, its stored energy, and what makes it usable.
+struct ShapeSpec {
+    CurvatureProfile profile;
+    double stored_energy_J = 0.0793;
+    double self_gap_m = kDefaultSelfGap_m;
+    // The strip's surface strain |kappa| t / 2 may not pass this. The strip is taken as
+    // straight when unstressed (the paper's eq. 1 counts the circle's own bending), so the
+    // strain is that of the whole curvature, not of its change from the circle.
+    double yield_strain = kDefaultYieldStrain;
+    double thickness_m = kStripThickness_m;
+    // A shape whose centre of gravity is not above its support: rotate it to the orientation
+    // it would rest in (true), or reject it (false).
+    bool rotate_to_rest = true;
+};
+
+// How far a built shape is from each validity limit, as numbers (positive margins are valid).
+struct ShapeValidity {
+    bool closed = false;          // closure and energy equations solved
+    double closure_gap_m = 0;      // |end - start| of the polygon after solving
+    double energy_error = 0;       // relative
+    double self_clearance_m = 0;   // nearest approach to itself minus the gap (>= 0 valid)
+    double strain_margin = 0;      // yield strain minus the largest surface strain (>= 0 valid)
+    double max_strain = 0;
+    double stand_offset_m = 0;     // horizontal distance of the centre of gravity outside its
+                                   // support as built (0 when it stands)
+    bool rotated = false;          // turned to its resting orientation
+    [[nodiscard]] bool valid() const;
+    // Why the shape is invalid; empty when valid.
+    [[nodiscard]] std::string problems() const;
+};
+
+struct ShapeResult {
+    Points position;          // on the ground, at rest (meaningful when validity.closed)
+    Eigen::VectorXd theta;    // bending angles (turning minus 2 pi / N)
+    double amplitude = 0;     // A: theta = A f + closure terms, on the free particles
+    double closure[3] = {0, 0, 0};  // c0, c1, d1 of the closure terms c0 + c1 cos + d1 sin
+    ShapeValidity validity;
+};
+
+// Builds the shape without throwing for an invalid result: the validity numbers say how far it
+// is from valid (what an optimiser needs). Throws InputError only for a malformed spec.
+//
+// theta_j = A f(u_j) + c0 + c1 cos(2 pi u_j) + d1 sin(2 pi u_j) on free particles, and
+// -2 pi / N (straight) on particles of a flat run. Four equations fix A, c0, c1, d1: the turning
+// adds up to 2 pi, the polygon closes (x and y), and sum 1/2 k theta^2 equals the stored
+// energy; Newton's method solves them to rounding (closure 1e-15 m, energy 1e-14).
+ShapeResult build_shape(const Model& model, const ShapeSpec& spec);
+
+// Builds the shape and throws InputError saying why when it is not valid.
+Points make_shape(const Model& model, const ShapeSpec& spec, const std::string& what);
 
 }  // namespace ringjump

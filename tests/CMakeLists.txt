@@ -4,8 +4,13 @@ add_executable(ringjump_tests
   test_cyclic_band.cpp
   test_bending.cpp
   test_integrator.cpp
-  test_simulate.cpp)
+  test_simulate.cpp
+  test_shapes.cpp
+  test_problem.cpp)
 target_link_libraries(ringjump_tests PRIVATE ringjump_sim GTest::gtest_main ringjump_warnings)
+# The paper's data as shared with the project (a copy sits beside every clone, CI's too).
+target_compile_definitions(ringjump_tests PRIVATE
+  RINGJUMP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 gtest_discover_tests(ringjump_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:ringjump>)

@@ -66,13 +66,44 @@ expect 2 "has 64" simulate --shape "$work/circle.csv" --particles 32
 expect 2 "fixes its own stored energy" simulate --shape "$work/circle.csv" --energy 0.05
 expect 2 "non-physical constant: k_ground" simulate --shape oval --k-ground -5
 expect 2 "non-physical constant: mu_kinetic" simulate --shape oval --mu-kinetic 0.9
-expect 2 "comes within .* of itself" simulate --shape oval --energy 0.3
+expect 2 "cannot be built: .*(closer to itself|elastic limit)" simulate --shape oval --energy 0.3
 expect 2 "must be finite and non-negative" simulate --shape oval --energy -1
 expect 2 "levels are 1, 2, 3" simulate --shape oval --level 4
 expect 2 "dt = .* must be positive" simulate --shape oval --dt 0
 expect 2 "nonsense" simulate --nonsense
 expect 3 "largest stable step .* try --dt" simulate --shape oval --dt 2e-4
-expect 0 "dU \[J\]" 
+expect 0 "dU \[J\]"
+for shape in cap cup peanut dish; do
+    expect 0 '"apex_height_m"' simulate --shape $shape --level 1 --json
+done
+expect 2 "no preset|unknown shape 'bowl'" simulate --shape bowl --level 3
+echo '{"shape": {"basis": "bumps", "bumps": [{"at": 0, "width": 0.01, "height": -1}]}}' > "$work/sharp.json"
+expect 2 "cannot be built: it bends past the elastic limit" simulate --shape "$work/sharp.json" --level 3
+echo '{"shape": {"basis": "bumps", "bumps": [{"at": 0, "width": 0.08, "height": -1}]}}' > "$work/gentle.json"
+expect 0 '"apex_height_m"' simulate --shape "$work/gentle.json" --energy 0.05 --json
+echo '{"shape": ' > "$work/broken.json"
+expect 2 "broken.json: not valid JSON" simulate --shape "$work/broken.json"
+
+# reproduce: the same numbers on 1 and 2 threads, and the paper's findings.
+"$ringjump" reproduce --json --results "" --threads 1 > "$work/r1.json"
+"$ringjump" reproduce --json --results "" --threads 2 > "$work/r2.json"
+if python3 - "$work/r1.json" "$work/r2.json" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+key = lambda d: [(r["shape"], r["level"], r["apex_height_m"], r["takeoff_time_s"], r["conversion"]) for r in d["rows"]]
+assert key(a) == key(b), "thread counts differ"
+assert len(a["rows"]) == 12
+for r in a["rows"]:
+    for k in ("shape", "level", "apex_height_m", "takeoff_time_s", "conversion", "conversion_paper",
+              "paper_simulation_m", "experiment_m"):
+        assert k in r, k
+c = a["checks"]
+assert c["order_level3"] and c["order_level2"] and c["order_level1"], c
+assert c["dish_over_cap_level3"] >= 2, c
+assert c["within_15_percent_of_paper_simulation"] >= 8, c
+assert c["takeoff_within_factor_1_5_level3"] == 4, c
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: reproduce"; fi
 
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -11,8 +11,10 @@
 #include <optional>
 #include <sstream>
 
+#include "commands.hpp"
 #include "errors.hpp"
 #include "model.hpp"
+#include "problem.hpp"
 #include "shapes.hpp"
 #include "simulate.hpp"
 
@@ -23,9 +25,6 @@ using Json = nlohmann::ordered_json;
 
 constexpr int kExitBadInput = 2;
 constexpr int kExitUnstable = 3;
-
-// The paper's three levels of stored energy above the circle (NOTES item 2).
-constexpr double kLevelEnergy_J[3] = {4.40e-2, 7.93e-2, 11.63e-2};
 
 // Constants a user may override, in the paper's units (k_bend, b_bend at N = 64).
 struct ConstantOptions {
@@ -54,10 +53,7 @@ struct ConstantOptions {
 };
 
 struct SimulateOptions {
-    std::string shape = "oval";
-    std::optional<double> energy_J;
-    std::optional<int> level;
-    std::optional<int> particles;
+    ringjump::SceneRequest scene;
     double dt_s = 1e-5;
     double max_time_s = 2.0;
     std::string record_dir;
@@ -66,40 +62,6 @@ struct SimulateOptions {
     bool full = false;
     ConstantOptions constants;
 };
-
-// Builds the scene a shape name or file describes.
-ringjump::Scene make_scene(const SimulateOptions& o) {
-    const ringjump::PhysicalConstants constants = o.constants.resolve();
-    if (o.shape == "oval") {
-        if (o.energy_J && o.level) throw InputError("give --energy or --level, not both");
-        double energy = kLevelEnergy_J[1];
-        if (o.level) {
-            if (*o.level < 1 || *o.level > 3)
-                throw InputError("--level " + std::to_string(*o.level) + ": levels are 1, 2, 3");
-            energy = kLevelEnergy_J[*o.level - 1];
-        }
-        if (o.energy_J) energy = *o.energy_J;
-        const ringjump::Model model = ringjump::make_model(constants, o.particles.value_or(64));
-        return {model, ringjump::oval_shape(model, energy)};
-    }
-    if (!std::filesystem::exists(o.shape)) {
-        const bool looks_like_path = o.shape.find('/') != std::string::npos ||
-                                     o.shape.find('.') != std::string::npos;
-        throw InputError(looks_like_path
-                             ? "shape file '" + o.shape + "' does not exist"
-                             : "unknown shape '" + o.shape +
-                                   "': give 'oval' or the path of a CSV file of particle "
-                                   "coordinates");
-    }
-    if (o.energy_J || o.level)
-        throw InputError("a shape file fixes its own stored energy; drop --energy/--level");
-    const ringjump::Points raw = ringjump::read_shape_csv(o.shape);
-    if (o.particles && *o.particles != raw.cols())
-        throw InputError("--particles " + std::to_string(*o.particles) + " but '" + o.shape +
-                         "' has " + std::to_string(raw.cols()));
-    const ringjump::Model model = ringjump::make_model(constants, static_cast<int>(raw.cols()));
-    return {model, ringjump::prepare_traced_shape(model, raw, o.shape)};
-}
 
 Json outcome_json(const ringjump::Outcome& r) {
     Json j;
@@ -158,7 +120,7 @@ void print_summary(const std::string& label, const ringjump::Outcome& r) {
 }
 
 int run_simulate(const SimulateOptions& o) {
-    const ringjump::Scene scene = make_scene(o);
+    const ringjump::Scene scene = ringjump::make_scene(o.scene, o.constants.resolve());
     ringjump::RunOptions run;
     run.dt_s = o.dt_s;
     run.max_time_s = o.max_time_s;
@@ -180,7 +142,7 @@ int run_simulate(const SimulateOptions& o) {
     if (o.json)
         std::cout << outcome_json(outcome).dump(2) << "\n";
     else
-        print_summary(o.shape, outcome);
+        print_summary(o.scene.shape, outcome);
     return 0;
 }
 
@@ -191,9 +153,10 @@ int run_default_job() {
               << "  dU [J]   apex [mm]  take-off [ms]  conversion  paper conv.  residual    "
                  "wall [ms]\n";
     for (int level = 1; level <= 3; ++level) {
-        SimulateOptions o;
-        o.level = level;
-        const ringjump::Outcome r = ringjump::simulate(make_scene(o), ringjump::RunOptions{});
+        ringjump::SceneRequest request;
+        request.level = level;
+        const ringjump::Outcome r = ringjump::simulate(
+            ringjump::make_scene(request, ringjump::PhysicalConstants{}), ringjump::RunOptions{});
         if (r.status != ringjump::RunStatus::ok) {
             std::cerr << "ringjump: unstable: " << r.message << "\n";
             return kExitUnstable;
@@ -219,10 +182,14 @@ int main(int argc, char** argv) {
 
     SimulateOptions sim;
     CLI::App* simulate = app.add_subcommand("simulate", "simulate one jump and report its outcome");
-    simulate->add_option("--shape", sim.shape, "'oval' or a CSV file of particle coordinates (x,y)");
-    simulate->add_option("--energy", sim.energy_J, "stored energy above the circle [J] (oval)");
-    simulate->add_option("--level", sim.level, "the paper's energy level 1, 2 or 3 (oval)");
-    simulate->add_option("--particles", sim.particles, "particle count N (oval; default 64)");
+    simulate->add_option("--shape", sim.scene.shape,
+                         "oval, cap, cup, peanut, dish, a shape problem (.json) or particle "
+                         "coordinates (.csv, header x,y)")
+        ->capture_default_str();
+    simulate->add_option("--energy", sim.scene.energy_J, "stored energy above the circle [J]");
+    simulate->add_option("--level", sim.scene.level,
+                         "the paper's energy level 1, 2 or 3 (default 3: 11.63e-2 J)");
+    simulate->add_option("--particles", sim.scene.particles, "particle count N (default 64)");
     simulate->add_option("--dt", sim.dt_s, "time step [s]")->capture_default_str();
     simulate->add_option("--max-time", sim.max_time_s, "longest simulated time [s]")
         ->capture_default_str();
@@ -234,6 +201,23 @@ int main(int argc, char** argv) {
     simulate->add_flag("--full", sim.full,
                        "no shortcuts: simulate the flight step by step to the apex");
     sim.constants.add_to(*simulate);
+
+    ringjump::commands::ReproduceOptions reproduce;
+    CLI::App* reproduce_cmd = app.add_subcommand(
+        "reproduce", "the paper's 12 scenes beside its Tables I and II (OpenMP across scenes)");
+    reproduce_cmd->add_flag("--json", reproduce.json, "print one JSON object with a row per scene");
+    reproduce_cmd->add_option("--results", reproduce.results_dir,
+                              "folder for reproduction.md/.csv ('' to write nothing)")
+        ->capture_default_str();
+    reproduce_cmd->add_option("--threads", reproduce.threads, "OpenMP threads (0: all cores)");
+    reproduce_cmd->add_option("--dt", reproduce.dt_s, "time step [s]")->capture_default_str();
+
+    ringjump::commands::FitPresetsOptions fit;
+    CLI::App* fit_cmd = app.add_subcommand(
+        "fit-presets", "apply the stated rule that fixes each preset's one free parameter, "
+                       "rewriting problems/*.json");
+    fit_cmd->add_option("--problems", fit.problems_dir, "the problems folder")->capture_default_str();
+    fit_cmd->add_option("--threads", fit.threads, "OpenMP threads (0: all cores)");
 
     try {
         app.parse(argc, argv);
@@ -248,9 +232,14 @@ int main(int argc, char** argv) {
 
     try {
         if (*simulate) return run_simulate(sim);
+        if (*reproduce_cmd) return ringjump::commands::reproduce(reproduce);
+        if (*fit_cmd) return ringjump::commands::fit_presets(fit);
         return run_default_job();
     } catch (const InputError& e) {
         std::cerr << "ringjump: error: " << e.what() << "\n";
         return kExitBadInput;
+    } catch (const std::exception& e) {  // a study whose run went unstable
+        std::cerr << "ringjump: " << e.what() << "\n";
+        return kExitUnstable;
     }
 }

@@ -1,0 +1,69 @@
+// Problem files (JSON, problems/): shape problems, the paper's tables, and the copies of
+// problems/*.json embedded in the program so that presets work from any folder.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model.hpp"
+#include "shapes.hpp"
+#include "simulate.hpp"
+
+namespace ringjump {
+
+// A shape problem: a curvature profile with its validity settings; the stored energy is set by
+// whoever builds it (a level, an --energy, an optimiser's constraint).
+struct ShapeProblem {
+    std::string name;         // preset name or file path
+    std::string description;
+    int particles = 64;
+    ShapeSpec spec;
+    nlohmann::json preset;    // for presets: the parameter, its rule and what it achieved
+};
+
+// Reads {"shape": {...}, "particles": N, "validity": {...}}; `where` names the source in errors.
+ShapeProblem parse_shape_problem(const nlohmann::json& document, const std::string& where);
+ShapeProblem load_shape_problem(const std::string& path);
+nlohmann::json profile_to_json(const CurvatureProfile& profile);
+
+// Embedded problems (the problems/ folder at build time).
+std::vector<std::string> embedded_problem_names();
+const char* embedded_problem_text(const std::string& name);  // nullptr if none
+// The preset `name` (cap, cup, peanut, dish); InputError listing the presets otherwise.
+ShapeProblem preset_problem(const std::string& name);
+bool is_preset(const std::string& name);
+const std::vector<std::string>& paper_shapes();  // cap, cup, peanut, dish
+
+// One row of the paper's Tables I and II.
+struct PaperRow {
+    std::string shape;
+    int level = 0;
+    double stored_energy_J = 0;
+    double experiment_m = 0;
+    double paper_simulation_m = 0;
+    double paper_conversion = 0;  // Table II, as a fraction
+};
+std::vector<PaperRow> paper_table();
+// Stored energy above the circle of the paper's level 1, 2 or 3 (InputError otherwise).
+double level_energy(int level);
+
+}  // namespace ringjump
+
+namespace ringjump {
+
+// What a user names as a shape: `oval`, a preset (cap, cup, peanut, dish), a shape problem
+// file (.json) or a file of particle coordinates (.csv); with a stored energy (or the paper's
+// level) for the shapes built from a profile.
+struct SceneRequest {
+    std::string shape = "oval";
+    std::optional<double> energy_J;
+    std::optional<int> level;      // 1, 2, 3; level 3 when neither is given
+    std::optional<int> particles;  // overrides the problem's (64 by default)
+};
+
+// Builds the scene, or throws InputError saying what is wrong with the request or the shape.
+Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants);
+
+}  // namespace ringjump
