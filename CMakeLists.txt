@@ -43,16 +43,23 @@ add_library(ringjump_sim
   sim/ground.cpp
   sim/constraints.cpp
   sim/integrator.cpp
+  sim/explicit_integrator.cpp
   sim/profile.cpp
   sim/shapes.cpp
   sim/simulate.cpp
   sim/problem.cpp
+  sim/stress.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp)
 target_include_directories(ringjump_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim)
 target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE ringjump_warnings)
 
-add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp)
+add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp)
+string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
+target_compile_definitions(ringjump PRIVATE
+  RINGJUMP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  RINGJUMP_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  RINGJUMP_BUILD_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}}")
 target_link_libraries(ringjump PRIVATE ringjump_sim CLI11::CLI11 nlohmann_json::nlohmann_json
   OpenMP::OpenMP_CXX ringjump_warnings)
 

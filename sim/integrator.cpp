@@ -24,6 +24,31 @@ void conservative_forces(const Model& model, const Points& x, Points& force) {
     add_ground_spring_forces(model, x, force);
 }
 
+void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
+                   double potential_J, const Points& drift_in, const Points& drift_out,
+                   const Points& conservative_force, const Points& damper_impulse,
+                   const Points& contact_impulse) {
+    const double m = model.particle_mass_kg;
+    double kinetic = 0, damper = 0, friction = 0, ground = 0, constraint = 0;
+    for (int j = 0; j < drift_in.cols(); ++j) {
+        const Eigen::Vector2d mean_drift = 0.5 * (drift_in.col(j) + drift_out.col(j));
+        kinetic += drift_in.col(j).dot(drift_out.col(j));
+        damper += damper_impulse.col(j).dot(mean_drift);
+        friction += contact_impulse(0, j) * mean_drift.x();
+        ground += contact_impulse(1, j) * mean_drift.y();
+        const Eigen::Vector2d constraint_impulse = m * (drift_out.col(j) - drift_in.col(j)) -
+                                                   dt * conservative_force.col(j) -
+                                                   damper_impulse.col(j) - contact_impulse.col(j);
+        constraint += constraint_impulse.dot(mean_drift);
+    }
+    ledger.time_s = time_s;
+    ledger.energy_J = 0.5 * m * kinetic + potential_J;
+    ledger.dissipated.bending_damper_J -= damper;
+    ledger.dissipated.friction_J -= friction;
+    ledger.dissipated.ground_damper_J -= ground;
+    ledger.constraint_work_J += constraint;
+}
+
 void Integrator::evaluate_forces(const Model& model, const Points& x) {
     geometry_.compute(model, x);
     force_.resize(2, x.cols());
@@ -55,7 +80,6 @@ StepReport Integrator::step(const Model& model, double dt, RingState& state) {
     StepReport report;
     Points& x = state.position;
     Points& v = state.velocity;
-    const int n = static_cast<int>(x.cols());
     const double m = model.particle_mass_kg;
     const double half_kick = 0.5 * dt / m;
 
@@ -75,28 +99,9 @@ StepReport Integrator::step(const Model& model, double dt, RingState& state) {
     report.constraints_held = constraints_.project_positions(model, x);
     v += (x - drift_) / dt;
 
-    // Ledger entry for t_n, now that the drift velocity out of x_n is known.
     drift_out_ = (x - start_) / dt;
-    double kinetic = 0, damper = 0, friction = 0, ground = 0, constraint = 0;
-    for (int j = 0; j < n; ++j) {
-        const Eigen::Vector2d mean_drift = 0.5 * (drift_in_.col(j) + drift_out_.col(j));
-        kinetic += drift_in_.col(j).dot(drift_out_.col(j));
-        damper += impulse_damper_.col(j).dot(mean_drift);
-        friction += impulse_contact_(0, j) * mean_drift.x();
-        ground += impulse_contact_(1, j) * mean_drift.y();
-        // Whatever of the change of drift velocity the forces and stages do not explain came
-        // from the constraints (the last velocity projection and this SHAKE).
-        const Eigen::Vector2d constraint_impulse =
-            m * (drift_out_.col(j) - drift_in_.col(j)) - dt * force_.col(j) -
-            impulse_damper_.col(j) - impulse_contact_.col(j);
-        constraint += constraint_impulse.dot(mean_drift);
-    }
-    ledger_.time_s = state.time_s;
-    ledger_.energy_J = 0.5 * m * kinetic + potential_.potential();
-    ledger_.dissipated.bending_damper_J -= damper;
-    ledger_.dissipated.friction_J -= friction;
-    ledger_.dissipated.ground_damper_J -= ground;
-    ledger_.constraint_work_J += constraint;
+    update_ledger(ledger_, model, dt, state.time_s, potential_.potential(), drift_in_, drift_out_,
+                  force_, impulse_damper_, impulse_contact_);
     drift_in_.swap(drift_out_);
 
     evaluate_forces(model, x);

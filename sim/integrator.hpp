@@ -74,6 +74,16 @@ struct Ledger {
     double constraint_work_J = 0;
 };
 
+// Adds the ledger entry for t_n once the drift velocity out of x_n is known: E_n, and the work
+// of each dissipative impulse applied at t_n at the mean drift velocity. `contact_impulse`
+// holds friction in row 0 and the ground damper in row 1. What the conservative and
+// dissipative impulses do not explain of the change in drift velocity came from the
+// constraints; its work goes to constraint_work_J.
+void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
+                   double potential_J, const Points& drift_in, const Points& drift_out,
+                   const Points& conservative_force, const Points& damper_impulse,
+                   const Points& contact_impulse);
+
 struct StepReport {
     ContactStep contact;
     bool constraints_held = true;  // false: SHAKE did not converge (step far too large)

@@ -10,6 +10,7 @@
 #include "bending.hpp"
 #include "constraints.hpp"
 #include "errors.hpp"
+#include "explicit_integrator.hpp"
 #include "geometry.hpp"
 
 namespace ringjump {
@@ -40,9 +41,10 @@ void validate(const Scene& scene, const RunOptions& options) {
                          std::to_string(x.row(1).minCoeff()) + " m); place it on the ground");
 }
 
-std::string describe_step(const Model& model, double dt) {
+std::string describe_step(const Model& model, double dt, IntegratorKind kind) {
     std::ostringstream out;
-    const double stable = estimate_stable_step(model);
+    const double stable = kind == IntegratorKind::explicit_ ? estimate_explicit_stable_step(model)
+                                                            : estimate_stable_step(model);
     out << " (dt = " << dt << " s; the estimated largest stable step for these constants is "
         << stable << " s";
     if (dt > 0.5 * stable) out << ": try --dt " << 0.25 * stable;
@@ -50,22 +52,21 @@ std::string describe_step(const Model& model, double dt) {
     return out.str();
 }
 
-}  // namespace
-
-Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recording) {
-    validate(scene, options);
+template <class Stepper>
+Outcome run(const Scene& scene, const RunOptions& options, Recording* recording) {
     const auto clock_start = std::chrono::steady_clock::now();
     const Model& model = scene.model;
     const double dt = options.dt_s;
 
     RingState state{scene.initial_position, Points::Zero(2, model.particles), 0.0};
-    Integrator integrator;
+    Stepper integrator;
     integrator.start(model, dt, state);
     double ledger_start = 0;  // E_0 in the ledger's terms, known after the first step
 
     const StateEnergy initial = state_energy(model, state);
     Outcome outcome;
     outcome.dt_s = dt;
+    outcome.integrator = integrator_name(options.integrator);
     outcome.particles = model.particles;
     outcome.stored_energy_J = initial.bending_J;
     outcome.start_height_m = centre_of_gravity(state.position).y();
@@ -113,7 +114,7 @@ Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recor
         outcome.status = RunStatus::unstable;
         std::ostringstream out;
         out << why << " at t = " << state.time_s << " s after " << outcome.steps << " steps"
-            << describe_step(model, dt);
+            << describe_step(model, dt, options.integrator);
         outcome.message = out.str();
     };
 
@@ -226,6 +227,19 @@ Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recor
     outcome.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
     return outcome;
+}
+
+}  // namespace
+
+const char* integrator_name(IntegratorKind kind) {
+    return kind == IntegratorKind::explicit_ ? "explicit" : "implicit";
+}
+
+Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recording) {
+    validate(scene, options);
+    if (options.integrator == IntegratorKind::explicit_)
+        return run<ExplicitIntegrator>(scene, options, recording);
+    return run<Integrator>(scene, options, recording);
 }
 
 void write_recording(const std::string& directory, const Recording& recording) {

@@ -20,7 +20,14 @@ struct Scene {
     Points initial_position;  // at rest, on the ground
 };
 
+enum class IntegratorKind {
+    implicit,  // the default: RATTLE with implicit dissipation (integrator.hpp)
+    explicit_,  // the paper-style explicit baseline (explicit_integrator.hpp)
+};
+const char* integrator_name(IntegratorKind kind);
+
 struct RunOptions {
+    IntegratorKind integrator = IntegratorKind::implicit;
     double dt_s = 1e-5;        // time step
     double max_time_s = 2.0;   // stop here at the latest
     // Energy appearing from nowhere beyond this fraction of the energy scale (the stored
@@ -72,6 +79,7 @@ struct Outcome {
     double simulated_time_s = 0;
     double wall_time_s = 0;
     double dt_s = 0;
+    std::string integrator;
     int particles = 0;
     // The energy balance at the end of the run, in the ledger's terms (integrator.hpp), one
     // step behind the final state, as a fraction of dU (at least M g R / 100):

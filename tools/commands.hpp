@@ -20,3 +20,18 @@ struct FitPresetsOptions {
 int fit_presets(const FitPresetsOptions& options);
 
 }  // namespace ringjump::commands
+
+namespace ringjump::commands {
+
+struct BenchOptions {
+    std::string scenes;                   // "cap:3,dish:1"; empty: the paper's 12
+    std::string results_dir = "results";
+    bool quick = false;                   // a few settings only (a smoke test of the study)
+    bool stress = false;                  // the stability stress suite instead
+    int stress_runs = 300;
+    unsigned seed = 1;
+    bool json = false;
+};
+int bench(const BenchOptions& options);
+
+}  // namespace ringjump::commands

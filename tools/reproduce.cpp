@@ -266,10 +266,14 @@ bool valid_at(const ShapeProblem& problem, double width, double energy_J) {
     return build_shape(make_model(PhysicalConstants{}, p.particles), p.spec).validity.valid();
 }
 
+// The rule is applied at a step fine enough that the answer is the model's, not the step's:
+// at 1e-5 s the apex can jump by 2e-3 where a contact event appears or vanishes.
+constexpr double kFitStep_s = 2.5e-6;
+
 double level3_height(const ShapeProblem& problem, double width) {
     ShapeProblem p = problem;
     set_width(p, width);
-    const Outcome o = simulate_preset(p, level_energy(3), 1e-5);
+    const Outcome o = simulate_preset(p, level_energy(3), kFitStep_s);
     if (o.status != RunStatus::ok) throw std::runtime_error(problem.name + ": " + o.message);
     return o.apex_height_m;
 }
@@ -351,12 +355,12 @@ int fit_presets(const FitPresetsOptions& options) {
         if (fits[i].at_elastic_limit)
             rule << "dent width " << fits[i].width
                  << ": the narrowest the strip takes at level 3 without passing its yield strain "
-                    "(narrower dents jump lower); level 3 then jumps "
+                    "(narrower dents jump lower); level 3 then jumps (at dt = 2.5e-6 s) "
                  << fits[i].height_m * 1e3 << " mm, above the paper's simulated "
                  << fits[i].target_m * 1e3 << " mm, which this family cannot reach";
         else
             rule << "dent width " << fits[i].width
-                 << ", chosen so that level 3 jumps as high as the paper's simulation ("
+                 << ", chosen so that level 3 (at dt = 2.5e-6 s) jumps as high as the paper's simulation ("
                  << fits[i].target_m * 1e3 << " mm; ours " << fits[i].height_m * 1e3 << " mm)";
         document["preset"] = {{"parameter", "width of the dents (fraction of the circumference)"},
                               {"rule", rule.str()},

@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "explicit_integrator.hpp"
 #include "model.hpp"
 #include "problem.hpp"
 #include "shapes.hpp"
@@ -54,7 +55,8 @@ struct ConstantOptions {
 
 struct SimulateOptions {
     ringjump::SceneRequest scene;
-    double dt_s = 1e-5;
+    std::optional<double> dt_s;  // default: 1e-5 s, or half the explicit scheme's stable step
+    std::string integrator = "implicit";
     double max_time_s = 2.0;
     std::string record_dir;
     int record_every = 10;
@@ -78,6 +80,7 @@ Json outcome_json(const ringjump::Outcome& r) {
     j["peak_ground_force_N"] = r.peak_ground_force_N;
     j["steps"] = r.steps;
     j["dt_s"] = r.dt_s;
+    j["integrator"] = r.integrator;
     j["particles"] = r.particles;
     j["simulated_time_s"] = r.simulated_time_s;
     j["wall_time_s"] = r.wall_time_s;
@@ -122,7 +125,10 @@ void print_summary(const std::string& label, const ringjump::Outcome& r) {
 int run_simulate(const SimulateOptions& o) {
     const ringjump::Scene scene = ringjump::make_scene(o.scene, o.constants.resolve());
     ringjump::RunOptions run;
-    run.dt_s = o.dt_s;
+    if (o.integrator == "explicit") run.integrator = ringjump::IntegratorKind::explicit_;
+    run.dt_s = o.dt_s.value_or(run.integrator == ringjump::IntegratorKind::explicit_
+                                   ? 0.5 * ringjump::estimate_explicit_stable_step(scene.model)
+                                   : 1e-5);
     run.max_time_s = o.max_time_s;
     run.record_every = o.record_every;
     run.full = o.full;
@@ -190,7 +196,13 @@ int main(int argc, char** argv) {
     simulate->add_option("--level", sim.scene.level,
                          "the paper's energy level 1, 2 or 3 (default 3: 11.63e-2 J)");
     simulate->add_option("--particles", sim.scene.particles, "particle count N (default 64)");
-    simulate->add_option("--dt", sim.dt_s, "time step [s]")->capture_default_str();
+    simulate->add_option("--dt", sim.dt_s,
+                         "time step [s] (default 1e-5; explicit: half its stable step)");
+    simulate->add_option("--integrator", sim.integrator,
+                         "implicit (default: RATTLE, implicit dampers and contact) or explicit "
+                         "(the paper-style baseline)")
+        ->check(CLI::IsMember({"implicit", "explicit"}))
+        ->capture_default_str();
     simulate->add_option("--max-time", sim.max_time_s, "longest simulated time [s]")
         ->capture_default_str();
     simulate->add_option("--record", sim.record_dir,
@@ -219,6 +231,17 @@ int main(int argc, char** argv) {
     fit_cmd->add_option("--problems", fit.problems_dir, "the problems folder")->capture_default_str();
     fit_cmd->add_option("--threads", fit.threads, "OpenMP threads (0: all cores)");
 
+    ringjump::commands::BenchOptions bench;
+    CLI::App* bench_cmd = app.add_subcommand(
+        "bench", "run time against error over the paper's scenes (or --stress: the stability suite)");
+    bench_cmd->add_option("--scenes", bench.scenes, "SHAPE:LEVEL,... (default: the 12 paper scenes)");
+    bench_cmd->add_option("--results", bench.results_dir, "output folder")->capture_default_str();
+    bench_cmd->add_flag("--quick", bench.quick, "a few settings only (a smoke test)");
+    bench_cmd->add_flag("--stress", bench.stress, "the stability stress suite");
+    bench_cmd->add_option("--runs", bench.stress_runs, "random cases of the stress suite")
+        ->capture_default_str();
+    bench_cmd->add_option("--seed", bench.seed, "seed of the stress suite")->capture_default_str();
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -234,6 +257,7 @@ int main(int argc, char** argv) {
         if (*simulate) return run_simulate(sim);
         if (*reproduce_cmd) return ringjump::commands::reproduce(reproduce);
         if (*fit_cmd) return ringjump::commands::fit_presets(fit);
+        if (*bench_cmd) return ringjump::commands::bench(bench);
         return run_default_job();
     } catch (const InputError& e) {
         std::cerr << "ringjump: error: " << e.what() << "\n";

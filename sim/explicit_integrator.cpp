@@ -1,0 +1,105 @@
+#include "explicit_integrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ground.hpp"
+
+namespace ringjump {
+
+double estimate_explicit_stable_step(const Model& model) {
+    const double m = model.particle_mass_kg;
+    double step = estimate_stable_step(model);  // the bending spring, among others
+    if (model.b_ground > 0) step = std::min(step, 2 * m / model.b_ground);
+    step = std::min(step, 2 * std::sqrt(m / model.k_ground));
+    if (model.b_bend > 0)
+        step = std::min(step, m * model.edge_length_m * model.edge_length_m / (8 * model.b_bend));
+    return step;
+}
+
+void ExplicitIntegrator::evaluate_forces(const Model& model, const Points& x) {
+    geometry_.compute(model, x);
+    force_.resize(2, x.cols());
+    force_.row(0).setZero();
+    force_.row(1).setConstant(-model.particle_mass_kg * model.constants.gravity_m_per_s2);
+    add_bending_forces(model, geometry_, force_);
+    add_ground_spring_forces(model, x, force_);
+    potential_.bending_J = geometry_.energy(model);
+    potential_.gravitational_J = model.weight_N() * x.row(1).mean();
+    potential_.ground_spring_J = ground_spring_energy(model, x);
+}
+
+StateEnergy ExplicitIntegrator::energy(const Model& model, const RingState& state) const {
+    StateEnergy energy = potential_;
+    energy.kinetic_J = kinetic_energy(model, state.velocity);
+    return energy;
+}
+
+void ExplicitIntegrator::start(const Model& model, double dt, RingState& state) {
+    evaluate_forces(model, state.position);
+    constraints_.factorize(model, state.position);
+    constraints_.project_velocities(model, state.velocity);
+    drift_in_ = state.velocity;  // symplectic Euler drifts with the velocity after each kick
+    ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0};
+    (void)dt;
+}
+
+StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& state) {
+    StepReport report;
+    Points& x = state.position;
+    Points& v = state.velocity;
+    const int n = static_cast<int>(x.cols());
+    const double m = model.particle_mass_kg;
+
+    // Bending dampers at the current rates.
+    impulse_damper_.setZero(2, n);
+    if (model.b_bend > 0) {
+        bending_rates(geometry_, v, rates_);
+        for (int j = 0; j < n; ++j) {
+            const double torque_impulse = dt * model.b_bend * rates_(j);
+            const TurningGradient& g = geometry_.gradient[j];
+            impulse_damper_.col(wrap(j - 1, n)) -= torque_impulse * g.previous;
+            impulse_damper_.col(j) -= torque_impulse * g.self;
+            impulse_damper_.col(wrap(j + 1, n)) -= torque_impulse * g.next;
+        }
+    }
+    // Ground dampers of penetrating particles, the Voigt total clamped at zero, then friction
+    // with that normal impulse.
+    impulse_contact_.setZero(2, n);
+    for (int j = 0; j < n; ++j) {
+        const double depth = penetration(x(1, j));
+        if (depth <= 0) continue;
+        const double spring = model.k_ground * depth;
+        const double damper = std::max(-model.b_ground * v(1, j), -spring);
+        impulse_contact_(1, j) = dt * damper;
+        const double normal_impulse = dt * (spring + damper);
+        if (normal_impulse <= 0) continue;
+        ++report.contact.contacts;
+        report.contact.normal_impulse_Ns += normal_impulse;
+        const double vx = v(0, j) + dt * force_(0, j) / m + impulse_damper_(0, j) / m;
+        const double vx_after =
+            m * std::abs(vx) <= model.constants.mu_static * normal_impulse
+                ? 0.0
+                : vx - std::copysign(model.constants.mu_kinetic * normal_impulse / m, vx);
+        impulse_contact_(0, j) = m * (vx_after - vx);
+    }
+    v += (dt / m) * force_ + (impulse_damper_ + impulse_contact_) / m;
+
+    start_ = x;
+    drift_ = x + dt * v;
+    x = drift_;
+    report.constraints_held = constraints_.project_positions(model, x);
+    v += (x - drift_) / dt;
+    drift_out_ = (x - start_) / dt;
+    update_ledger(ledger_, model, dt, state.time_s, potential_.potential(), drift_in_, drift_out_,
+                  force_, impulse_damper_, impulse_contact_);
+    drift_in_.swap(drift_out_);
+
+    evaluate_forces(model, x);
+    constraints_.factorize(model, x);
+    constraints_.project_velocities(model, v);
+    state.time_s += dt;
+    return report;
+}
+
+}  // namespace ringjump

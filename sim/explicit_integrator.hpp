@@ -1,0 +1,38 @@
+// The plain explicit baseline, in the paper's style: every force evaluated at the start of the
+// step (bending springs and dampers, the Voigt ground, gravity), symplectic Euler, the same
+// exact edge constraints and Coulomb stick/slip rule as the default. It needs a step below
+// 2 m / b_ground (1.4e-7 s at the paper's constants) to be stable; it is the reference against
+// which the default's speed is measured, and a check of it.
+#pragma once
+
+#include "bending.hpp"
+#include "constraints.hpp"
+#include "integrator.hpp"
+
+namespace ringjump {
+
+// Largest stable step of the explicit scheme: the ground damper (2 m / b), the ground spring
+// (2 sqrt(m / k)), the bending damper (m l^2 / (8 b)) and the bending spring.
+double estimate_explicit_stable_step(const Model& model);
+
+class ExplicitIntegrator {
+public:
+    void start(const Model& model, double dt, RingState& state);
+    StepReport step(const Model& model, double dt, RingState& state);
+    [[nodiscard]] const Ledger& ledger() const { return ledger_; }
+    [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const;
+
+private:
+    void evaluate_forces(const Model& model, const Points& x);
+
+    BendingGeometry geometry_;
+    Points force_;  // conservative force at the current positions
+    StateEnergy potential_;
+    Points drift_in_, drift_out_, drift_, start_;
+    Points impulse_damper_, impulse_contact_;
+    Eigen::VectorXd rates_;
+    Ledger ledger_;
+    EdgeConstraints constraints_;
+};
+
+}  // namespace ringjump

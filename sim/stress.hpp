@@ -1,0 +1,53 @@
+// The stability stress suite's cases: random valid shapes, particle counts and constants far
+// from the paper's, each run to an outcome or a reported instability. Shared by
+// `ringjump bench --stress` and its short version in the tests.
+#pragma once
+
+#include <random>
+#include <string>
+
+#include "shapes.hpp"
+#include "simulate.hpp"
+
+namespace ringjump {
+
+struct StressCase {
+    int particles = 64;
+    PhysicalConstants constants;
+    ShapeSpec shape;
+    RunOptions options;
+    std::string describe() const;
+};
+
+// Draws a case: N in 16..512, k_ground 1e4..1e9, b_ground 0..1e4, mu 0..2, b_bend 0..1e-3
+// (at N = 64), a random Fourier profile (modes 2..6) at up to 0.2 J, a stable step. Shapes
+// that cannot be built are redrawn at lower energy; `max_particles` caps N.
+StressCase random_stress_case(std::mt19937& random, int max_particles = 512);
+
+enum class StressVerdict {
+    finite,          // an outcome with every number finite, energy within the tolerance
+    unstable,        // the simulator reported an instability (a legitimate end)
+    invalid_shape,   // no valid shape could be drawn
+    failed,          // a NaN in an outcome, energy grown past the tolerance, or an exception
+};
+
+struct StressResult {
+    StressVerdict verdict = StressVerdict::failed;
+    Outcome outcome;
+    std::string message;
+};
+
+StressResult run_stress_case(const StressCase& c);
+const char* verdict_name(StressVerdict verdict);
+
+// An undamped, frictionless ring bouncing on an undamped ground for `seconds`: the largest
+// imbalance of the energy ledger in the first and in the last tenth of the run, as fractions of
+// the total energy (no drift: the two are alike).
+struct LongRunDrift {
+    double early = 0, late = 0;
+    double whole_step_early = 0, whole_step_late = 0;  // kinetic + potential at whole steps
+    long steps = 0;
+};
+LongRunDrift undamped_long_run(int particles, double seconds, double dt);
+
+}  // namespace ringjump
