@@ -65,3 +65,6 @@ target_link_libraries(ringjump PRIVATE ringjump_sim CLI11::CLI11 nlohmann_json::
 
 enable_testing()
 add_subdirectory(tests)
+
+add_executable(ringjump_benchmarks tools/bench_kernels.cpp)
+target_link_libraries(ringjump_benchmarks PRIVATE ringjump_sim benchmark::benchmark ringjump_warnings)

@@ -149,6 +149,7 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
                     ledger_start) /
                    energy_scale;
         outcome.max_energy_residual = std::max(outcome.max_energy_residual, std::abs(residual));
+        outcome.max_energy_gain = std::max(outcome.max_energy_gain, residual);
         if (residual > options.energy_growth_tolerance) {
             std::ostringstream why;
             why << "the energy grew by " << residual * 100 << " % of the "

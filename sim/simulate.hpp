@@ -90,6 +90,7 @@ struct Outcome {
     double energy_residual = 0;
     double energy_error = 0;
     double max_energy_residual = 0;  // largest |residual| over the run, same scale
+    double max_energy_gain = 0;      // largest residual over the run (energy from nowhere)
     double max_edge_strain = 0;
     double constraint_work_J = 0;  // what the discrete edge constraints did (ideal: none)
     std::string stop_reason;

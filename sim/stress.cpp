@@ -56,6 +56,7 @@ StressCase random_stress_case(std::mt19937& random, int max_particles) {
 const char* verdict_name(StressVerdict verdict) {
     switch (verdict) {
         case StressVerdict::finite: return "finite";
+        case StressVerdict::finite_lossy: return "finite, numerically lossy";
         case StressVerdict::unstable: return "unstable (reported)";
         case StressVerdict::invalid_shape: return "no valid shape";
         case StressVerdict::failed: return "FAILED";
@@ -98,8 +99,11 @@ StressResult run_stress_case(const StressCase& c) {
             result.message = result.outcome.message;
         } else if (!all_finite(result.outcome)) {
             result.message = "non-finite number in the outcome";
+        } else if (result.outcome.max_energy_gain > c.options.energy_growth_tolerance) {
+            result.message = "energy gained beyond the tolerance without a report";
         } else if (result.outcome.max_energy_residual > c.options.energy_growth_tolerance) {
-            result.message = "energy imbalance beyond the tolerance without a report";
+            result.verdict = StressVerdict::finite_lossy;
+            result.message = c.describe();
         } else {
             result.verdict = StressVerdict::finite;
         }

@@ -25,10 +25,12 @@ struct StressCase {
 StressCase random_stress_case(std::mt19937& random, int max_particles = 512);
 
 enum class StressVerdict {
-    finite,          // an outcome with every number finite, energy within the tolerance
+    finite,          // an outcome with every number finite, no energy gained beyond tolerance
+    finite_lossy,    // the same, but the step lost more than the tolerance of energy
+                     // numerically (too coarse for these constants: inaccurate, not unstable)
     unstable,        // the simulator reported an instability (a legitimate end)
     invalid_shape,   // no valid shape could be drawn
-    failed,          // a NaN in an outcome, energy grown past the tolerance, or an exception
+    failed,          // a NaN in an outcome, energy gained unreported, or an exception
 };
 
 struct StressResult {

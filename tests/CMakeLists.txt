@@ -6,8 +6,10 @@ add_executable(ringjump_tests
   test_integrator.cpp
   test_simulate.cpp
   test_shapes.cpp
-  test_problem.cpp)
-target_link_libraries(ringjump_tests PRIVATE ringjump_sim GTest::gtest_main ringjump_warnings)
+  test_problem.cpp
+  test_stress.cpp)
+target_link_libraries(ringjump_tests PRIVATE ringjump_sim GTest::gtest_main OpenMP::OpenMP_CXX
+  ringjump_warnings)
 # The paper's data as shared with the project (a copy sits beside every clone, CI's too).
 target_compile_definitions(ringjump_tests PRIVATE
   RINGJUMP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

@@ -105,5 +105,19 @@ assert c["takeoff_within_factor_1_5_level3"] == 4, c
 PY
 then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: reproduce"; fi
 
+# bench: the study writes its table, data and figure; the stress suite its report.
+expect 0 "What the defaults give" bench --quick --scenes dish:1 --results "$work/bench"
+if [[ -s "$work/bench/work-precision.csv" && -s "$work/bench/work-precision.md" ]] &&
+   head -c 8 "$work/bench/work-precision.png" | grep -q PNG; then
+    passed=$((passed + 1))
+else
+    failed=$((failed + 1)); echo "FAIL: bench --quick did not write csv, md and png"
+fi
+expect 2 "is not SHAPE:LEVEL" bench --quick --scenes bowl:3 --results "$work/bench"
+expect 0 "Stability under stress" bench --stress --quick --results "$work/stress"
+expect 0 "integrator\": \"explicit\"" simulate --shape cap --level 1 --integrator explicit --json
+expect 2 "integrator" simulate --shape cap --integrator rk4
+expect 3 "largest stable step" simulate --shape cap --integrator explicit --dt 1e-6
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -73,8 +73,7 @@ Timed timed_run(const Scene& scene, const RunOptions& options, int repeats) {
         t.outcome = simulate(scene, options);
         t.seconds = std::min(
             t.seconds, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-        if (t.outcome.status != RunStatus::ok)
-            throw std::runtime_error(t.outcome.message);
+        if (t.outcome.status != RunStatus::ok) break;  // reported by the caller
         if (t.seconds > 0.2) break;  // slow runs are timed once
     }
     return t;
@@ -93,6 +92,7 @@ struct Measurement {
     SceneId scene;
     double apex_m, reference_m, error, seconds;
     long steps;
+    bool unstable = false;
 };
 
 std::string machine_description() {
@@ -188,8 +188,11 @@ int work_precision(const BenchOptions& options) {
             run.dt_s = setting.dt_s;
             const Timed t = timed_run(scene, run, 3);
             const double ref = reference[{id.label(), setting.particles}].first;
-            rows.push_back({setting, id, t.outcome.apex_height_m, ref,
-                            std::abs(t.outcome.apex_height_m - ref) / ref, t.seconds, t.outcome.steps});
+            const bool unstable = t.outcome.status != RunStatus::ok;
+            rows.push_back({setting, id, unstable ? 0.0 : t.outcome.apex_height_m, ref,
+                            unstable ? 0.0 : std::abs(t.outcome.apex_height_m - ref) / ref,
+                            t.seconds, t.outcome.steps, unstable});
+            if (unstable) std::cerr << "\n  " << id.label() << " at " << setting.dt_s << " s: " << t.outcome.message << "\n";
         }
         std::cerr << "." << std::flush;
     }
@@ -220,6 +223,7 @@ int work_precision(const BenchOptions& options) {
         double max_error = 0, median_error = 0, mean_seconds = 0, total_seconds = 0, dish_seconds = -1;
         double dish_error = -1;
         long mean_steps = 0;
+        int unstable = 0;
     };
     std::vector<Summary> summaries;
     for (const Setting& setting : settings) {
@@ -228,6 +232,10 @@ int work_precision(const BenchOptions& options) {
         for (const Measurement& m : rows)
             if (m.setting.integrator == setting.integrator && m.setting.particles == setting.particles &&
                 m.setting.dt_s == setting.dt_s && !m.setting.full) {
+                if (m.unstable) {
+                    ++s.unstable;
+                    continue;
+                }
                 errors.push_back(m.error);
                 s.max_error = std::max(s.max_error, m.error);
                 s.total_seconds += m.seconds;
@@ -237,6 +245,7 @@ int work_precision(const BenchOptions& options) {
                     s.dish_error = m.error;
                 }
             }
+        if (errors.empty()) errors.push_back(0);
         std::sort(errors.begin(), errors.end());
         s.median_error = errors[errors.size() / 2];
         s.mean_seconds = s.total_seconds / errors.size();
@@ -251,12 +260,13 @@ int work_precision(const BenchOptions& options) {
         csv << "# made by: ringjump bench" << (options.quick ? " --quick" : "") << "; machine: "
             << machine_description() << "; build: " << build_description() << "\n"
             << "integrator,particles,dt_s,full_flight,scene,apex_height_m,reference_m,"
-               "relative_error,wall_time_s,steps\n"
+               "relative_error,wall_time_s,steps,unstable\n"
             << std::setprecision(10);
         for (const Measurement& m : rows)
             csv << name(m.setting.integrator) << ',' << m.setting.particles << ',' << m.setting.dt_s
                 << ',' << (m.setting.full ? 1 : 0) << ',' << m.scene.label() << ',' << m.apex_m << ','
-                << m.reference_m << ',' << m.error << ',' << m.seconds << ',' << m.steps << '\n';
+                << m.reference_m << ',' << m.error << ',' << m.seconds << ',' << m.steps << ','
+                << (m.unstable ? 1 : 0) << '\n';
     }
     plot(std::string(RINGJUMP_SOURCE_DIR) + "/tools/plot_work_precision.py", csv_path,
          options.results_dir + "/work-precision.png");
@@ -265,7 +275,8 @@ int work_precision(const BenchOptions& options) {
     auto cheapest = [&](IntegratorKind kind) -> const Summary* {
         const Summary* best = nullptr;
         for (const Summary& s : summaries)
-            if (s.setting.integrator == kind && s.setting.particles == 64 && s.max_error <= 1e-3 &&
+            if (s.setting.integrator == kind && s.setting.particles == 64 && s.unstable == 0 &&
+                s.max_error <= 1e-3 &&
                 (!best || s.mean_seconds < best->mean_seconds))
                 best = &s;
         return best;
@@ -274,7 +285,12 @@ int work_precision(const BenchOptions& options) {
     for (const Summary& s : summaries)
         if (s.setting.is_default) defaults = &s;
     double worst_reference = 0;
-    for (const auto& [key, value] : reference) worst_reference = std::max(worst_reference, value.second);
+    std::map<int, std::pair<double, std::string>> worst_reference_by_n;  // N -> error, scene
+    for (const auto& [key, value] : reference) {
+        worst_reference = std::max(worst_reference, value.second);
+        auto& worst = worst_reference_by_n[key.second];
+        if (value.second >= worst.first) worst = {value.second, key.first};
+    }
 
     std::ostringstream md;
     md << std::setprecision(3);
@@ -285,14 +301,18 @@ int work_precision(const BenchOptions& options) {
        << "Error: relative apex error against a converged reference at the same particle count: "
           "the default integrator at dt = " << reference_dt << " s, Richardson-checked against "
        << 2 * reference_dt << " s (their largest difference over the scenes, an estimate of the "
-          "reference's own error: " << worst_reference << ").\n\n"
-       << "| integrator | N | dt [s] | largest error | median error | mean time [ms] | mean steps | dish 3 [ms] |\n"
-       << "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+          "reference's own error: " << worst_reference << "). By particle count:";
+    for (const auto& [n, worst] : worst_reference_by_n)
+        md << " N = " << n << ": " << worst.first << " (" << worst.second << ");";
+    md << " an error below the reference's own is not resolved by this study: read those "
+          "entries as 'at most about that'.\n\n"
+       << "| integrator | N | dt [s] | largest error | median error | mean time [ms] | mean steps | dish 3 [ms] | unstable |\n"
+       << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     for (const Summary& s : summaries)
         md << "| " << name(s.setting.integrator) << (s.setting.is_default ? " (default)" : "") << " | "
            << s.setting.particles << " | " << format_dt(s.setting.dt_s) << " | " << s.max_error << " | "
            << s.median_error << " | " << 1e3 * s.mean_seconds << " | " << s.mean_steps << " | "
-           << 1e3 * s.dish_seconds << " |\n";
+           << 1e3 * s.dish_seconds << " | " << s.unstable << " |\n";
     md << "\nScenes: ";
     for (const SceneId& id : scenes) md << id.label() << " ";
     md << "\n\n## What the defaults give\n\n";
@@ -355,26 +375,35 @@ int stress_suite(const BenchOptions& options) {
     }
     std::cerr << "\n";
 
-    // Steps too large: each must be reported, naming the stable step.
-    int too_large = 0, too_large_reported = 0;
+    // Steps above the estimated stable step (which ignores the implicit dampers, so it is
+    // conservative): each run must either be reported unstable, naming the stable step, or end
+    // with a finite outcome that gained no energy.
+    int too_large = 0, too_large_reported = 0, too_large_fine = 0;
     for (int particles : {16, 64, 256}) {
-        for (double factor : {3.0, 10.0}) {
+        for (double factor : {3.0, 10.0, 30.0}) {
             const Model model = make_model(PhysicalConstants{}, particles);
             RunOptions run;
             run.dt_s = factor * estimate_stable_step(model);
             const Outcome o = simulate({model, oval_shape(model, 0.05)}, run);
             ++too_large;
-            if (o.status == RunStatus::unstable &&
-                o.message.find("largest stable step") != std::string::npos)
-                ++too_large_reported;
+            const bool reported = o.status == RunStatus::unstable &&
+                                  o.message.find("largest stable step") != std::string::npos;
+            const bool fine = o.status == RunStatus::ok && std::isfinite(o.apex_height_m) &&
+                              o.max_energy_gain <= run.energy_growth_tolerance;
+            if (reported) ++too_large_reported;
+            else if (fine) ++too_large_fine;
             else
                 failures.push_back("N = " + std::to_string(particles) + ", dt = " +
-                                   std::to_string(factor) + " x stable: not reported");
+                                   std::to_string(factor) + " x the estimate: neither reported nor sound");
         }
     }
     // Long undamped runs: no drift.
     const double long_seconds = options.quick ? 1.0 : 10.0;
-    const LongRunDrift drift = undamped_long_run(32, long_seconds, 1e-5);
+    // The undamped ground is a stiff spring with nothing to damp it: its period is resolved
+    // at 2e-6 s (omega dt = 0.24); at 1e-5 s (omega dt = 1.2) a bouncing ring's energy error
+    // grows from bounce to bounce (4 % to 7 % over a second, measured).
+    const double long_dt = 2e-6;
+    const LongRunDrift drift = undamped_long_run(32, long_seconds, long_dt);
     // The same scene twice: bit for bit.
     std::mt19937 again(options.seed + 1);
     const StressCase c = random_stress_case(again, 64);
@@ -397,29 +426,41 @@ int stress_suite(const BenchOptions& options) {
           "0-1e4 N s/m, mu_static 0-2 with mu_kinetic below it, b_bend 0-1e-3 N m s/rad (at N = "
           "64), the default integrator at half its estimated stable step (at most 1e-5 s), run "
           "for at most 50 ms or 20000 steps.\n\n"
-       << "| N | finite outcome | instability reported | no valid shape | failed |\n| --- | --- | --- | --- | --- |\n";
+       << "| N | finite outcome | finite, numerically lossy | instability reported | no valid shape | failed |\n| --- | --- | --- | --- | --- | --- |\n";
     for (const auto& [n, counts] : by_particles) {
         auto get = [&](StressVerdict v) { const auto it = counts.find(v); return it == counts.end() ? 0 : it->second; };
-        md << "| " << n << " | " << get(StressVerdict::finite) << " | " << get(StressVerdict::unstable)
+        md << "| " << n << " | " << get(StressVerdict::finite) << " | "
+           << get(StressVerdict::finite_lossy) << " | " << get(StressVerdict::unstable)
            << " | " << get(StressVerdict::invalid_shape) << " | " << get(StressVerdict::failed) << " |\n";
     }
     md << "\nA *finite outcome* has every number finite and its energy balance within the "
-          "tolerance throughout; an *instability reported* ended with the simulator's error (a "
+          "tolerance throughout; *numerically lossy* ones gained no energy but the step lost more "
+          "than the tolerance (2 % of dU): too coarse for their constants, typically an undamped "
+          "stiff ground (b_ground near 0, k_ground high) whose bounce the step does not resolve; "
+          "an *instability reported* ended with the simulator's error (a "
           "legitimate end: what matters is that it says so). *Failed* would be a NaN, energy grown "
           "unreported, a crash or an exception.\n";
     if (!instabilities.empty()) {
         md << "\nReported instabilities (first " << instabilities.size() << "):\n\n";
         for (const std::string& m : instabilities) md << "- " << m << "\n";
     }
-    md << "\n## Steps too large\n\n" << too_large_reported << " of " << too_large
-       << " runs at 3 and 10 times the estimated stable step (N = 16, 64, 256) were reported as "
-          "unstable with the message naming the largest stable step.\n"
+    md << "\n## Steps too large\n\n" << too_large
+       << " runs at 3, 10 and 30 times the estimated stable step (N = 16, 64, 256; the estimate "
+          "ignores the implicit dampers, so it is conservative): "
+       << too_large_reported << " reported unstable with the message naming the largest stable "
+          "step, " << too_large_fine << " ran to a finite outcome without gaining energy, "
+       << too_large - too_large_reported - too_large_fine << " did neither.\n"
        << "\n## Long runs without damping\n\n"
        << "N = 32, no damper, no friction, an undamped ground, the ring dropped from 2 cm and "
-          "bouncing for " << long_seconds << " s (" << drift.steps << " steps of 1e-5 s). Largest "
+          "bouncing for " << long_seconds << " s (" << drift.steps << " steps of " << long_dt
+       << " s, which resolves the undamped ground spring: omega dt = 0.24). Largest "
           "imbalance of the energy ledger, as a fraction of the total energy: " << drift.early
        << " in the first tenth of the run, " << drift.late << " in the last; whole-step energy "
-       << drift.whole_step_early << " and " << drift.whole_step_late << ". Bounded, no drift.\n"
+       << drift.whole_step_early << " and " << drift.whole_step_late
+       << (drift.late <= 2 * drift.early ? ". Bounded, no drift.\n" : ". **It drifts.**\n")
+       << "At the default 1e-5 s the same undamped bounce is not resolved (omega dt = 1.2) and its "
+          "energy error grows from bounce to bounce; the paper's ground is overdamped, where that "
+          "step is fine.\n"
        << "\n## Determinism\n\nThe same case run twice: " << (identical ? "bit-identical" : "**different**")
        << ". (Across thread counts: `tests/cli_test.sh` runs `reproduce` on 1 and 2 threads and "
           "compares every number.)\n"

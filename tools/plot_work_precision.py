@@ -29,9 +29,13 @@ def main(csv_path, png_path):
     for (integrator, n), by_dt in sorted(series.items()):
         points = []
         for dt, rs in sorted(by_dt.items()):
+            if any(r.get("unstable") == "1" for r in rs):
+                continue  # a step at which some scene went unstable has no error to plot
             worst = max(float(r["relative_error"]) for r in rs)
             mean_time = sum(float(r["wall_time_s"]) for r in rs) / len(rs)
             points.append((mean_time * 1e3, max(worst, 1e-7), dt))
+        if not points:
+            continue
         xs, ys, dts = zip(*points)
         ax.loglog(xs, ys, styles.get(integrator, "o-"), label=f"{integrator}, N = {n}")
         for x, y, dt in points:

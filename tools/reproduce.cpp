@@ -259,11 +259,16 @@ void set_width(ShapeProblem& problem, double width) {
     for (CurvatureProfile::Bump& b : problem.spec.profile.bumps) b.width = width;
 }
 
+// Valid at every resolution the studies use, not only at the preset's own N: a dent at the
+// elastic limit at N = 64 may pass it at N = 256, where the sampled peak curvature is higher.
 bool valid_at(const ShapeProblem& problem, double width, double energy_J) {
     ShapeProblem p = problem;
     set_width(p, width);
     p.spec.stored_energy_J = energy_J;
-    return build_shape(make_model(PhysicalConstants{}, p.particles), p.spec).validity.valid();
+    for (int particles : {32, 64, 128, 256})
+        if (!build_shape(make_model(PhysicalConstants{}, particles), p.spec).validity.valid())
+            return false;
+    return true;
 }
 
 // The rule is applied at a step fine enough that the answer is the model's, not the step's:
@@ -354,7 +359,7 @@ int fit_presets(const FitPresetsOptions& options) {
         rule.precision(4);
         if (fits[i].at_elastic_limit)
             rule << "dent width " << fits[i].width
-                 << ": the narrowest the strip takes at level 3 without passing its yield strain "
+                 << ": the narrowest the strip takes at level 3 without passing its yield strain at N = 32 to 256 "
                     "(narrower dents jump lower); level 3 then jumps (at dt = 2.5e-6 s) "
                  << fits[i].height_m * 1e3 << " mm, above the paper's simulated "
                  << fits[i].target_m * 1e3 << " mm, which this family cannot reach";

@@ -1,0 +1,58 @@
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <map>
+
+#include "helpers.hpp"
+#include "stress.hpp"
+
+namespace ringjump {
+namespace {
+
+// The short version of `ringjump bench --stress`: random shapes, particle counts and
+// constants far from the paper's; every run ends with a finite outcome or a reported
+// instability, never a NaN, an unreported energy gain or an exception.
+TEST(Stress, RandomCasesEndFiniteOrReportTheirInstability) {
+    std::mt19937 random(7);
+    std::map<StressVerdict, int> verdicts;
+    for (int i = 0; i < 30; ++i) {
+        const StressCase c = random_stress_case(random, 64);
+        const StressResult r = run_stress_case(c);
+        ++verdicts[r.verdict];
+        EXPECT_NE(r.verdict, StressVerdict::failed) << c.describe() << ": " << r.message;
+    }
+    EXPECT_GE(verdicts[StressVerdict::finite] + verdicts[StressVerdict::finite_lossy], 20);
+}
+
+TEST(Stress, AnUndampedRingBouncesForASecondWithoutEnergyDrift) {
+    // At a step that resolves the undamped ground spring (omega dt = 0.24; measured: 9.5e-4 in
+    // the first tenth, 1.05e-3 in the last).
+    const LongRunDrift drift = undamped_long_run(32, 1.0, 2e-6);
+    // Bounded: the imbalance at the end of the run is no larger than at its start.
+    EXPECT_LT(drift.late, 2e-3);
+    EXPECT_LT(drift.late, 2 * drift.early + 1e-9);
+    EXPECT_LT(drift.whole_step_late, 2 * drift.whole_step_early + 1e-9);
+}
+
+TEST(Stress, TheSameScenesGiveBitIdenticalOutcomesOnOneOrTwoThreads) {
+    std::mt19937 random(11);
+    std::vector<StressCase> cases;
+    for (int i = 0; i < 6; ++i) cases.push_back(random_stress_case(random, 32));
+    auto run_all = [&](int threads) {
+        std::vector<Outcome> outcomes(cases.size());
+#pragma omp parallel for num_threads(threads) schedule(dynamic)
+        for (int i = 0; i < static_cast<int>(cases.size()); ++i)
+            outcomes[i] = run_stress_case(cases[i]).outcome;
+        return outcomes;
+    };
+    const std::vector<Outcome> one = run_all(1), two = run_all(2), again = run_all(2);
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+        EXPECT_EQ(one[i].apex_height_m, two[i].apex_height_m) << cases[i].describe();
+        EXPECT_EQ(one[i].steps, two[i].steps);
+        EXPECT_EQ(one[i].energy_residual, two[i].energy_residual);
+        EXPECT_EQ(two[i].apex_height_m, again[i].apex_height_m);
+    }
+}
+
+}  // namespace
+}  // namespace ringjump
