@@ -26,6 +26,17 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new, doubl
     const double l2 = model.edge_length_m * model.edge_length_m;
     const double inverse_mass = 1.0 / model.particle_mass_kg;
     work_.resize(n);
+    auto shift = [&](const Eigen::VectorXd& lambda) {
+        for (int k = 0; k < n; ++k) {
+            const Eigen::Vector2d step = inverse_mass * lambda(k) * reference_edges_.col(k);
+            x_new.col(k) += step;
+            x_new.col(wrap(k + 1, n)) -= step;
+        }
+    };
+    // Start from the last step's multipliers: the tension changes little from step to step, so
+    // this saves an iteration or two.
+    if (lambda_.size() == n) shift(-lambda_);
+    else lambda_.setZero(n);
     // Quasi-Newton: the Jacobian G(x) M^-1 G(x_ref)^T is replaced by the factorised A(x_ref);
     // within one step x moves by far less than l, so each iteration gains several digits.
     for (int iteration = 0; iteration < 20; ++iteration) {
@@ -36,13 +47,11 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new, doubl
         }
         if (worst <= tolerance * l2) return true;
         if (!std::isfinite(worst) || worst > l2) return false;  // hopeless: far too large a step
-        solver_.solve(work_);  // lambda
-        for (int k = 0; k < n; ++k) {
-            const Eigen::Vector2d shift = inverse_mass * work_(k) * reference_edges_.col(k);
-            x_new.col(k) += shift;
-            x_new.col(wrap(k + 1, n)) -= shift;
-        }
+        solver_.solve(work_);  // the correction to lambda
+        shift(work_);
+        lambda_ -= work_;
     }
+    lambda_.resize(0);  // no guess from a failed projection
     return false;
 }
 

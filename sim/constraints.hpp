@@ -31,6 +31,7 @@ private:
     Points reference_edges_;  // e_k at the factorised positions
     CyclicBandSolver solver_;
     Eigen::VectorXd work_;
+    Eigen::VectorXd lambda_;  // multipliers of the last projection (sign: x += -M^-1 G^T lambda)
 };
 
 // Largest |(|e_k| / l) - 1| over the edges.

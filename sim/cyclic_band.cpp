@@ -1,10 +1,13 @@
 #include "cyclic_band.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace ringjump {
 
 void CyclicBandSolver::resize(int n, int p) {
+    if (p < 1 || p > 2 || n <= 2 * p + 1)
+        throw std::invalid_argument("CyclicBandSolver: half-bandwidth 1 or 2 and n > 2 p + 1");
     n_ = n;
     p_ = p;
     m_ = n - p;
@@ -27,24 +30,62 @@ void CyclicBandSolver::set(int i, int j, double value) {
     }
 }
 
-bool CyclicBandSolver::factorize() {
-    const int w = p_ + 1;
-    // Band Cholesky of B: L(i, i-k) overwrites B(i, i-k).
-    for (int i = 0; i < m_; ++i) {
-        for (int k = p_; k >= 0; --k) {
+namespace {
+
+// Band Cholesky of B in place, L(i, i-k) overwriting B(i, i-k); P is the half-bandwidth.
+template <int P>
+bool band_cholesky(std::vector<double>& band, int m) {
+    constexpr int w = P + 1;
+    double* b = band.data();
+    for (int i = 0; i < m; ++i) {
+        for (int k = P; k >= 0; --k) {
             const int j = i - k;
             if (j < 0) continue;
-            double sum = band_[i * w + k];
-            for (int q = 1; q + k <= p_ && j - q >= 0; ++q)  // sum over L(i, j-q) L(j, j-q)
-                sum -= band_[i * w + k + q] * band_[j * w + q];
+            double sum = b[i * w + k];
+            for (int q = 1; q + k <= P && j - q >= 0; ++q)  // sum over L(i, j-q) L(j, j-q)
+                sum -= b[i * w + k + q] * b[j * w + q];
             if (k == 0) {
                 if (!(sum > 0)) return false;
-                band_[i * w] = std::sqrt(sum);
+                b[i * w] = std::sqrt(sum);
             } else {
-                band_[i * w + k] = sum / band_[j * w];
+                b[i * w + k] = sum / b[j * w];
             }
         }
     }
+    return true;
+}
+
+// B^-1 x in place, from its band Cholesky factor: forward then back substitution.
+// `inverse` holds the reciprocals of L's diagonal (multiplying is cheaper than dividing).
+template <int P>
+void band_substitute(const std::vector<double>& band, const std::vector<double>& inverse, int m,
+                     double* x) {
+    constexpr int w = P + 1;
+    const double* b = band.data();
+    const double* d = inverse.data();
+    for (int i = 0; i < m; ++i) {  // L y = x
+        double sum = x[i];
+        for (int k = 1; k <= P; ++k)
+            if (i - k >= 0) sum -= b[i * w + k] * x[i - k];
+        x[i] = sum * d[i];
+    }
+    for (int i = m - 1; i >= 0; --i) {  // L^T z = y
+        double sum = x[i];
+        for (int k = 1; k <= P; ++k)
+            if (i + k < m) sum -= b[(i + k) * w + k] * x[i + k];
+        x[i] = sum * d[i];
+    }
+}
+
+}  // namespace
+
+bool CyclicBandSolver::factorize() {
+    const bool ok = p_ == 1 ? band_cholesky<1>(band_, m_)
+                  : p_ == 2 ? band_cholesky<2>(band_, m_)
+                            : false;
+    if (!ok) return false;
+    inverse_diagonal_.resize(m_);
+    for (int i = 0; i < m_; ++i) inverse_diagonal_[i] = 1.0 / band_[i * (p_ + 1)];
     for (int c = 0; c < p_; ++c) {
         solved_border_.col(c) = border_.col(c);
         band_solve(solved_border_.col(c).data());
@@ -56,17 +97,10 @@ bool CyclicBandSolver::factorize() {
 }
 
 void CyclicBandSolver::band_solve(double* x) const {
-    const int w = p_ + 1;
-    for (int i = 0; i < m_; ++i) {  // L y = x
-        double sum = x[i];
-        for (int k = 1; k <= p_ && i - k >= 0; ++k) sum -= band_[i * w + k] * x[i - k];
-        x[i] = sum / band_[i * w];
-    }
-    for (int i = m_ - 1; i >= 0; --i) {  // L^T z = y
-        double sum = x[i];
-        for (int k = 1; k <= p_ && i + k < m_; ++k) sum -= band_[(i + k) * w + k] * x[i + k];
-        x[i] = sum / band_[i * w];
-    }
+    if (p_ == 1)
+        band_substitute<1>(band_, inverse_diagonal_, m_, x);
+    else
+        band_substitute<2>(band_, inverse_diagonal_, m_, x);
 }
 
 void CyclicBandSolver::solve(Eigen::Ref<Eigen::VectorXd> rhs) const {

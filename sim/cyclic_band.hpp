@@ -12,7 +12,7 @@ namespace ringjump {
 
 class CyclicBandSolver {
 public:
-    // Starts a matrix of size n and half-bandwidth p (n > 2 p + 1), all zero.
+    // Starts a matrix of size n and half-bandwidth p (1 or 2; n > 2 p + 1), all zero.
     void resize(int n, int p);
     // Sets A(i, j) = A(j, i) = value for cyclic distance of i, j at most p.
     void set(int i, int j, double value);
@@ -27,6 +27,7 @@ private:
     void band_solve(double* x) const;  // B^-1 in place on a vector of length m
     int n_ = 0, p_ = 0, m_ = 0;
     std::vector<double> band_;   // B: band_[i * (p + 1) + k] = B(i, i - k); then its Cholesky L
+    std::vector<double> inverse_diagonal_;  // 1 / L(i, i)
     Eigen::MatrixXd border_;     // C, m x p
     Eigen::MatrixXd corner_;     // D, p x p
     Eigen::MatrixXd solved_border_;  // W = B^-1 C

@@ -17,26 +17,8 @@ double estimate_explicit_stable_step(const Model& model) {
     return step;
 }
 
-void ExplicitIntegrator::evaluate_forces(const Model& model, const Points& x) {
-    geometry_.compute(model, x);
-    force_.resize(2, x.cols());
-    force_.row(0).setZero();
-    force_.row(1).setConstant(-model.particle_mass_kg * model.constants.gravity_m_per_s2);
-    add_bending_forces(model, geometry_, force_);
-    add_ground_spring_forces(model, x, force_);
-    potential_.bending_J = geometry_.energy(model);
-    potential_.gravitational_J = model.weight_N() * x.row(1).mean();
-    potential_.ground_spring_J = ground_spring_energy(model, x);
-}
-
-StateEnergy ExplicitIntegrator::energy(const Model& model, const RingState& state) const {
-    StateEnergy energy = potential_;
-    energy.kinetic_J = kinetic_energy(model, state.velocity);
-    return energy;
-}
-
 void ExplicitIntegrator::start(const Model& model, double dt, RingState& state) {
-    evaluate_forces(model, state.position);
+    conservative_.evaluate(model, state.position);
     constraints_.factorize(model, state.position);
     constraints_.project_velocities(model, state.velocity);
     drift_in_ = state.velocity;  // symplectic Euler drifts with the velocity after each kick
@@ -54,10 +36,10 @@ StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& st
     // Bending dampers at the current rates.
     impulse_damper_.setZero(2, n);
     if (model.b_bend > 0) {
-        bending_rates(geometry_, v, rates_);
+        bending_rates(conservative_.geometry, v, rates_);
         for (int j = 0; j < n; ++j) {
             const double torque_impulse = dt * model.b_bend * rates_(j);
-            const TurningGradient& g = geometry_.gradient[j];
+            const TurningGradient& g = conservative_.geometry.gradient[j];
             impulse_damper_.col(wrap(j - 1, n)) -= torque_impulse * g.previous;
             impulse_damper_.col(j) -= torque_impulse * g.self;
             impulse_damper_.col(wrap(j + 1, n)) -= torque_impulse * g.next;
@@ -76,14 +58,14 @@ StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& st
         if (normal_impulse <= 0) continue;
         ++report.contact.contacts;
         report.contact.normal_impulse_Ns += normal_impulse;
-        const double vx = v(0, j) + dt * force_(0, j) / m + impulse_damper_(0, j) / m;
+        const double vx = v(0, j) + dt * conservative_.force(0, j) / m + impulse_damper_(0, j) / m;
         const double vx_after =
             m * std::abs(vx) <= model.constants.mu_static * normal_impulse
                 ? 0.0
                 : vx - std::copysign(model.constants.mu_kinetic * normal_impulse / m, vx);
         impulse_contact_(0, j) = m * (vx_after - vx);
     }
-    v += (dt / m) * force_ + (impulse_damper_ + impulse_contact_) / m;
+    v += (dt / m) * conservative_.force + (impulse_damper_ + impulse_contact_) / m;
 
     start_ = x;
     drift_ = x + dt * v;
@@ -91,11 +73,11 @@ StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& st
     report.constraints_held = constraints_.project_positions(model, x);
     v += (x - drift_) / dt;
     drift_out_ = (x - start_) / dt;
-    update_ledger(ledger_, model, dt, state.time_s, potential_.potential(), drift_in_, drift_out_,
-                  force_, impulse_damper_, impulse_contact_);
+    update_ledger(ledger_, model, dt, state.time_s, conservative_.potential.potential(), drift_in_, drift_out_,
+                  conservative_.force, impulse_damper_, impulse_contact_);
     drift_in_.swap(drift_out_);
 
-    evaluate_forces(model, x);
+    conservative_.evaluate(model, x);
     constraints_.factorize(model, x);
     constraints_.project_velocities(model, v);
     state.time_s += dt;

@@ -20,14 +20,12 @@ public:
     void start(const Model& model, double dt, RingState& state);
     StepReport step(const Model& model, double dt, RingState& state);
     [[nodiscard]] const Ledger& ledger() const { return ledger_; }
-    [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const;
+    [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const {
+        return conservative_.energy(model, state.velocity);
+    }
 
 private:
-    void evaluate_forces(const Model& model, const Points& x);
-
-    BendingGeometry geometry_;
-    Points force_;  // conservative force at the current positions
-    StateEnergy potential_;
+    ConservativeState conservative_;  // at the current positions
     Points drift_in_, drift_out_, drift_, start_;
     Points impulse_damper_, impulse_contact_;
     Eigen::VectorXd rates_;

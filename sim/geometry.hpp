@@ -8,7 +8,14 @@
 
 namespace ringjump {
 
-inline int wrap(int j, int n) { return ((j % n) + n) % n; }
+// Index j of a ring of n, cyclically. The hot loops ask only for neighbours (j +- 1, 2), so a
+// compare usually replaces the division.
+inline int wrap(int j, int n) {
+    if (j >= 0 && j < n) return j;
+    if (j < 0 && j >= -n) return j + n;
+    if (j >= n && j < 2 * n) return j - n;
+    return ((j % n) + n) % n;
+}
 
 // Edge j runs from particle j to particle j + 1.
 inline Eigen::Vector2d edge(const Points& x, int j) {

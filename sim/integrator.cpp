@@ -17,13 +17,6 @@ StateEnergy state_energy(const Model& model, const RingState& state) {
     return energy;
 }
 
-void conservative_forces(const Model& model, const Points& x, Points& force) {
-    force.setZero(2, x.cols());
-    force.row(1).setConstant(-model.particle_mass_kg * model.constants.gravity_m_per_s2);
-    add_bending_forces(model, x, force);
-    add_ground_spring_forces(model, x, force);
-}
-
 void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
                    double potential_J, const Points& drift_in, const Points& drift_out,
                    const Points& conservative_force, const Points& damper_impulse,
@@ -49,30 +42,30 @@ void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
     ledger.constraint_work_J += constraint;
 }
 
-void Integrator::evaluate_forces(const Model& model, const Points& x) {
-    geometry_.compute(model, x);
-    force_.resize(2, x.cols());
-    force_.row(0).setZero();
-    force_.row(1).setConstant(-model.particle_mass_kg * model.constants.gravity_m_per_s2);
-    add_bending_forces(model, geometry_, force_);
-    add_ground_spring_forces(model, x, force_);
-    potential_.bending_J = geometry_.energy(model);
-    potential_.gravitational_J = model.weight_N() * x.row(1).mean();
-    potential_.ground_spring_J = ground_spring_energy(model, x);
+void ConservativeState::evaluate(const Model& model, const Points& x) {
+    geometry.compute(model, x);
+    force.resize(2, x.cols());
+    force.row(0).setZero();
+    force.row(1).setConstant(-model.particle_mass_kg * model.constants.gravity_m_per_s2);
+    add_bending_forces(model, geometry, force);
+    add_ground_spring_forces(model, x, force);
+    potential.bending_J = geometry.energy(model);
+    potential.gravitational_J = model.weight_N() * x.row(1).mean();
+    potential.ground_spring_J = ground_spring_energy(model, x);
 }
 
-StateEnergy Integrator::energy(const Model& model, const RingState& state) const {
-    StateEnergy energy = potential_;
-    energy.kinetic_J = kinetic_energy(model, state.velocity);
+StateEnergy ConservativeState::energy(const Model& model, const Points& v) const {
+    StateEnergy energy = potential;
+    energy.kinetic_J = kinetic_energy(model, v);
     return energy;
 }
 
 void Integrator::start(const Model& model, double dt, RingState& state) {
-    evaluate_forces(model, state.position);
+    conservative_.evaluate(model, state.position);
     constraints_.factorize(model, state.position);
     constraints_.project_velocities(model, state.velocity);
     // Leapfrog's drift velocity half a step before the start.
-    drift_in_ = state.velocity - (0.5 * dt / model.particle_mass_kg) * force_;
+    drift_in_ = state.velocity - (0.5 * dt / model.particle_mass_kg) * conservative_.force;
     ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0};
 }
 
@@ -83,10 +76,10 @@ StepReport Integrator::step(const Model& model, double dt, RingState& state) {
     const double m = model.particle_mass_kg;
     const double half_kick = 0.5 * dt / m;
 
-    v += half_kick * force_;
+    v += half_kick * conservative_.force;
 
     before_stage_ = v;
-    damper_.apply(model, geometry_, dt, v);
+    damper_.apply(model, conservative_.geometry, dt, v);
     impulse_damper_ = m * (v - before_stage_);
 
     before_stage_ = v;
@@ -100,12 +93,12 @@ StepReport Integrator::step(const Model& model, double dt, RingState& state) {
     v += (x - drift_) / dt;
 
     drift_out_ = (x - start_) / dt;
-    update_ledger(ledger_, model, dt, state.time_s, potential_.potential(), drift_in_, drift_out_,
-                  force_, impulse_damper_, impulse_contact_);
+    update_ledger(ledger_, model, dt, state.time_s, conservative_.potential.potential(), drift_in_, drift_out_,
+                  conservative_.force, impulse_damper_, impulse_contact_);
     drift_in_.swap(drift_out_);
 
-    evaluate_forces(model, x);
-    v += half_kick * force_;
+    conservative_.evaluate(model, x);
+    v += half_kick * conservative_.force;
     constraints_.factorize(model, x);
     constraints_.project_velocities(model, v);
     state.time_s += dt;

@@ -50,9 +50,6 @@ struct StateEnergy {
 StateEnergy state_energy(const Model& model, const RingState& state);
 double kinetic_energy(const Model& model, const Points& v);
 
-// Sum of the conservative forces: bending springs, ground springs, gravity.
-void conservative_forces(const Model& model, const Points& x, Points& force);
-
 // The energy ledger, kept in the integrator's own terms so that it closes.
 //
 // Kinetic energy at whole steps, 1/2 m |v_n|^2, is the wrong measure for a stiff contact: a
@@ -89,6 +86,18 @@ struct StepReport {
     bool constraints_held = true;  // false: SHAKE did not converge (step far too large)
 };
 
+// The conservative side of a configuration: bending geometry, the force of the bending
+// springs, ground springs and gravity, and their potentials. Shared by both integrators.
+struct ConservativeState {
+    BendingGeometry geometry;
+    Points force;
+    StateEnergy potential;  // kinetic_J unused
+
+    void evaluate(const Model& model, const Points& x);
+    // The energies of a state at these positions with velocities v.
+    [[nodiscard]] StateEnergy energy(const Model& model, const Points& v) const;
+};
+
 // Buffers of one integrating thread: the bending geometry and force at the current positions,
 // the previous drift velocity, the ledger, the solvers' factorisations. One per thread; reset
 // by start(); nothing is allocated by step() once a run of a given size has started.
@@ -100,14 +109,12 @@ public:
     [[nodiscard]] const Ledger& ledger() const { return ledger_; }
     // Energies of `state`, which must be the state last stepped (or started): the potentials
     // are those already computed for the forces.
-    [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const;
+    [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const {
+        return conservative_.energy(model, state.velocity);
+    }
 
 private:
-    void evaluate_forces(const Model& model, const Points& x);
-
-    BendingGeometry geometry_;  // at the current positions
-    Points force_;              // conservative force at the current positions
-    StateEnergy potential_;     // its potentials (kinetic_J unused)
+    ConservativeState conservative_;  // at the current positions
     Points drift_in_;           // u_n-1/2, the drift velocity that brought the ring here
     Points drift_out_, drift_, start_, before_stage_;
     Points impulse_damper_, impulse_contact_;  // m dv of the stages at this step

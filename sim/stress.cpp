@@ -113,14 +113,19 @@ StressResult run_stress_case(const StressCase& c) {
     return result;
 }
 
-LongRunDrift undamped_long_run(int particles, double seconds, double dt) {
+LongRunDrift undamped_long_run(int particles, double seconds, double dt, bool bouncing) {
     PhysicalConstants c;
     c.bend_damping_Nm2s = 0;
     c.ground_damping_Ns_per_m = 0;
     c.mu_static = c.mu_kinetic = 0;
     const Model model = make_model(c, particles);
     RingState state{oval_shape(model, 0.02), Points::Zero(2, particles), 0.0};
-    state.position.row(1).array() += 0.02;  // dropped from 2 cm, vibrating
+    if (bouncing) {
+        state.position.row(1).array() += 0.02;  // dropped from 2 cm
+    } else {  // thrown up to come back down after `seconds`
+        state.position.row(1).array() += 1.0;
+        state.velocity.row(1).setConstant(0.5 * c.gravity_m_per_s2 * seconds);
+    }
     Integrator integrator;
     integrator.start(model, dt, state);
     LongRunDrift drift;

@@ -42,14 +42,15 @@ struct StressResult {
 StressResult run_stress_case(const StressCase& c);
 const char* verdict_name(StressVerdict verdict);
 
-// An undamped, frictionless ring bouncing on an undamped ground for `seconds`: the largest
-// imbalance of the energy ledger in the first and in the last tenth of the run, as fractions of
-// the total energy (no drift: the two are alike).
+// An undamped, frictionless ring for `seconds`, vibrating (it starts as an oval holding
+// 0.02 J): bouncing on an undamped ground, or in free flight (thrown up so that it lands no
+// sooner). The largest imbalance of the energy ledger in the first and in the last tenth of the
+// run, as fractions of the total energy (no drift: the two are alike).
 struct LongRunDrift {
     double early = 0, late = 0;
     double whole_step_early = 0, whole_step_late = 0;  // kinetic + potential at whole steps
     long steps = 0;
 };
-LongRunDrift undamped_long_run(int particles, double seconds, double dt);
+LongRunDrift undamped_long_run(int particles, double seconds, double dt, bool bouncing);
 
 }  // namespace ringjump

@@ -403,7 +403,8 @@ int stress_suite(const BenchOptions& options) {
     // at 2e-6 s (omega dt = 0.24); at 1e-5 s (omega dt = 1.2) a bouncing ring's energy error
     // grows from bounce to bounce (4 % to 7 % over a second, measured).
     const double long_dt = 2e-6;
-    const LongRunDrift drift = undamped_long_run(32, long_seconds, long_dt);
+    const LongRunDrift drift = undamped_long_run(32, long_seconds, long_dt, true);
+    const LongRunDrift flight = undamped_long_run(32, long_seconds, 1e-5, false);
     // The same scene twice: bit for bit.
     std::mt19937 again(options.seed + 1);
     const StressCase c = random_stress_case(again, 64);
@@ -458,9 +459,14 @@ int stress_suite(const BenchOptions& options) {
        << " in the first tenth of the run, " << drift.late << " in the last; whole-step energy "
        << drift.whole_step_early << " and " << drift.whole_step_late
        << (drift.late <= 2 * drift.early ? ". Bounded, no drift.\n" : ". **It drifts.**\n")
+
        << "At the default 1e-5 s the same undamped bounce is not resolved (omega dt = 1.2) and its "
           "energy error grows from bounce to bounce; the paper's ground is overdamped, where that "
-          "step is fine.\n"
+          "step is fine.\n"       << "\nThe same ring vibrating in free flight for " << long_seconds << " s at 1e-5 s ("
+       << flight.steps << " steps): ledger imbalance " << flight.early << " in the first tenth, "
+       << flight.late << " in the last; whole-step energy " << flight.whole_step_early << " and "
+       << flight.whole_step_late
+       << (flight.late <= 2 * flight.early ? ". Bounded, no drift.\n" : ". **It drifts.**\n")
        << "\n## Determinism\n\nThe same case run twice: " << (identical ? "bit-identical" : "**different**")
        << ". (Across thread counts: `tests/cli_test.sh` runs `reproduce` on 1 and 2 threads and "
           "compares every number.)\n"
