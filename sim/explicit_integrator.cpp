@@ -21,7 +21,7 @@ void ExplicitIntegrator::start(const Model& model, double dt, RingState& state) 
     conservative_.evaluate(model, state.position);
     constraints_.factorize(model, state.position);
     constraints_.project_velocities(model, state.velocity);
-    drift_in_ = state.velocity;  // symplectic Euler drifts with the velocity after each kick
+    drift_.in = state.velocity;  // symplectic Euler drifts with the velocity after each kick
     ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0};
     (void)dt;
 }
@@ -67,15 +67,9 @@ StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& st
     }
     v += (dt / m) * conservative_.force + (impulse_damper_ + impulse_contact_) / m;
 
-    start_ = x;
-    drift_ = x + dt * v;
-    x = drift_;
-    report.constraints_held = constraints_.project_positions(model, x);
-    v += (x - drift_) / dt;
-    drift_out_ = (x - start_) / dt;
-    update_ledger(ledger_, model, dt, state.time_s, conservative_.potential.potential(), drift_in_, drift_out_,
-                  conservative_.force, impulse_damper_, impulse_contact_);
-    drift_in_.swap(drift_out_);
+    report.constraints_held =
+        drift_and_book(model, dt, state.time_s, constraints_, conservative_, impulse_damper_,
+                       impulse_contact_, x, v, drift_, ledger_);
 
     conservative_.evaluate(model, x);
     constraints_.factorize(model, x);

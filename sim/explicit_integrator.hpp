@@ -26,7 +26,7 @@ public:
 
 private:
     ConservativeState conservative_;  // at the current positions
-    Points drift_in_, drift_out_, drift_, start_;
+    DriftBuffers drift_;
     Points impulse_damper_, impulse_contact_;
     Eigen::VectorXd rates_;
     Ledger ledger_;

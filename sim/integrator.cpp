@@ -42,6 +42,22 @@ void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
     ledger.constraint_work_J += constraint;
 }
 
+bool drift_and_book(const Model& model, double dt, double time_s, EdgeConstraints& constraints,
+                    const ConservativeState& conservative, const Points& damper_impulse,
+                    const Points& contact_impulse, Points& x, Points& v, DriftBuffers& drift,
+                    Ledger& ledger) {
+    drift.start = x;
+    drift.drifted = x + dt * v;
+    x = drift.drifted;
+    const bool held = constraints.project_positions(model, x);
+    v += (x - drift.drifted) / dt;
+    drift.out = (x - drift.start) / dt;
+    update_ledger(ledger, model, dt, time_s, conservative.potential.potential(), drift.in,
+                  drift.out, conservative.force, damper_impulse, contact_impulse);
+    drift.in.swap(drift.out);
+    return held;
+}
+
 void ConservativeState::evaluate(const Model& model, const Points& x) {
     geometry.compute(model, x);
     force.resize(2, x.cols());
@@ -65,7 +81,7 @@ void Integrator::start(const Model& model, double dt, RingState& state) {
     constraints_.factorize(model, state.position);
     constraints_.project_velocities(model, state.velocity);
     // Leapfrog's drift velocity half a step before the start.
-    drift_in_ = state.velocity - (0.5 * dt / model.particle_mass_kg) * conservative_.force;
+    drift_.in = state.velocity - (0.5 * dt / model.particle_mass_kg) * conservative_.force;
     ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0};
 }
 
@@ -86,16 +102,9 @@ StepReport Integrator::step(const Model& model, double dt, RingState& state) {
     report.contact = apply_ground_damping_and_friction(model, x, dt, v);
     impulse_contact_ = m * (v - before_stage_);  // row 0 friction, row 1 ground damper
 
-    start_ = x;
-    drift_ = x + dt * v;
-    x = drift_;
-    report.constraints_held = constraints_.project_positions(model, x);
-    v += (x - drift_) / dt;
-
-    drift_out_ = (x - start_) / dt;
-    update_ledger(ledger_, model, dt, state.time_s, conservative_.potential.potential(), drift_in_, drift_out_,
-                  conservative_.force, impulse_damper_, impulse_contact_);
-    drift_in_.swap(drift_out_);
+    report.constraints_held =
+        drift_and_book(model, dt, state.time_s, constraints_, conservative_, impulse_damper_,
+                       impulse_contact_, x, v, drift_, ledger_);
 
     conservative_.evaluate(model, x);
     v += half_kick * conservative_.force;

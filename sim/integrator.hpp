@@ -81,11 +81,6 @@ void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
                    const Points& conservative_force, const Points& damper_impulse,
                    const Points& contact_impulse);
 
-struct StepReport {
-    ContactStep contact;
-    bool constraints_held = true;  // false: SHAKE did not converge (step far too large)
-};
-
 // The conservative side of a configuration: bending geometry, the force of the bending
 // springs, ground springs and gravity, and their potentials. Shared by both integrators.
 struct ConservativeState {
@@ -96,6 +91,23 @@ struct ConservativeState {
     void evaluate(const Model& model, const Points& x);
     // The energies of a state at these positions with velocities v.
     [[nodiscard]] StateEnergy energy(const Model& model, const Points& v) const;
+};
+
+// The drift and the ledger entry it completes, common to both integrators: x += dt v, SHAKE
+// back onto the edge lengths (v takes the correction), then E_n and the works at t_n, with the
+// drift velocities in and out of x_n. Returns false when SHAKE did not converge.
+struct DriftBuffers {
+    Points in;   // u_n-1/2, the drift velocity that brought the ring to x_n
+    Points out, start, drifted;
+};
+bool drift_and_book(const Model& model, double dt, double time_s, EdgeConstraints& constraints,
+                    const ConservativeState& conservative, const Points& damper_impulse,
+                    const Points& contact_impulse, Points& x, Points& v, DriftBuffers& drift,
+                    Ledger& ledger);
+
+struct StepReport {
+    ContactStep contact;
+    bool constraints_held = true;  // false: SHAKE did not converge (step far too large)
 };
 
 // Buffers of one integrating thread: the bending geometry and force at the current positions,
@@ -115,8 +127,8 @@ public:
 
 private:
     ConservativeState conservative_;  // at the current positions
-    Points drift_in_;           // u_n-1/2, the drift velocity that brought the ring here
-    Points drift_out_, drift_, start_, before_stage_;
+    DriftBuffers drift_;
+    Points before_stage_;
     Points impulse_damper_, impulse_contact_;  // m dv of the stages at this step
     Ledger ledger_;
     BendingDamper damper_;
