@@ -72,7 +72,7 @@ expect 2 "levels are 1, 2, 3" simulate --shape oval --level 4
 expect 2 "dt = .* must be positive" simulate --shape oval --dt 0
 expect 2 "nonsense" simulate --nonsense
 expect 3 "largest stable step .* try --dt" simulate --shape oval --dt 2e-4
-expect 0 "dU \[J\]"
+expect 0 "dish .* 1171"
 for shape in cap cup peanut dish; do
     expect 0 '"apex_height_m"' simulate --shape $shape --level 1 --json
 done

@@ -2,6 +2,7 @@
 // Exit codes: 0 success, 2 bad input, 3 a run went unstable.
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -152,31 +153,38 @@ int run_simulate(const SimulateOptions& o) {
     return 0;
 }
 
-// The main job until the optimiser exists: the oval at the paper's three energy levels.
+// The main job until the optimiser exists: the paper's four shapes and the oval, at level 3.
 int run_default_job() {
-    std::cout << "ringjump: the oval (second curvature mode) at the paper's three stored "
-                 "energies, N = 64, dt = 1e-5 s\n\n"
-              << "  dU [J]   apex [mm]  take-off [ms]  conversion  paper conv.  residual    "
+    std::cout << "ringjump: the paper's four shapes and the oval at level 3 (11.63e-2 J stored), "
+                 "N = 64, dt = 1e-5 s\n\n"
+              << "  shape    apex [mm]  paper sim. [mm]  take-off [ms]  conversion  paper conv.  "
                  "wall [ms]\n";
-    for (int level = 1; level <= 3; ++level) {
+    std::vector<std::string> shapes = ringjump::paper_shapes();
+    shapes.push_back("oval");
+    for (const std::string& shape : shapes) {
         ringjump::SceneRequest request;
-        request.level = level;
+        request.shape = shape;
+        request.level = 3;
         const ringjump::Outcome r = ringjump::simulate(
             ringjump::make_scene(request, ringjump::PhysicalConstants{}), ringjump::RunOptions{});
         if (r.status != ringjump::RunStatus::ok) {
             std::cerr << "ringjump: unstable: " << r.message << "\n";
             return kExitUnstable;
         }
-        char line[160];
-        std::snprintf(line, sizeof line, "  %.4f   %8.1f   %12s  %9.1f %%  %9.1f %%  %9.1e  %9.1f\n",
-                      r.stored_energy_J, r.apex_height_m * 1e3,
-                      r.took_off ? std::to_string(r.takeoff_time_s * 1e3).substr(0, 5).c_str()
-                                 : "-",
-                      r.conversion * 100, r.conversion_paper * 100, r.energy_residual,
-                      r.wall_time_s * 1e3);
+        std::string paper = "-";
+        for (const ringjump::PaperRow& row : ringjump::paper_table())
+            if (row.shape == shape && row.level == 3)
+                paper = std::to_string(static_cast<int>(std::lround(row.paper_simulation_m * 1e3)));
+        char line[200];
+        std::snprintf(line, sizeof line, "  %-7s %9.1f  %15s  %13.1f  %8.1f %%  %9.1f %%  %9.1f\n",
+                      shape.c_str(), r.apex_height_m * 1e3, paper.c_str(),
+                      r.took_off ? r.takeoff_time_s * 1e3 : 0.0, r.conversion * 100,
+                      r.conversion_paper * 100, r.wall_time_s * 1e3);
         std::cout << line;
     }
-    std::cout << "\nSee `ringjump simulate --help` for one scene in detail.\n";
+    std::cout << "\nThe optimiser (coming) searches this family for shapes that beat the dish. "
+                 "See `ringjump reproduce` for all 12 of the paper's scenes, `ringjump simulate "
+                 "--help` for one scene in detail.\n";
     return 0;
 }
 
