@@ -37,10 +37,6 @@ void bending_rates(const BendingGeometry& geometry, const Points& v, Eigen::Vect
     }
 }
 
-Eigen::VectorXd bending_angles(const Model& model, const Points& x) {
-    return turning_angles(x).array() - model.rest_turning_rad;
-}
-
 double bending_energy(const Model& model, const Points& x) {
     double sum = 0;
     for (int j = 0; j < x.cols(); ++j) {

@@ -30,7 +30,6 @@ void add_bending_forces(const Model& model, const BendingGeometry& geometry, Poi
 void bending_rates(const BendingGeometry& geometry, const Points& v, Eigen::VectorXd& rates);
 
 // Conveniences on raw positions (tests, shapes); they compute the geometry each call.
-Eigen::VectorXd bending_angles(const Model& model, const Points& x);
 double bending_energy(const Model& model, const Points& x);
 void add_bending_forces(const Model& model, const Points& x, Points& force);
 Eigen::VectorXd bending_rates(const Points& x, const Points& v);

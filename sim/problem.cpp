@@ -157,12 +157,6 @@ Json profile_to_json(const CurvatureProfile& profile) {
     return shape;
 }
 
-std::vector<std::string> embedded_problem_names() {
-    std::vector<std::string> names;
-    for (const auto& [name, text] : detail::embedded_problems()) names.push_back(name);
-    return names;
-}
-
 const char* embedded_problem_text(const std::string& name) {
     const auto& problems = detail::embedded_problems();
     const auto it = problems.find(name);

@@ -29,7 +29,6 @@ ShapeProblem load_shape_problem(const std::string& path);
 nlohmann::json profile_to_json(const CurvatureProfile& profile);
 
 // Embedded problems (the problems/ folder at build time).
-std::vector<std::string> embedded_problem_names();
 const char* embedded_problem_text(const std::string& name);  // nullptr if none
 // The preset `name` (cap, cup, peanut, dish); InputError listing the presets otherwise.
 ShapeProblem preset_problem(const std::string& name);

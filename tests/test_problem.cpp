@@ -8,47 +8,41 @@
 namespace ringjump {
 namespace {
 
+// Data rows of one of ../shared/paper's CSV tables, split at commas.
+std::vector<std::vector<std::string>> csv_rows(const std::string& name) {
+    std::ifstream in(std::string(RINGJUMP_SHARED_DIR) + "/paper/" + name);
+    EXPECT_TRUE(in) << name << " not found at " << RINGJUMP_SHARED_DIR;
+    std::vector<std::vector<std::string>> rows;
+    std::string line, field;
+    while (std::getline(in, line)) {
+        if (line.empty() || line[0] == '#' || line.rfind("shape", 0) == 0) continue;
+        std::istringstream fields(line);
+        rows.emplace_back();
+        while (std::getline(fields, field, ',')) rows.back().push_back(field);
+    }
+    return rows;
+}
+
 // The paper's numbers embedded in problems/paper.json are those of ../shared/paper.
 TEST(Problem, EmbeddedPaperTablesMatchTheSharedCsv) {
-    std::ifstream table1(std::string(RINGJUMP_SHARED_DIR) + "/paper/table1-heights.csv");
-    std::ifstream table2(std::string(RINGJUMP_SHARED_DIR) + "/paper/table2-conversion.csv");
-    ASSERT_TRUE(table1 && table2) << "../shared/paper not found at " << RINGJUMP_SHARED_DIR;
     const std::vector<PaperRow> rows = paper_table();
     ASSERT_EQ(rows.size(), 12u);
-    std::string line;
     int matched = 0;
-    while (std::getline(table1, line)) {
-        if (line.empty() || line[0] == '#' || line.rfind("shape", 0) == 0) continue;
-        std::istringstream fields(line);
-        std::string shape, level, total, experiment, simulation;
-        std::getline(fields, shape, ',');
-        std::getline(fields, level, ',');
-        std::getline(fields, total, ',');
-        std::getline(fields, experiment, ',');
-        std::getline(fields, simulation, ',');
+    for (const auto& f : csv_rows("table1-heights.csv"))  // shape, level, total, experiment, sim
         for (const PaperRow& r : rows)
-            if (r.shape == shape && r.level == std::stoi(level)) {
-                EXPECT_DOUBLE_EQ(r.experiment_m, std::stod(experiment) * 1e-3);
-                EXPECT_DOUBLE_EQ(r.paper_simulation_m, std::stod(simulation) * 1e-3);
+            if (r.shape == f.at(0) && r.level == std::stoi(f.at(1))) {
+                EXPECT_DOUBLE_EQ(r.experiment_m, std::stod(f.at(3)) * 1e-3);
+                EXPECT_DOUBLE_EQ(r.paper_simulation_m, std::stod(f.at(4)) * 1e-3);
                 ++matched;
             }
-    }
     EXPECT_EQ(matched, 12);
     matched = 0;
-    while (std::getline(table2, line)) {
-        if (line.empty() || line[0] == '#' || line.rfind("shape", 0) == 0) continue;
-        std::istringstream fields(line);
-        std::string shape, level, total, conversion;
-        std::getline(fields, shape, ',');
-        std::getline(fields, level, ',');
-        std::getline(fields, total, ',');
-        std::getline(fields, conversion, ',');
+    for (const auto& f : csv_rows("table2-conversion.csv"))  // shape, level, total, percent
         for (const PaperRow& r : rows)
-            if (r.shape == shape && r.level == std::stoi(level)) {
-                EXPECT_DOUBLE_EQ(r.paper_conversion, std::stod(conversion) * 1e-2);
+            if (r.shape == f.at(0) && r.level == std::stoi(f.at(1))) {
+                EXPECT_DOUBLE_EQ(r.paper_conversion, std::stod(f.at(3)) * 1e-2);
                 ++matched;
             }
-    }
     EXPECT_EQ(matched, 12);
 }
 

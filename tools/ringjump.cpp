@@ -43,9 +43,11 @@ struct ConstantOptions {
 
     [[nodiscard]] ringjump::PhysicalConstants resolve() const {
         ringjump::PhysicalConstants c;
-        const double edge_at_64 = ringjump::kPi * c.diameter_m / 64.0;
-        if (k_bend) c.flexural_rigidity_Nm2 = *k_bend * edge_at_64;
-        if (b_bend) c.bend_damping_Nm2s = *b_bend * edge_at_64;
+        if (k_bend || b_bend) {  // keep what is not given at the paper's value
+            const double edge_at_64 = ringjump::kPi * c.diameter_m / 64.0;
+            c = ringjump::with_paper_bending(c, k_bend.value_or(c.flexural_rigidity_Nm2 / edge_at_64),
+                                             b_bend.value_or(c.bend_damping_Nm2s / edge_at_64));
+        }
         if (k_ground) c.ground_stiffness_N_per_m = *k_ground;
         if (b_ground) c.ground_damping_Ns_per_m = *b_ground;
         if (mu_static) c.mu_static = *mu_static;
