@@ -54,13 +54,23 @@ target_include_directories(ringjump_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim)
 target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE ringjump_warnings)
 
-add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp)
+# The optimiser: shape objective, NLopt and CMA-ES search, problem files.
+add_library(ringjump_optim
+  optim/objective.cpp
+  optim/cmaes.cpp
+  optim/search.cpp
+  optim/optimize_problem.cpp)
+target_include_directories(ringjump_optim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/optim)
+target_link_libraries(ringjump_optim PUBLIC ringjump_sim PRIVATE NLopt::nlopt_cxx OpenMP::OpenMP_CXX
+  ringjump_warnings)
+
+add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp tools/optimize.cpp)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
 target_compile_definitions(ringjump PRIVATE
   RINGJUMP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   RINGJUMP_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   RINGJUMP_BUILD_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}}")
-target_link_libraries(ringjump PRIVATE ringjump_sim CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(ringjump PRIVATE ringjump_sim ringjump_optim CLI11::CLI11 nlohmann_json::nlohmann_json
   OpenMP::OpenMP_CXX ringjump_warnings)
 
 enable_testing()

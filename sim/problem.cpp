@@ -118,6 +118,10 @@ ShapeProblem parse_shape_problem(const Json& document, const std::string& where)
         if (!(problem.spec.yield_strain > 0)) read.fail("validity.yield_strain", "must be positive");
         if (!(problem.spec.thickness_m > 0)) read.fail("validity.thickness_m", "must be positive");
     }
+    if (document.contains("stored_energy_J")) {
+        problem.stored_energy_J = read.number(document.at("stored_energy_J"), "stored_energy_J");
+        if (!(*problem.stored_energy_J > 0)) read.fail("stored_energy_J", "must be positive");
+    }
     if (document.contains("preset")) problem.preset = document.at("preset");
     return problem;
 }
@@ -227,7 +231,8 @@ Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants
         const ShapeProblem problem = is_file ? load_shape_problem(shape) : preset_problem(shape);
         const Model model = make_model(constants, request.particles.value_or(problem.particles));
         ShapeSpec spec = problem.spec;
-        spec.stored_energy_J = energy();
+        spec.stored_energy_J =
+            request.energy_J || request.level ? energy() : problem.stored_energy_J.value_or(energy());
         std::ostringstream what;
         what << "'" << shape << "' at " << spec.stored_energy_J << " J";
         return {model, make_shape(model, spec, what.str())};

@@ -20,10 +20,14 @@ struct ShapeProblem {
     std::string description;
     int particles = 64;
     ShapeSpec spec;
+    // The energy the shape was made for (an optimiser's result); used when a request names no
+    // energy or level.
+    std::optional<double> stored_energy_J;
     nlohmann::json preset;    // for presets: the parameter, its rule and what it achieved
 };
 
-// Reads {"shape": {...}, "particles": N, "validity": {...}}; `where` names the source in errors.
+// Reads {"shape": {...}, "particles": N, "validity": {...}, "stored_energy_J": E (optional)};
+// `where` names the source in errors.
 ShapeProblem parse_shape_problem(const nlohmann::json& document, const std::string& where);
 ShapeProblem load_shape_problem(const std::string& path);
 nlohmann::json profile_to_json(const CurvatureProfile& profile);
@@ -58,7 +62,7 @@ namespace ringjump {
 struct SceneRequest {
     std::string shape = "oval";
     std::optional<double> energy_J;
-    std::optional<int> level;      // 1, 2, 3; level 3 when neither is given
+    std::optional<int> level;      // 1, 2, 3; else the problem file's stored_energy_J, else 3
     std::optional<int> particles;  // overrides the problem's (64 by default)
 };
 

@@ -7,8 +7,9 @@ add_executable(ringjump_tests
   test_simulate.cpp
   test_shapes.cpp
   test_problem.cpp
-  test_stress.cpp)
-target_link_libraries(ringjump_tests PRIVATE ringjump_sim GTest::gtest_main OpenMP::OpenMP_CXX
+  test_stress.cpp
+  test_optim.cpp)
+target_link_libraries(ringjump_tests PRIVATE ringjump_sim ringjump_optim GTest::gtest_main OpenMP::OpenMP_CXX
   ringjump_warnings)
 # The paper's data as shared with the project (a copy sits beside every clone, CI's too).
 target_compile_definitions(ringjump_tests PRIVATE

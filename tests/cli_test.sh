@@ -72,7 +72,7 @@ expect 2 "levels are 1, 2, 3" simulate --shape oval --level 4
 expect 2 "dt = .* must be positive" simulate --shape oval --dt 0
 expect 2 "nonsense" simulate --nonsense
 expect 3 "largest stable step .* try --dt" simulate --shape oval --dt 2e-4
-expect 0 "dish .* 1171"
+expect 0 "dish +1177\.4 " optimize --evals 40 --starts 1 --quiet  # the main job, short
 for shape in cap cup peanut dish; do
     expect 0 '"apex_height_m"' simulate --shape $shape --level 1 --json
 done
@@ -118,6 +118,48 @@ expect 0 "Stability under stress" bench --stress --quick --results "$work/stress
 expect 0 "integrator\": \"explicit\"" simulate --shape cap --level 1 --integrator explicit --json
 expect 2 "integrator" simulate --shape cap --integrator rk4
 expect 3 "largest stable step" simulate --shape cap --integrator explicit --dt 1e-6
+
+# optimize: a short search writes a shape file that `simulate` runs again to the same height;
+# bad problems and options are refused; an interrupted search resumes to the same answer.
+small="$work/small-optimize.json"
+python3 - "$small" <<'PY'
+import json, sys
+json.dump({"objective": "height", "level": 1, "particles": 32,
+           "shape": {"basis": "fourier", "cosines": [-1, 0, 0], "sines": [0, 0, 0]},
+           "variables": [{"names": ["cosines[1]", "cosines[2]"], "lower": -1, "upper": 1}],
+           "search": {"global": "cmaes", "local": "bobyqa", "evaluations": 40, "starts": 2, "seed": 3},
+           "simulation": {"dt_s": 2e-5}}, open(sys.argv[1], "w"))
+PY
+expect 0 "above the dish" optimize --problem "$small" --quiet --out "$work/opt/best.json"
+if "$ringjump" optimize --problem "$small" --quiet --json > "$work/opt.json" &&
+   "$ringjump" simulate --shape "$work/opt/best.json" --dt 2e-5 --json > "$work/resim.json" &&
+   python3 - "$work/opt.json" "$work/resim.json" "$work/opt/best.json" <<'PY'
+import json, sys
+opt, resim, saved = (json.load(open(p)) for p in sys.argv[1:4])
+for key in ("best_parameters", "coordinates_m", "outcome", "dish", "evaluations", "wall_time_s"):
+    assert key in opt, key
+assert len(opt["coordinates_m"]) == 32
+assert opt["outcome"]["apex_height_m"] == resim["apex_height_m"], (opt["outcome"], resim)
+assert saved["optimum"]["outcome"]["apex_height_m"] == resim["apex_height_m"]
+assert opt["evaluations"] <= 80
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: optimize --json / --out / simulate"; fi
+expect 130 "run the same command again" optimize --problem "$small" --quiet --checkpoint "$work/ck.json" --interrupt-after 30
+if "$ringjump" optimize --problem "$small" --quiet --checkpoint "$work/ck.json" --json > "$work/resumed.json" &&
+   python3 - "$work/opt.json" "$work/resumed.json" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+assert a["best_parameters"] == b["best_parameters"] and a["best_score"] == b["best_score"]
+assert b["new_evaluations"] < b["evaluations"]
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: optimize resume"; fi
+expect 2 "checkpoint .* belongs to another" optimize --problem "$small" --quiet --checkpoint "$work/ck.json" --seed 4
+expect 2 "unknown global algorithm 'magic'" optimize --problem "$small" --algorithm magic
+expect 2 "no such file or embedded problem" optimize --problem "$work/missing.json"
+echo '{"objective": "height", "level": 1, "shape": {"basis": "fourier", "cosines": [-1], "sines": [0]}, "variables": [{"name": "cosines[3]", "lower": -1, "upper": 1}]}' > "$work/badvar.json"
+expect 2 "badvar.json: variables: .*cosines\[3\]" optimize --problem "$work/badvar.json"
+echo '{"objective": "height", "level": 1,' > "$work/broken.json"
+expect 2 "broken.json: not valid JSON" optimize --problem "$work/broken.json"
 
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

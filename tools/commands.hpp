@@ -1,7 +1,11 @@
 // The subcommands of the ringjump program beyond `simulate`, each a function of its options.
 #pragma once
 
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+
+#include "simulate.hpp"
 
 namespace ringjump::commands {
 
@@ -33,5 +37,30 @@ struct BenchOptions {
     bool json = false;
 };
 int bench(const BenchOptions& options);
+
+}  // namespace ringjump::commands
+
+namespace ringjump::commands {
+
+// An outcome as the JSON object `simulate --json` prints.
+nlohmann::ordered_json outcome_json(const Outcome& outcome);
+
+struct OptimizeOptions {
+    std::string problem = "optimize-level3";  // embedded name or file
+    std::optional<std::string> objective;     // overrides the problem's
+    std::optional<std::string> global, local;
+    std::optional<long> evaluations;
+    std::optional<int> starts;
+    std::optional<long> seed;
+    std::optional<double> time_limit_s, target;
+    int threads = 0;
+    std::string checkpoint;   // resume from and save to this file
+    std::string out;          // write the optimum as a shape problem file
+    std::string trace;        // write every evaluation (CSV)
+    bool json = false;
+    bool quiet = false;       // no progress bar
+    long interrupt_after = -1;  // testing: stop as if interrupted
+};
+int optimize(const OptimizeOptions& options);
 
 }  // namespace ringjump::commands

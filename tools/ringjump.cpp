@@ -24,6 +24,7 @@ namespace {
 
 using ringjump::InputError;
 using Json = nlohmann::ordered_json;
+using ringjump::commands::outcome_json;
 
 constexpr int kExitBadInput = 2;
 constexpr int kExitUnstable = 3;
@@ -67,41 +68,6 @@ struct SimulateOptions {
     bool full = false;
     ConstantOptions constants;
 };
-
-Json outcome_json(const ringjump::Outcome& r) {
-    Json j;
-    j["status"] = r.status == ringjump::RunStatus::ok ? "ok" : "unstable";
-    j["apex_height_m"] = r.apex_height_m;
-    j["apex_time_s"] = r.apex_time_s;
-    j["start_height_m"] = r.start_height_m;
-    j["took_off"] = r.took_off;
-    j["takeoff_time_s"] = r.took_off ? Json(r.takeoff_time_s) : Json(nullptr);
-    j["conversion"] = r.conversion;
-    j["conversion_paper"] = r.conversion_paper;
-    j["stored_energy_J"] = r.stored_energy_J;
-    j["ground_impulse_Ns"] = r.ground_impulse_Ns;
-    j["peak_ground_force_N"] = r.peak_ground_force_N;
-    j["steps"] = r.steps;
-    j["dt_s"] = r.dt_s;
-    j["integrator"] = r.integrator;
-    j["particles"] = r.particles;
-    j["simulated_time_s"] = r.simulated_time_s;
-    j["wall_time_s"] = r.wall_time_s;
-    j["energy_residual"] = r.energy_residual;
-    j["energy_error"] = r.energy_error;
-    j["max_energy_residual"] = r.max_energy_residual;
-    j["max_edge_strain"] = r.max_edge_strain;
-    j["constraint_work_J"] = r.constraint_work_J;
-    j["stop_reason"] = r.stop_reason;
-    j["dissipated_J"] = {{"bending_damper", r.dissipated.bending_damper_J},
-                         {"ground_damper", r.dissipated.ground_damper_J},
-                         {"friction", r.dissipated.friction_J}};
-    j["final_energy_J"] = {{"kinetic", r.final_energy.kinetic_J},
-                           {"bending", r.final_energy.bending_J},
-                           {"gravitational", r.final_energy.gravitational_J},
-                           {"ground_spring", r.final_energy.ground_spring_J}};
-    return j;
-}
 
 void print_summary(const std::string& label, const ringjump::Outcome& r) {
     std::cout << std::setprecision(4) << "shape            " << label << " (" << r.particles
@@ -155,42 +121,47 @@ int run_simulate(const SimulateOptions& o) {
     return 0;
 }
 
-// The main job until the optimiser exists: the paper's four shapes and the oval, at level 3.
-int run_default_job() {
-    std::cout << "ringjump: the paper's four shapes and the oval at level 3 (11.63e-2 J stored), "
-                 "N = 64, dt = 1e-5 s\n\n"
-              << "  shape    apex [mm]  paper sim. [mm]  take-off [ms]  conversion  paper conv.  "
-                 "wall [ms]\n";
-    std::vector<std::string> shapes = ringjump::paper_shapes();
-    shapes.push_back("oval");
-    for (const std::string& shape : shapes) {
-        ringjump::SceneRequest request;
-        request.shape = shape;
-        request.level = 3;
-        const ringjump::Outcome r = ringjump::simulate(
-            ringjump::make_scene(request, ringjump::PhysicalConstants{}), ringjump::RunOptions{});
-        if (r.status != ringjump::RunStatus::ok) {
-            std::cerr << "ringjump: unstable: " << r.message << "\n";
-            return kExitUnstable;
-        }
-        std::string paper = "-";
-        for (const ringjump::PaperRow& row : ringjump::paper_table())
-            if (row.shape == shape && row.level == 3)
-                paper = std::to_string(static_cast<int>(std::lround(row.paper_simulation_m * 1e3)));
-        char line[200];
-        std::snprintf(line, sizeof line, "  %-7s %9.1f  %15s  %13.1f  %8.1f %%  %9.1f %%  %9.1f\n",
-                      shape.c_str(), r.apex_height_m * 1e3, paper.c_str(),
-                      r.took_off ? r.takeoff_time_s * 1e3 : 0.0, r.conversion * 100,
-                      r.conversion_paper * 100, r.wall_time_s * 1e3);
-        std::cout << line;
-    }
-    std::cout << "\nThe optimiser (coming) searches this family for shapes that beat the dish. "
-                 "See `ringjump reproduce` for all 12 of the paper's scenes, `ringjump simulate "
-                 "--help` for one scene in detail.\n";
-    return 0;
+}  // namespace
+
+namespace ringjump::commands {
+
+nlohmann::ordered_json outcome_json(const Outcome& r) {
+    using Json = nlohmann::ordered_json;
+    Json j;
+    j["status"] = r.status == RunStatus::ok ? "ok" : "unstable";
+    j["apex_height_m"] = r.apex_height_m;
+    j["apex_time_s"] = r.apex_time_s;
+    j["start_height_m"] = r.start_height_m;
+    j["took_off"] = r.took_off;
+    j["takeoff_time_s"] = r.took_off ? Json(r.takeoff_time_s) : Json(nullptr);
+    j["conversion"] = r.conversion;
+    j["conversion_paper"] = r.conversion_paper;
+    j["stored_energy_J"] = r.stored_energy_J;
+    j["ground_impulse_Ns"] = r.ground_impulse_Ns;
+    j["peak_ground_force_N"] = r.peak_ground_force_N;
+    j["steps"] = r.steps;
+    j["dt_s"] = r.dt_s;
+    j["integrator"] = r.integrator;
+    j["particles"] = r.particles;
+    j["simulated_time_s"] = r.simulated_time_s;
+    j["wall_time_s"] = r.wall_time_s;
+    j["energy_residual"] = r.energy_residual;
+    j["energy_error"] = r.energy_error;
+    j["max_energy_residual"] = r.max_energy_residual;
+    j["max_edge_strain"] = r.max_edge_strain;
+    j["constraint_work_J"] = r.constraint_work_J;
+    j["stop_reason"] = r.stop_reason;
+    j["dissipated_J"] = {{"bending_damper", r.dissipated.bending_damper_J},
+                         {"ground_damper", r.dissipated.ground_damper_J},
+                         {"friction", r.dissipated.friction_J}};
+    j["final_energy_J"] = {{"kinetic", r.final_energy.kinetic_J},
+                           {"bending", r.final_energy.bending_J},
+                           {"gravitational", r.final_energy.gravitational_J},
+                           {"ground_spring", r.final_energy.ground_spring_J}};
+    return j;
 }
 
-}  // namespace
+}  // namespace ringjump::commands
 
 int main(int argc, char** argv) {
     CLI::App app{"ringjump: simulate, optimise and calibrate the jump of an elastic ring"};
@@ -252,6 +223,34 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     bench_cmd->add_option("--seed", bench.seed, "seed of the stress suite")->capture_default_str();
 
+    ringjump::commands::OptimizeOptions opt;
+    CLI::App* optimize_cmd = app.add_subcommand(
+        "optimize", "search shapes at a fixed stored energy for the highest jump or the best "
+                    "energy conversion (the main job)");
+    optimize_cmd->add_option("--problem", opt.problem,
+                             "problem file, or an embedded one: optimize-level1|2|3")
+        ->capture_default_str();
+    optimize_cmd->add_option("--objective", opt.objective, "height or conversion (overrides the problem)")
+        ->check(CLI::IsMember({"height", "conversion"}));
+    optimize_cmd->add_option("--algorithm", opt.global,
+                             "global stage: cmaes, crs2, direct-l, isres, esch or none");
+    optimize_cmd->add_option("--local", opt.local, "local polish: bobyqa, cobyla, sbplx, neldermead or none");
+    optimize_cmd->add_option("--evals", opt.evaluations, "evaluations per start, both stages");
+    optimize_cmd->add_option("--starts", opt.starts, "independent seeded starts");
+    optimize_cmd->add_option("--seed", opt.seed, "seed of the search");
+    optimize_cmd->add_option("--threads", opt.threads, "OpenMP threads (0: all cores)");
+    optimize_cmd->add_option("--time-limit", opt.time_limit_s, "stop after this wall time [s]");
+    optimize_cmd->add_option("--target", opt.target, "stop a start once its best reaches this score");
+    optimize_cmd->add_option("--checkpoint", opt.checkpoint,
+                             "save progress here; an existing file is resumed from");
+    optimize_cmd->add_option("--out", opt.out, "write the best shape as a shape file (.json)");
+    optimize_cmd->add_option("--trace", opt.trace, "write every evaluation (CSV)");
+    optimize_cmd->add_flag("--json", opt.json, "print one JSON object instead of the summary");
+    optimize_cmd->add_flag("--quiet", opt.quiet, "no progress bar");
+    optimize_cmd->add_option("--interrupt-after", opt.interrupt_after,
+                             "testing: stop as an interrupt would after N new evaluations")
+        ->group("");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -268,7 +267,8 @@ int main(int argc, char** argv) {
         if (*reproduce_cmd) return ringjump::commands::reproduce(reproduce);
         if (*fit_cmd) return ringjump::commands::fit_presets(fit);
         if (*bench_cmd) return ringjump::commands::bench(bench);
-        return run_default_job();
+        if (*optimize_cmd) return ringjump::commands::optimize(opt);
+        return ringjump::commands::optimize(opt);  // the main job: the embedded default problem
     } catch (const InputError& e) {
         std::cerr << "ringjump: error: " << e.what() << "\n";
         return kExitBadInput;

@@ -1,0 +1,156 @@
+#include "objective.hpp"
+
+#include <cmath>
+#include <regex>
+#include <sstream>
+
+#include "errors.hpp"
+
+namespace ringjump::optim {
+
+const char* goal_name(Goal goal) { return goal == Goal::height ? "height" : "conversion"; }
+
+Goal parse_goal(const std::string& name) {
+    if (name == "height") return Goal::height;
+    if (name == "conversion") return Goal::conversion;
+    throw InputError("unknown objective '" + name + "' (height or conversion)");
+}
+
+namespace {
+
+// The number a variable name points at, or InputError naming what the profile lacks.
+double& parameter_slot(CurvatureProfile& profile, const std::string& name) {
+    static const std::regex indexed(R"(^(cosines|sines|nodes)\[(\d+)\]$)");
+    static const std::regex bump(R"(^bumps\[(\d+)\]\.(at|width|height)$)");
+    std::smatch m;
+    auto out_of_range = [&](std::size_t size) {
+        return InputError("variable '" + name + "': the " + basis_name(profile.basis) +
+                          " profile has " + std::to_string(size) + " of them");
+    };
+    if (std::regex_match(name, m, indexed)) {
+        const std::string list = m[1];
+        const std::size_t i = std::stoul(m[2]);
+        const bool fourier = profile.basis == CurvatureProfile::Basis::fourier;
+        if ((list == "nodes") == fourier)
+            throw InputError("variable '" + name + "' does not belong to a " +
+                             basis_name(profile.basis) + " profile");
+        std::vector<double>& values =
+            list == "cosines" ? profile.cosines : list == "sines" ? profile.sines : profile.nodes;
+        if (i >= values.size()) throw out_of_range(values.size());
+        return values[i];
+    }
+    if (std::regex_match(name, m, bump)) {
+        if (profile.basis != CurvatureProfile::Basis::bumps)
+            throw InputError("variable '" + name + "' does not belong to a " +
+                             basis_name(profile.basis) + " profile");
+        const std::size_t i = std::stoul(m[1]);
+        if (i >= profile.bumps.size()) throw out_of_range(profile.bumps.size());
+        CurvatureProfile::Bump& b = profile.bumps[i];
+        return m[2] == "at" ? b.at : m[2] == "width" ? b.width : b.height;
+    }
+    throw InputError("variable '" + name + "': expected cosines[i], sines[i], nodes[i] or "
+                     "bumps[i].at|width|height");
+}
+
+}  // namespace
+
+double profile_parameter(const CurvatureProfile& profile, const std::string& name) {
+    CurvatureProfile copy = profile;
+    return parameter_slot(copy, name);
+}
+
+void set_profile_parameter(CurvatureProfile& profile, const std::string& name, double value) {
+    parameter_slot(profile, name) = value;
+}
+
+Eigen::VectorXd ShapeObjective::lower() const {
+    Eigen::VectorXd v(dimension());
+    for (int i = 0; i < dimension(); ++i) v(i) = variables[i].lower;
+    return v;
+}
+
+Eigen::VectorXd ShapeObjective::upper() const {
+    Eigen::VectorXd v(dimension());
+    for (int i = 0; i < dimension(); ++i) v(i) = variables[i].upper;
+    return v;
+}
+
+Eigen::VectorXd ShapeObjective::start() const {
+    Eigen::VectorXd x(dimension());
+    for (int i = 0; i < dimension(); ++i) {
+        const Variable& v = variables[i];
+        x(i) = profile_parameter(base.profile, v.name);
+        if (x(i) < v.lower || x(i) > v.upper) {
+            std::ostringstream out;
+            out << "variable '" << v.name << "': its start value " << x(i) << " is outside ["
+                << v.lower << ", " << v.upper << "]";
+            throw InputError(out.str());
+        }
+    }
+    return x;
+}
+
+ShapeSpec ShapeObjective::spec_at(const Eigen::VectorXd& x) const {
+    ShapeSpec spec = base;
+    for (int i = 0; i < dimension(); ++i) set_profile_parameter(spec.profile, variables[i].name, x(i));
+    return spec;
+}
+
+void validate(const ShapeObjective& objective) {
+    if (objective.variables.empty()) throw InputError("no variables to search");
+    for (std::size_t i = 0; i < objective.variables.size(); ++i) {
+        const Variable& v = objective.variables[i];
+        for (std::size_t j = 0; j < i; ++j)
+            if (objective.variables[j].name == v.name)
+                throw InputError("variable '" + v.name + "' is listed twice");
+        if (!(std::isfinite(v.lower) && std::isfinite(v.upper) && v.lower < v.upper))
+            throw InputError("variable '" + v.name + "': its bounds must be finite with lower < upper");
+    }
+    if (const std::string problem = objective.base.profile.validate(); !problem.empty())
+        throw InputError("the base shape: " + problem);
+    (void)objective.start();  // names exist, start inside the bounds
+}
+
+Constraints validity_constraints(const ShapeValidity& validity) {
+    if (!validity.closed) {
+        const double c = 1 + validity.closure_gap_m / 1e-3;
+        return {c, c, c};
+    }
+    return {-validity.self_clearance_m / 1e-3,
+            -validity.strain_margin / (validity.max_strain + validity.strain_margin),
+            validity.stand_offset_m / 1e-3};
+}
+
+Evaluation evaluate(const ShapeObjective& objective, const Eigen::VectorXd& x) {
+    Evaluation e;
+    const ShapeSpec spec = objective.spec_at(x);
+    ShapeResult shape;
+    try {
+        shape = build_shape(objective.model, spec);
+    } catch (const InputError&) {
+        // A profile the builder cannot use at all (zero on every free particle): as far from
+        // valid as a shape that does not close.
+        shape.validity.closed = false;
+        shape.validity.closure_gap_m = 1e-3;
+    }
+    e.constraints = validity_constraints(shape.validity);
+    double violation = 0;
+    for (double c : e.constraints) violation += std::max(c, 0.0);
+    if (!std::isfinite(violation)) violation = 1e6;
+    if (!shape.validity.valid()) {
+        e.score = -violation;
+        return e;
+    }
+    e.outcome = simulate({objective.model, shape.position}, objective.run);
+    if (e.outcome.status != RunStatus::ok) {
+        e.unstable = true;
+        e.score = -violation - 1;
+        return e;
+    }
+    e.valid = true;
+    e.score = objective.goal == Goal::height ? e.outcome.apex_height_m
+                                             : std::max(e.outcome.conversion, 0.0);
+    return e;
+}
+
+}  // namespace ringjump::optim

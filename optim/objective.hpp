@@ -1,0 +1,76 @@
+// The shape objective: free profile parameters at a fixed stored energy in, a score out (apex
+// height or energy conversion), with the shape's distance from validity as constraints.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "model.hpp"
+#include "shapes.hpp"
+#include "simulate.hpp"
+
+namespace ringjump::optim {
+
+enum class Goal {
+    height,      // apex of the centre of gravity [m]
+    conversion,  // M g (h_apex - h_start) / dU
+};
+const char* goal_name(Goal goal);
+Goal parse_goal(const std::string& name);  // InputError for anything but height, conversion
+
+// One free number of a curvature profile, by name: cosines[i], sines[i], nodes[i],
+// bumps[i].at, bumps[i].width or bumps[i].height (i from 0).
+struct Variable {
+    std::string name;
+    double lower = 0, upper = 0;
+};
+
+// Reads and writes a named number of a profile; InputError for a name the profile lacks.
+double profile_parameter(const CurvatureProfile& profile, const std::string& name);
+void set_profile_parameter(CurvatureProfile& profile, const std::string& name, double value);
+
+// What is searched, fixed for a whole search.
+struct ShapeObjective {
+    Model model;
+    ShapeSpec base;  // its profile holds the fixed numbers; its stored energy is the one held
+    std::vector<Variable> variables;
+    Goal goal = Goal::height;
+    RunOptions run;
+
+    [[nodiscard]] int dimension() const { return static_cast<int>(variables.size()); }
+    [[nodiscard]] Eigen::VectorXd lower() const;
+    [[nodiscard]] Eigen::VectorXd upper() const;
+    // The variables' values in the base profile (InputError when outside their bounds).
+    [[nodiscard]] Eigen::VectorXd start() const;
+    // The base spec with the variables set to x.
+    [[nodiscard]] ShapeSpec spec_at(const Eigen::VectorXd& x) const;
+};
+
+// Checks names, bounds and the base shape; InputError saying what is wrong.
+void validate(const ShapeObjective& objective);
+
+// Validity as inequality constraints, each <= 0 when met and scaled to be of order one near
+// its limit: clearance (1 mm), strain (the yield strain), stand offset (1 mm). A shape that does
+// not close gets 1 + its closure gap in mm on all three, so the set is never empty of meaning.
+constexpr int kConstraintCount = 3;
+using Constraints = std::array<double, kConstraintCount>;
+Constraints validity_constraints(const ShapeValidity& validity);
+
+struct Evaluation {
+    bool valid = false;        // the shape was valid and its run stable
+    bool unstable = false;     // valid, but the run went unstable (counted, scored as invalid)
+    Constraints constraints{};
+    // Height [m] or conversion of a valid shape (never negative); otherwise minus the summed
+    // positive constraint values, minus one more for an unstable run: a smooth penalty that
+    // ranks every invalid shape below every valid one and grows with the distance from validity.
+    double score = 0;
+    Outcome outcome;           // of the run (when valid)
+};
+
+// Builds the shape at x; only a valid shape is simulated. Never throws for a bad x inside the
+// bounds, never returns a non-finite score.
+Evaluation evaluate(const ShapeObjective& objective, const Eigen::VectorXd& x);
+
+}  // namespace ringjump::optim

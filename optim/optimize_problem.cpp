@@ -1,0 +1,185 @@
+#include "optimize_problem.hpp"
+
+#include <filesystem>
+#include <fstream>
+
+#include "errors.hpp"
+#include "problem.hpp"
+
+namespace ringjump::optim {
+
+namespace {
+
+using Json = nlohmann::json;
+
+struct Reader {
+    std::string where;
+
+    [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+        throw InputError(where + ": " + path + ": " + what);
+    }
+    double number(const Json& value, const std::string& path) const {
+        if (!value.is_number()) fail(path, "expected a number, found " + value.dump());
+        return value.get<double>();
+    }
+    long whole(const Json& value, const std::string& path) const {
+        const double x = number(value, path);
+        if (x != static_cast<double>(static_cast<long>(x))) fail(path, "expected a whole number");
+        return static_cast<long>(x);
+    }
+    std::string text(const Json& value, const std::string& path) const {
+        if (!value.is_string()) fail(path, "expected a string, found " + value.dump());
+        return value.get<std::string>();
+    }
+};
+
+std::vector<Variable> parse_variables(const Json& list, const Reader& read) {
+    if (!list.is_array() || list.empty()) read.fail("variables", "expected a non-empty array");
+    std::vector<Variable> variables;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string path = "variables[" + std::to_string(i) + "]";
+        const Json& entry = list[i];
+        if (!entry.is_object()) read.fail(path, "expected an object");
+        if (!entry.contains("lower") || !entry.contains("upper"))
+            read.fail(path, "needs lower and upper bounds");
+        const double lower = read.number(entry.at("lower"), path + ".lower");
+        const double upper = read.number(entry.at("upper"), path + ".upper");
+        if (!(lower < upper)) read.fail(path, "lower must be below upper");
+        std::vector<std::string> names;
+        if (entry.contains("name")) names.push_back(read.text(entry.at("name"), path + ".name"));
+        if (entry.contains("names")) {
+            if (!entry.at("names").is_array()) read.fail(path + ".names", "expected an array");
+            for (const Json& n : entry.at("names")) names.push_back(read.text(n, path + ".names"));
+        }
+        if (names.empty()) read.fail(path, "needs a name or names");
+        for (const std::string& n : names) variables.push_back({n, lower, upper});
+    }
+    return variables;
+}
+
+SearchSettings parse_search(const Json& search, const Reader& read) {
+    SearchSettings s;
+    if (!search.is_object()) read.fail("search", "expected an object");
+    for (const auto& [key, value] : search.items()) {
+        const std::string path = "search." + key;
+        if (key == "global") s.global = read.text(value, path);
+        else if (key == "local") s.local = read.text(value, path);
+        else if (key == "evaluations") s.evaluations = read.whole(value, path);
+        else if (key == "local_share") s.local_share = read.number(value, path);
+        else if (key == "starts") s.starts = static_cast<int>(read.whole(value, path));
+        else if (key == "seed") {
+            const long seed = read.whole(value, path);
+            if (seed < 0) read.fail(path, "must be non-negative");
+            s.seed = static_cast<std::uint64_t>(seed);
+        } else if (key == "threads") s.threads = static_cast<int>(read.whole(value, path));
+        else if (key == "time_limit_s") {
+            if (!value.is_null()) s.time_limit_s = read.number(value, path);
+        } else if (key == "target") {
+            if (!value.is_null()) s.target = read.number(value, path);
+        } else read.fail(path, "unknown key");
+    }
+    try {
+        validate(s);
+    } catch (const InputError& e) {
+        read.fail("search", e.what());
+    }
+    return s;
+}
+
+Json constants_json(const PhysicalConstants& c) {
+    return {{"diameter_m", c.diameter_m},
+            {"mass_kg", c.mass_kg},
+            {"flexural_rigidity_Nm2", c.flexural_rigidity_Nm2},
+            {"bend_damping_Nm2s", c.bend_damping_Nm2s},
+            {"ground_stiffness_N_per_m", c.ground_stiffness_N_per_m},
+            {"ground_damping_Ns_per_m", c.ground_damping_Ns_per_m},
+            {"mu_static", c.mu_static},
+            {"mu_kinetic", c.mu_kinetic},
+            {"gravity_m_per_s2", c.gravity_m_per_s2}};
+}
+
+}  // namespace
+
+OptimizeProblem parse_optimize_problem(const Json& document, const std::string& where,
+                                       const PhysicalConstants& constants) {
+    const Reader read{where};
+    if (!document.is_object()) read.fail("(top)", "expected an object");
+    for (const char* key : {"shape", "variables", "objective"})
+        if (!document.contains(key)) read.fail("(top)", std::string("missing key '") + key + "'");
+    OptimizeProblem problem;
+    problem.name = where;
+    problem.document = document;
+    if (document.contains("description"))
+        problem.description = read.text(document.at("description"), "description");
+
+    const ShapeProblem shape = parse_shape_problem(document, where);
+    ShapeObjective& objective = problem.objective;
+    objective.model = make_model(constants, shape.particles);
+    objective.base = shape.spec;
+    const bool has_level = document.contains("level");
+    if (has_level == document.contains("stored_energy_J"))
+        read.fail("(top)", "give a level or a stored_energy_J (one of them)");
+    if (has_level) {
+        problem.level = static_cast<int>(read.whole(document.at("level"), "level"));
+        try {
+            objective.base.stored_energy_J = level_energy(*problem.level);
+        } catch (const InputError& e) {
+            read.fail("level", e.what());
+        }
+    } else {
+        objective.base.stored_energy_J = read.number(document.at("stored_energy_J"), "stored_energy_J");
+        if (!(objective.base.stored_energy_J > 0)) read.fail("stored_energy_J", "must be positive");
+    }
+    try {
+        objective.goal = parse_goal(read.text(document.at("objective"), "objective"));
+    } catch (const InputError& e) {
+        read.fail("objective", e.what());
+    }
+    objective.variables = parse_variables(document.at("variables"), read);
+    if (document.contains("simulation")) {
+        const Json& sim = document.at("simulation");
+        for (const auto& [key, value] : sim.items()) {
+            if (key == "dt_s") objective.run.dt_s = read.number(value, "simulation.dt_s");
+            else if (key == "max_time_s") objective.run.max_time_s = read.number(value, "simulation.max_time_s");
+            else read.fail("simulation." + key, "unknown key");
+        }
+        if (!(objective.run.dt_s > 0)) read.fail("simulation.dt_s", "must be positive");
+        if (!(objective.run.max_time_s > 0)) read.fail("simulation.max_time_s", "must be positive");
+    }
+    try {
+        validate(objective);
+    } catch (const InputError& e) {
+        read.fail("variables", e.what());
+    }
+    if (document.contains("search")) problem.search = parse_search(document.at("search"), read);
+    problem.search.fingerprint = search_fingerprint(document, constants);
+    return problem;
+}
+
+Json read_optimize_document(const std::string& name_or_path) {
+    if (!std::filesystem::exists(name_or_path)) {
+        if (const char* text = embedded_problem_text(name_or_path);
+            text && name_or_path.rfind("optimize-", 0) == 0)
+            return Json::parse(text);
+        throw InputError("problem '" + name_or_path + "': no such file or embedded problem "
+                         "(embedded: optimize-level1, optimize-level2, optimize-level3)");
+    }
+    std::ifstream in(name_or_path);
+    if (!in) throw InputError("cannot open problem file '" + name_or_path + "'");
+    try {
+        return Json::parse(in);
+    } catch (const Json::parse_error& e) {
+        throw InputError(name_or_path + ": not valid JSON: " + e.what());
+    }
+}
+
+Json search_fingerprint(const Json& document, const PhysicalConstants& constants) {
+    Json fingerprint = document;
+    fingerprint.erase("description");
+    if (fingerprint.contains("search") && fingerprint["search"].is_object())
+        for (const char* key : {"threads", "time_limit_s", "target"}) fingerprint["search"].erase(key);
+    fingerprint["constants"] = constants_json(constants);
+    return fingerprint;
+}
+
+}  // namespace ringjump::optim

@@ -1,0 +1,43 @@
+// Optimisation problem files (problems/optimize-*.json): the shape family and its bounds, the
+// energy, the objective, the validity rules, the algorithms, the budget and the seed.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "model.hpp"
+#include "objective.hpp"
+#include "search.hpp"
+
+namespace ringjump::optim {
+
+struct OptimizeProblem {
+    std::string name;  // embedded name or file path
+    std::string description;
+    std::optional<int> level;  // when the energy was given as the paper's level
+    ShapeObjective objective;
+    SearchSettings search;
+    nlohmann::json document;  // as read, with any overrides applied
+};
+
+// Reads a problem document; `where` names the source in errors (InputError saying what and
+// where). Keys:
+//   objective  "height" | "conversion"
+//   level 1|2|3 or stored_energy_J
+//   particles, shape, validity  as in a shape problem (the shape is the start and holds the
+//                               fixed numbers)
+//   variables  [{"name": "cosines[1]", "lower": -1, "upper": 1}, or {"names": [...], ...}]
+//   search     {global, local, evaluations, local_share, starts, seed, time_limit_s, target}
+//   simulation {dt_s, max_time_s}
+OptimizeProblem parse_optimize_problem(const nlohmann::json& document, const std::string& where,
+                                       const PhysicalConstants& constants);
+// A file path, or the name of an embedded problem (optimize-level3, ...).
+nlohmann::json read_optimize_document(const std::string& name_or_path);
+
+// What identifies the search's path in a checkpoint: the document without the keys that only
+// cut a search short or spread it over threads.
+nlohmann::json search_fingerprint(const nlohmann::json& document,
+                                  const PhysicalConstants& constants);
+
+}  // namespace ringjump::optim

@@ -1,0 +1,512 @@
+#include "search.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlopt.hpp>
+#include <random>
+#include <sstream>
+
+#include "cmaes.hpp"
+#include "errors.hpp"
+
+namespace ringjump::optim {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Json = nlohmann::json;
+
+double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+bool is_in(const std::vector<std::string>& names, const std::string& name) {
+    for (const std::string& n : names)
+        if (n == name) return true;
+    return false;
+}
+
+nlopt::algorithm nlopt_algorithm(const std::string& name) {
+    if (name == "crs2") return nlopt::GN_CRS2_LM;
+    if (name == "direct-l") return nlopt::GN_DIRECT_L;
+    if (name == "isres") return nlopt::GN_ISRES;
+    if (name == "esch") return nlopt::GN_ESCH;
+    if (name == "bobyqa") return nlopt::LN_BOBYQA;
+    if (name == "cobyla") return nlopt::LN_COBYLA;
+    if (name == "sbplx") return nlopt::LN_SBPLX;
+    if (name == "neldermead") return nlopt::LN_NELDERMEAD;
+    throw InputError("unknown algorithm '" + name + "'");
+}
+
+// A start's seed from the search's: distinct streams for distinct starts (splitmix64).
+std::uint64_t start_seed(std::uint64_t seed, int start) {
+    std::uint64_t z = seed + 0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(start + 1);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+Json record_json(const Record& r) {
+    return {{"x", std::vector<double>(r.x.data(), r.x.data() + r.x.size())},
+            {"score", r.score},
+            {"constraints", r.constraints},
+            {"valid", r.valid},
+            {"unstable", r.unstable},
+            {"wall_s", r.wall_s}};
+}
+
+Record record_from_json(const Json& j) {
+    Record r;
+    const std::vector<double> x = j.at("x").get<std::vector<double>>();
+    r.x = Eigen::Map<const Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
+    r.score = j.at("score").get<double>();
+    r.constraints = j.at("constraints").get<Constraints>();
+    r.valid = j.at("valid").get<bool>();
+    r.unstable = j.at("unstable").get<bool>();
+    r.wall_s = j.at("wall_s").get<double>();
+    return r;
+}
+
+// What every start shares: the clock, the progress bar, the checkpoint.
+class Shared {
+public:
+    Shared(const SearchSettings& settings, int starts)
+        : settings_(settings), logs_(starts), started_(Clock::now()),
+          tty_(isatty(fileno(stderr))) {}
+
+    const SearchSettings& settings() const { return settings_; }
+
+    // The reason to stop now, or empty.
+    std::string stop_reason() const {
+        if (stop_requested()) return "interrupted";
+        if (settings_.time_limit_s && seconds_since(started_) > *settings_.time_limit_s)
+            return "time limit";
+        return {};
+    }
+
+    void add(int start, const Record& record, bool fresh) {
+        std::lock_guard lock(mutex_);
+        logs_[start].push_back(record);
+        ++done_;
+        if (record.valid && (!best_ || record.score > *best_)) best_ = record.score;
+        if (fresh) {
+            ++fresh_;
+            if (settings_.interrupt_after >= 0 && fresh_ >= settings_.interrupt_after)
+                stop_requested() = true;
+        }
+        if (!settings_.checkpoint_path.empty() && seconds_since(last_write_) > 5) write_locked();
+        show_progress_locked(false);
+    }
+
+    void write_checkpoint() {
+        std::lock_guard lock(mutex_);
+        if (!settings_.checkpoint_path.empty()) write_locked();
+    }
+
+    void finish_progress() {
+        std::lock_guard lock(mutex_);
+        show_progress_locked(true);
+        if (settings_.progress && tty_) std::fputc('\n', stderr);
+    }
+
+    long fresh() const { return fresh_; }
+
+private:
+    void write_locked() {
+        Json document = {{"format", "ringjump optimize checkpoint"},
+                         {"version", 1},
+                         {"fingerprint", settings_.fingerprint},
+                         {"starts", Json::array()}};
+        for (const std::vector<Record>& log : logs_) {
+            Json records = Json::array();
+            for (const Record& r : log) records.push_back(record_json(r));
+            document["starts"].push_back({{"records", records}});
+        }
+        // Written beside and renamed over: a checkpoint is always whole.
+        const std::string temporary = settings_.checkpoint_path + ".part";
+        {
+            std::ofstream out(temporary);
+            if (!out) throw InputError("cannot write checkpoint '" + temporary + "'");
+            out << document.dump() << "\n";
+            if (!out) throw InputError("cannot write checkpoint '" + temporary + "'");
+        }
+        std::filesystem::rename(temporary, settings_.checkpoint_path);
+        last_write_ = Clock::now();
+    }
+
+    void show_progress_locked(bool final) {
+        if (!settings_.progress) return;
+        const long total = settings_.evaluations * static_cast<long>(logs_.size());
+        const double elapsed = seconds_since(started_);
+        // A bar redrawn in place on a terminal; a line each tenth of the way in a log file.
+        if (tty_) {
+            if (!final && seconds_since(last_draw_) < 0.25) return;
+        } else {
+            const long tenth = std::max(total / 10, 1L);
+            if (!final && done_ / tenth == drawn_tenths_) return;
+            drawn_tenths_ = done_ / tenth;
+        }
+        last_draw_ = Clock::now();
+        const double fraction = std::min(1.0, static_cast<double>(done_) / std::max(total, 1L));
+        const int width = 24, filled = static_cast<int>(fraction * width);
+        const double eta = fresh_ > 0 && fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
+        char line[200];
+        std::snprintf(line, sizeof line, "%soptimise [%.*s%*s] %6ld/%ld evaluations, best %.5g, "
+                      "%.0f s, ETA %.0f s%s",
+                      tty_ ? "\r" : "", filled, "########################", width - filled, "",
+                      done_, total, best_.value_or(0.0), elapsed, final ? 0.0 : eta,
+                      tty_ ? "   " : "\n");
+        std::fputs(line, stderr);
+        std::fflush(stderr);
+    }
+
+    const SearchSettings& settings_;
+    std::mutex mutex_;
+    std::vector<std::vector<Record>> logs_;
+    long done_ = 0, drawn_tenths_ = 0;
+    std::atomic<long> fresh_ = 0;
+    std::optional<double> best_;
+    Clock::time_point started_, last_write_ = Clock::now(), last_draw_ = Clock::time_point{};
+    bool tty_;
+};
+
+// One start: its stages, its evaluations (replayed from a checkpoint while it has them), its
+// best point.
+class StartRun {
+public:
+    StartRun(const ShapeObjective& objective, Shared& shared, int index,
+             std::vector<Record> replay)
+        : objective_(objective), shared_(shared), replay_(std::move(replay)) {
+        result_.start = index;
+        result_.seed = start_seed(shared.settings().seed, index);
+    }
+
+    StartResult run() {
+        const SearchSettings& s = shared_.settings();
+        const long local_budget =
+            s.global == "none" ? s.evaluations
+            : s.local == "none" ? 0
+                                : std::lround(s.local_share * static_cast<double>(s.evaluations));
+        Eigen::VectorXd x = first_point();
+        if (s.global != "none") {
+            run_stage(s.global, x, s.evaluations - local_budget);
+            if (result_.best_x.size() > 0) x = result_.best_x;
+        }
+        // The polish has what the global stage left, at least its share.
+        if (s.local != "none" && local_budget > 0) run_stage(s.local, x, s.evaluations);
+        if (result_.best_x.size() == 0) {  // stopped before the first evaluation
+            result_.best_x = x;
+            result_.best_score = -std::numeric_limits<double>::infinity();
+        }
+        result_.evaluations = static_cast<long>(result_.records.size());
+        return std::move(result_);
+    }
+
+private:
+    // Start 0 from the base shape; the others from a point drawn uniformly in the bounds.
+    Eigen::VectorXd first_point() const {
+        const Eigen::VectorXd lower = objective_.lower(), upper = objective_.upper();
+        if (result_.start == 0) return objective_.start();
+        std::mt19937_64 random(result_.seed);
+        std::uniform_real_distribution<double> unit(0.0, 1.0);
+        Eigen::VectorXd x(lower.size());
+        for (Eigen::Index i = 0; i < x.size(); ++i) x(i) = lower(i) + unit(random) * (upper(i) - lower(i));
+        return x;
+    }
+
+    bool stopped() const { return !stop_reason_.empty(); }
+
+    // The next evaluation: from the checkpoint while it lasts (the same point must come back,
+    // or the search is not deterministic), else simulated.
+    Record evaluate(const Eigen::VectorXd& x) {
+        if (last_.x.size() == x.size() && last_.x == x) return last_;  // NLopt asks f, then c
+        if (static_cast<long>(result_.records.size()) >= stage_limit_) {
+            stop_reason_ = "evaluations";
+            throw nlopt::forced_stop();
+        }
+        const std::size_t n = result_.records.size();
+        Record r;
+        bool fresh = false;
+        if (n < replay_.size()) {
+            r = replay_[n];
+            if (r.x != x)
+                throw std::runtime_error("the checkpoint's evaluation " + std::to_string(n) +
+                                         " of start " + std::to_string(result_.start) +
+                                         " was at another point: the search is not replaying");
+        } else {
+            if (const std::string why = shared_.stop_reason(); !why.empty()) {
+                stop_reason_ = why;
+                throw nlopt::forced_stop();
+            }
+            r = simulate_record(x);
+            fresh = true;
+        }
+        keep(r, fresh);
+        return r;
+    }
+
+    // A generation at once: the points the checkpoint lacks are simulated in parallel.
+    std::vector<Record> evaluate_batch(const std::vector<Eigen::VectorXd>& points) {
+        const std::size_t first = result_.records.size();
+        std::vector<Record> out(points.size());
+        std::vector<int> missing;
+        for (std::size_t k = 0; k < points.size(); ++k) {
+            if (first + k < replay_.size()) {
+                out[k] = replay_[first + k];
+                if (out[k].x != points[k])
+                    throw std::runtime_error("the checkpoint's CMA-ES generation differs: the "
+                                             "search is not replaying");
+            } else {
+                missing.push_back(static_cast<int>(k));
+            }
+        }
+        if (!missing.empty()) {
+            if (const std::string why = shared_.stop_reason(); !why.empty()) {
+                // Keep the whole of what the checkpoint held, then stop.
+                for (std::size_t k = 0; k < points.size() && first + k < replay_.size(); ++k)
+                    keep(out[k], false);
+                stop_reason_ = why;
+                throw nlopt::forced_stop();
+            }
+            const int count = static_cast<int>(missing.size());
+#pragma omp parallel for schedule(dynamic)
+            for (int m = 0; m < count; ++m) out[missing[m]] = simulate_record(points[missing[m]]);
+        }
+        for (std::size_t k = 0; k < points.size(); ++k) keep(out[k], first + k >= replay_.size());
+        return out;
+    }
+
+    Record simulate_record(const Eigen::VectorXd& x) const {
+        const auto t0 = Clock::now();
+        const Evaluation e = optim::evaluate(objective_, x);
+        return {x, e.score, e.constraints, e.valid, e.unstable, seconds_since(t0)};
+    }
+
+    void keep(const Record& r, bool fresh) {
+        result_.records.push_back(r);
+        last_ = r;
+        if (result_.best_x.size() == 0 || r.score > result_.best_score) {
+            result_.best_x = r.x;
+            result_.best_score = r.score;
+            result_.found_by = stage_;
+        }
+        shared_.add(result_.start, r, fresh);
+    }
+
+    // Runs one stage from x0 until the start has made `limit` evaluations in all (or the stage
+    // ends by itself, or the search is stopped).
+    void run_stage(const std::string& algorithm, const Eigen::VectorXd& x0, long limit) {
+        if (stopped()) return;
+        stage_ = algorithm;
+        stage_limit_ = limit;
+        const Eigen::VectorXd lower = objective_.lower(), upper = objective_.upper();
+        const long budget = limit - static_cast<long>(result_.records.size());
+        if (budget <= 0) return;
+        const SearchSettings& s = shared_.settings();
+        if (algorithm == "cmaes") {
+            CmaesSettings c;
+            c.max_evaluations = budget;
+            c.seed = result_.seed;
+            if (s.target) c.stop_cost = -*s.target;
+            try {
+                const CmaesResult r = cmaes_minimize(
+                    [&](const std::vector<Eigen::VectorXd>& points) {
+                        std::vector<double> costs;
+                        for (const Record& rec : evaluate_batch(points)) costs.push_back(-rec.score);
+                        return costs;
+                    },
+                    lower, upper, x0, c);
+                result_.stop_reason = r.stop_reason;
+            } catch (const nlopt::forced_stop&) {
+                result_.stop_reason = stop_reason_;
+            }
+            if (stop_reason_ == "evaluations") stop_reason_.clear();
+            return;
+        }
+        const int n = objective_.dimension();
+        nlopt::opt opt(nlopt_algorithm(algorithm), static_cast<unsigned>(n));
+        opt.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + n));
+        opt.set_upper_bounds(std::vector<double>(upper.data(), upper.data() + n));
+        opt.set_max_objective(
+            [](unsigned dim, const double* x, double*, void* data) {
+                auto* self = static_cast<StartRun*>(data);
+                return self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim)).score;
+            },
+            this);
+        if (takes_constraints(algorithm))
+            opt.add_inequality_mconstraint(
+                [](unsigned m, double* c, unsigned dim, const double* x, double*, void* data) {
+                    auto* self = static_cast<StartRun*>(data);
+                    const Record r = self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim));
+                    for (unsigned i = 0; i < m; ++i) c[i] = r.constraints[i];
+                },
+                this, std::vector<double>(kConstraintCount, 0.0));
+        // One more than the budget: the stage is stopped at its limit by evaluate(), the same
+        // way whether or not its evaluations are replayed.
+        opt.set_maxeval(static_cast<int>(budget + 1));
+        if (s.target) opt.set_stopval(*s.target);
+        if (is_in(local_algorithms(), algorithm)) {
+            opt.set_xtol_rel(1e-7);
+            opt.set_ftol_rel(1e-9);
+            // Polish near the start: a twentieth of each range.
+            const Eigen::VectorXd step = 0.05 * (upper - lower);
+            opt.set_initial_step(std::vector<double>(step.data(), step.data() + n));
+        }
+        nlopt::srand(result_.seed);  // NLopt's generator is per thread
+        std::vector<double> x(x0.data(), x0.data() + n);
+        double value = 0;
+        try {
+            const nlopt::result r = opt.optimize(x, value);
+            result_.stop_reason = r == nlopt::STOPVAL_REACHED ? "target"
+                                  : r == nlopt::MAXEVAL_REACHED ? "evaluations"
+                                                                 : "converged";
+        } catch (const nlopt::forced_stop&) {
+            result_.stop_reason = stop_reason_;
+        } catch (const nlopt::roundoff_limited&) {
+            result_.stop_reason = "roundoff";
+        }
+        if (stop_reason_ == "evaluations") stop_reason_.clear();  // the next stage may go on
+    }
+
+    const ShapeObjective& objective_;
+    Shared& shared_;
+    std::vector<Record> replay_;
+    StartResult result_;
+    Record last_;
+    std::string stage_;
+    long stage_limit_ = 0;
+    std::string stop_reason_;
+};
+
+std::vector<std::vector<Record>> read_checkpoint(const SearchSettings& settings) {
+    std::vector<std::vector<Record>> logs(settings.starts);
+    if (settings.checkpoint_path.empty() || !std::filesystem::exists(settings.checkpoint_path))
+        return logs;
+    const std::string& path = settings.checkpoint_path;
+    std::ifstream in(path);
+    Json document;
+    try {
+        document = Json::parse(in);
+        if (document.at("format") != "ringjump optimize checkpoint")
+            throw InputError(path + ": not a ringjump optimize checkpoint");
+        if (document.at("fingerprint") != settings.fingerprint)
+            throw InputError("checkpoint '" + path + "' belongs to another problem or other "
+                             "settings; remove it or choose another --checkpoint");
+        const Json& starts = document.at("starts");
+        if (starts.size() != logs.size())
+            throw InputError(path + ": the checkpoint has another number of starts");
+        for (std::size_t k = 0; k < logs.size(); ++k)
+            for (const Json& r : starts[k].at("records")) logs[k].push_back(record_from_json(r));
+    } catch (const Json::exception& e) {
+        throw InputError(path + ": unreadable checkpoint: " + e.what());
+    }
+    return logs;
+}
+
+}  // namespace
+
+const std::vector<std::string>& global_algorithms() {
+    static const std::vector<std::string> names = {"crs2", "direct-l", "isres", "esch", "cmaes"};
+    return names;
+}
+
+const std::vector<std::string>& local_algorithms() {
+    static const std::vector<std::string> names = {"bobyqa", "cobyla", "sbplx", "neldermead"};
+    return names;
+}
+
+bool takes_constraints(const std::string& algorithm) {
+    return algorithm == "isres" || algorithm == "cobyla";
+}
+
+std::atomic<bool>& stop_requested() {
+    static std::atomic<bool> flag = false;
+    return flag;
+}
+
+void validate(const SearchSettings& s) {
+    auto list = [](const std::vector<std::string>& names) {
+        std::string out;
+        for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+        return out;
+    };
+    if (s.global != "none" && !is_in(global_algorithms(), s.global))
+        throw InputError("unknown global algorithm '" + s.global + "' (" + list(global_algorithms()) +
+                         " or none)");
+    if (s.local != "none" && !is_in(local_algorithms(), s.local))
+        throw InputError("unknown local algorithm '" + s.local + "' (" + list(local_algorithms()) +
+                         " or none)");
+    if (s.global == "none" && s.local == "none") throw InputError("both stages are 'none'");
+    if (s.evaluations < 10) throw InputError("evaluations must be at least 10");
+    if (!(s.local_share > 0 && s.local_share < 1)) throw InputError("local_share must be in (0, 1)");
+    if (s.starts < 1) throw InputError("starts must be at least 1");
+    if (s.threads < 0) throw InputError("threads must be non-negative");
+    if (s.time_limit_s && !(*s.time_limit_s > 0)) throw InputError("time limit must be positive");
+    if (s.target && !std::isfinite(*s.target)) throw InputError("target must be finite");
+}
+
+SearchResult search(const ShapeObjective& objective, const SearchSettings& settings) {
+    validate(objective);
+    validate(settings);
+    const auto t0 = Clock::now();
+    std::vector<std::vector<Record>> replay = read_checkpoint(settings);
+    Shared shared(settings, settings.starts);
+    SearchResult result;
+    result.starts.resize(settings.starts);
+    std::vector<std::exception_ptr> errors(settings.starts);
+    const int threads = settings.threads > 0 ? settings.threads : omp_get_max_threads();
+    // Starts in parallel; with one start, a CMA-ES generation is what runs in parallel.
+#pragma omp parallel for schedule(dynamic) num_threads(threads) if (settings.starts > 1)
+    for (int k = 0; k < settings.starts; ++k) {
+        try {
+            omp_set_num_threads(threads);
+            result.starts[k] = StartRun(objective, shared, k, std::move(replay[k])).run();
+        } catch (...) {
+            errors[k] = std::current_exception();
+            stop_requested() = true;
+        }
+    }
+    shared.write_checkpoint();
+    shared.finish_progress();
+    result.interrupted = stop_requested().exchange(false);
+    for (const std::exception_ptr& e : errors)
+        if (e) std::rethrow_exception(e);
+    result.best_start = 0;
+    for (const StartResult& s : result.starts) {
+        if (s.best_score > result.starts[result.best_start].best_score) result.best_start = s.start;
+        result.evaluations += s.evaluations;
+        for (const Record& r : s.records) {
+            result.invalid_evaluations += !r.valid && !r.unstable;
+            result.unstable_evaluations += r.unstable;
+        }
+    }
+    result.new_evaluations = shared.fresh();
+    result.best_x = result.starts[result.best_start].best_x;
+    result.best = evaluate(objective, result.best_x);
+    result.wall_time_s = seconds_since(t0);
+    return result;
+}
+
+Reached first_within(const StartResult& start, double value, double fraction) {
+    Reached reached;
+    double best = -std::numeric_limits<double>::infinity(), time = 0;
+    for (std::size_t i = 0; i < start.records.size(); ++i) {
+        time += start.records[i].wall_s;
+        best = std::max(best, start.records[i].score);
+        if (best >= value - fraction * std::abs(value)) {
+            reached.evaluations = static_cast<long>(i + 1);
+            reached.time_s = time;
+            return reached;
+        }
+    }
+    return reached;
+}
+
+}  // namespace ringjump::optim

@@ -1,0 +1,251 @@
+// The optimiser: the objective is the simulator's answer, invalid shapes never reach the
+// simulator, searches are deterministic on any thread count and resume from a checkpoint to the
+// same answer.
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "errors.hpp"
+#include "objective.hpp"
+#include "optimize_problem.hpp"
+#include "search.hpp"
+
+namespace ringjump::optim {
+namespace {
+
+// A small, cheap problem (N = 32, level 1, dt = 2e-5 s: a few ms an evaluation) whose box holds
+// both valid and invalid shapes.
+nlohmann::json small_problem(double bound = 1.0) {
+    return nlohmann::json::parse(R"({
+      "objective": "height", "level": 1, "particles": 32,
+      "shape": {"basis": "fourier", "cosines": [-1, 0, 0, 0], "sines": [0, 0, 0, 0]},
+      "variables": [{"names": ["cosines[1]", "cosines[2]", "cosines[3]"], "lower": -1, "upper": 1}],
+      "search": {"global": "cmaes", "local": "bobyqa", "evaluations": 60, "starts": 2, "seed": 7},
+      "simulation": {"dt_s": 2e-5}
+    })")
+        .patch(nlohmann::json::parse(R"([{"op": "replace", "path": "/variables/0/lower", "value": )" +
+                                     std::to_string(-bound) + R"(},
+              {"op": "replace", "path": "/variables/0/upper", "value": )" + std::to_string(bound) + "}]"));
+}
+
+OptimizeProblem parse(const nlohmann::json& document) {
+    return parse_optimize_problem(document, "test", PhysicalConstants{});
+}
+
+TEST(Objective, IsTheSimulatorsAnswerForTheSameShape) {
+    const OptimizeProblem p = parse(small_problem());
+    Eigen::VectorXd x(3);
+    x << 0.2, 0.1, -0.05;
+    const Evaluation e = evaluate(p.objective, x);
+    ASSERT_TRUE(e.valid);
+    const ShapeSpec spec = p.objective.spec_at(x);
+    const Outcome direct =
+        simulate({p.objective.model, make_shape(p.objective.model, spec, "test")}, p.objective.run);
+    EXPECT_EQ(e.score, direct.apex_height_m);
+    EXPECT_EQ(e.outcome.conversion, direct.conversion);
+
+    OptimizeProblem c = p;
+    c.objective.goal = Goal::conversion;
+    EXPECT_EQ(evaluate(c.objective, x).score, direct.conversion);
+}
+
+// Over random points of a box wide enough to hold many invalid shapes: an invalid shape is
+// never simulated and scores below zero by its distance from validity; a valid one is simulated
+// and scores its height.
+TEST(Objective, InvalidShapesNeverReachTheSimulator) {
+    // With a yield strain of 4e-3 instead of 6.8e-3, about half of this box bends too far.
+    const OptimizeProblem p = parse(small_problem(3.0).patch(nlohmann::json::parse(R"([
+        {"op": "add", "path": "/validity", "value": {"yield_strain": 0.004}}])")));
+    std::mt19937_64 random(3);
+    std::uniform_real_distribution<double> u(-3, 3);
+    int valid = 0, invalid = 0;
+    for (int k = 0; k < 60; ++k) {
+        Eigen::VectorXd x(3);
+        for (int i = 0; i < 3; ++i) x(i) = u(random);
+        const ShapeValidity v = build_shape(p.objective.model, p.objective.spec_at(x)).validity;
+        const Evaluation e = evaluate(p.objective, x);
+        ASSERT_TRUE(std::isfinite(e.score));
+        if (v.valid()) {
+            ++valid;
+            EXPECT_TRUE(e.valid);
+            EXPECT_GT(e.outcome.steps, 0);
+            EXPECT_GT(e.score, 0);
+            for (double c : e.constraints) EXPECT_LE(c, 0);
+        } else {
+            ++invalid;
+            EXPECT_FALSE(e.valid);
+            EXPECT_EQ(e.outcome.steps, 0) << "an invalid shape was simulated";
+            EXPECT_LT(e.score, 0);
+            double violation = 0;
+            for (double c : e.constraints) violation += std::max(c, 0.0);
+            EXPECT_DOUBLE_EQ(e.score, -violation);
+        }
+    }
+    EXPECT_GT(valid, 5);
+    EXPECT_GT(invalid, 5);
+}
+
+TEST(Objective, ConstraintsGrowWithTheDistanceFromValidity) {
+    ShapeValidity v;
+    v.closed = true;
+    v.self_clearance_m = -0.5e-3;
+    v.max_strain = 0.008;
+    v.strain_margin = -0.001;  // yield 0.007
+    v.stand_offset_m = 2e-3;
+    const Constraints c = validity_constraints(v);
+    EXPECT_DOUBLE_EQ(c[0], 0.5);
+    EXPECT_DOUBLE_EQ(c[1], 0.001 / 0.007);
+    EXPECT_DOUBLE_EQ(c[2], 2.0);
+    v.closed = false;
+    v.closure_gap_m = 2e-3;
+    for (double x : validity_constraints(v)) EXPECT_DOUBLE_EQ(x, 3.0);
+}
+
+void expect_same(const SearchResult& a, const SearchResult& b) {
+    ASSERT_EQ(a.starts.size(), b.starts.size());
+    EXPECT_EQ(a.best_x, b.best_x);
+    EXPECT_EQ(a.best.score, b.best.score);
+    EXPECT_EQ(a.evaluations, b.evaluations);
+    for (std::size_t k = 0; k < a.starts.size(); ++k) {
+        ASSERT_EQ(a.starts[k].records.size(), b.starts[k].records.size());
+        for (std::size_t i = 0; i < a.starts[k].records.size(); ++i) {
+            EXPECT_EQ(a.starts[k].records[i].x, b.starts[k].records[i].x);
+            EXPECT_EQ(a.starts[k].records[i].score, b.starts[k].records[i].score);
+        }
+    }
+}
+
+// Each (global, local) pair on 1 and on 2 threads: the same path, bitwise; and the answer is a
+// valid shape at least as good as the start.
+TEST(Search, SameSeedSameAnswerOnOneAndTwoThreads) {
+    for (const auto& [global, local, starts] :
+         std::vector<std::tuple<std::string, std::string, int>>{
+             {"cmaes", "bobyqa", 2}, {"cmaes", "none", 1}, {"crs2", "sbplx", 2},
+             {"isres", "cobyla", 2}}) {
+        SCOPED_TRACE(global + " + " + local);
+        OptimizeProblem p = parse(small_problem());
+        p.search.global = global;
+        p.search.local = local;
+        p.search.starts = starts;
+        p.search.threads = 1;
+        const SearchResult one = search(p.objective, p.search);
+        p.search.threads = 2;
+        const SearchResult two = search(p.objective, p.search);
+        expect_same(one, two);
+        EXPECT_TRUE(one.best.valid);
+        EXPECT_TRUE(build_shape(p.objective.model, p.objective.spec_at(one.best_x)).validity.valid());
+        EXPECT_GE(one.best.score, evaluate(p.objective, p.objective.start()).score);
+        EXPECT_LE(one.starts[0].evaluations, p.search.evaluations);
+    }
+}
+
+TEST(Search, EveryAlgorithmRunsWithinItsBudget) {
+    std::vector<std::pair<std::string, std::string>> pairs;
+    for (const std::string& g : global_algorithms()) pairs.push_back({g, "none"});
+    for (const std::string& l : local_algorithms()) pairs.push_back({"none", l});
+    for (const auto& [global, local] : pairs) {
+        SCOPED_TRACE(global + " + " + local);
+        OptimizeProblem p = parse(small_problem());
+        p.search.global = global;
+        p.search.local = local;
+        p.search.starts = 1;
+        p.search.evaluations = 40;
+        const SearchResult r = search(p.objective, p.search);
+        EXPECT_TRUE(r.best.valid);
+        EXPECT_LE(r.evaluations, 40);
+        EXPECT_GT(r.evaluations, 0);
+        EXPECT_EQ(r.best.score, r.starts[0].best_score);
+    }
+}
+
+TEST(Search, StopsAtTheTarget) {
+    OptimizeProblem p = parse(small_problem());
+    const double start_score = evaluate(p.objective, p.objective.start()).score;
+    p.search.target = start_score;  // the first evaluation reaches it
+    p.search.starts = 1;
+    p.search.global = "crs2";
+    const SearchResult r = search(p.objective, p.search);
+    EXPECT_GE(r.best.score, start_score);
+    EXPECT_LT(r.evaluations, p.search.evaluations);
+}
+
+// Interrupted after some evaluations and resumed from its checkpoint, a search ends where the
+// uninterrupted one does, having simulated only what the checkpoint lacked.
+TEST(Search, ResumesFromItsCheckpointToTheSameAnswer) {
+    for (const std::string global : {"cmaes", "crs2"}) {
+        SCOPED_TRACE(global);
+        OptimizeProblem p = parse(small_problem());
+        p.search.global = global;
+        const SearchResult whole = search(p.objective, p.search);
+
+        const std::string path =
+            (std::filesystem::temp_directory_path() / ("ringjump-test-checkpoint-" + global + ".json")).string();
+        std::filesystem::remove(path);
+        p.search.checkpoint_path = path;
+        p.search.interrupt_after = 45;
+        const SearchResult first = search(p.objective, p.search);
+        EXPECT_TRUE(first.interrupted);
+        EXPECT_LT(first.evaluations, whole.evaluations);
+        ASSERT_TRUE(std::filesystem::exists(path));
+
+        p.search.interrupt_after = -1;
+        const SearchResult resumed = search(p.objective, p.search);
+        EXPECT_FALSE(resumed.interrupted);
+        expect_same(whole, resumed);
+        EXPECT_EQ(resumed.new_evaluations, whole.evaluations - first.evaluations);
+
+        // A checkpoint of other settings is refused, not silently mixed in.
+        p.search.seed = 8;
+        p.search.fingerprint["search"]["seed"] = 8;
+        EXPECT_THROW(search(p.objective, p.search), InputError);
+        std::filesystem::remove(path);
+    }
+}
+
+void expect_input_error(const nlohmann::json& document, const std::string& fragment) {
+    try {
+        parse(document);
+        ADD_FAILURE() << "no error for " << fragment;
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+}
+
+TEST(OptimizeProblem, BadProblemsSayWhatAndWhere) {
+    auto with = [](const std::string& patch) {
+        return small_problem().patch(nlohmann::json::parse(patch));
+    };
+    expect_input_error(with(R"([{"op": "replace", "path": "/variables/0/names/0", "value": "cosines[9]"}])"),
+                       "cosines[9]");
+    expect_input_error(with(R"([{"op": "replace", "path": "/variables/0/names/0", "value": "nodes[0]"}])"),
+                       "does not belong");
+    expect_input_error(with(R"([{"op": "replace", "path": "/variables/0/lower", "value": 2}])"),
+                       "lower must be below upper");
+    expect_input_error(with(R"([{"op": "replace", "path": "/variables/0/upper", "value": -0.5}])"),
+                       "variables");
+    expect_input_error(with(R"([{"op": "replace", "path": "/search/global", "value": "magic"}])"),
+                       "unknown global algorithm 'magic'");
+    expect_input_error(with(R"([{"op": "replace", "path": "/objective", "value": "speed"}])"),
+                       "unknown objective");
+    expect_input_error(with(R"([{"op": "add", "path": "/stored_energy_J", "value": 0.05}])"),
+                       "a level or a stored_energy_J");
+    expect_input_error(with(R"([{"op": "replace", "path": "/level", "value": 4}])"), "level");
+    expect_input_error(with(R"([{"op": "add", "path": "/search/budget", "value": 4}])"),
+                       "search.budget: unknown key");
+    expect_input_error(with(R"([{"op": "remove", "path": "/variables"}])"), "missing key 'variables'");
+}
+
+TEST(OptimizeProblem, EmbeddedProblemsParse) {
+    for (const std::string name : {"optimize-level1", "optimize-level2", "optimize-level3"}) {
+        SCOPED_TRACE(name);
+        const OptimizeProblem p = parse(read_optimize_document(name));
+        EXPECT_GT(p.objective.dimension(), 0);
+        EXPECT_TRUE(evaluate(p.objective, p.objective.start()).valid);
+    }
+}
+
+}  // namespace
+}  // namespace ringjump::optim

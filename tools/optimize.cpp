@@ -1,0 +1,225 @@
+// `ringjump optimize`: the shape search of a problem file, its best shape beside the dish at the
+// same stored energy, and the files a user keeps (the optimum as a shape file, the trace).
+
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "errors.hpp"
+#include "optimize_problem.hpp"
+#include "problem.hpp"
+#include "search.hpp"
+#include "shapes.hpp"
+
+namespace ringjump::commands {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+using namespace ringjump::optim;
+
+constexpr int kExitInterrupted = 130;
+
+extern "C" void on_interrupt(int) {
+    stop_requested() = true;
+    std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the program at once
+}
+
+// The problem document with the command line's overrides written into it, so that the
+// checkpoint's fingerprint sees them.
+nlohmann::json document_with_overrides(const OptimizeOptions& o) {
+    nlohmann::json document = read_optimize_document(o.problem);
+    if (!document.is_object()) throw InputError(o.problem + ": expected a JSON object");
+    nlohmann::json& search = document["search"];
+    if (!search.is_object()) search = nlohmann::json::object();
+    if (o.objective) document["objective"] = *o.objective;
+    if (o.global) search["global"] = *o.global;
+    if (o.local) search["local"] = *o.local;
+    if (o.evaluations) search["evaluations"] = *o.evaluations;
+    if (o.starts) search["starts"] = *o.starts;
+    if (o.seed) search["seed"] = *o.seed;
+    return document;
+}
+
+Outcome dish_at(const ShapeObjective& objective) {
+    const ShapeProblem dish = preset_problem("dish");
+    const Model model = make_model(objective.model.constants, objective.model.particles);
+    ShapeSpec spec = dish.spec;
+    spec.stored_energy_J = objective.base.stored_energy_J;
+    return simulate({model, make_shape(model, spec, "the dish")}, objective.run);
+}
+
+Json shape_file(const OptimizeProblem& problem, const SearchResult& result, const Outcome& dish) {
+    const ShapeObjective& objective = problem.objective;
+    const ShapeSpec spec = objective.spec_at(result.best_x);
+    Json parameters = Json::object();
+    for (int i = 0; i < objective.dimension(); ++i)
+        parameters[objective.variables[i].name] = result.best_x(i);
+    Json file;
+    file["description"] = std::string("The best shape found by ringjump optimize for '") +
+                          problem.name + "' (" + goal_name(objective.goal) + ")";
+    file["particles"] = objective.model.particles;
+    file["stored_energy_J"] = spec.stored_energy_J;
+    file["shape"] = profile_to_json(spec.profile);
+    file["validity"] = {{"self_gap_m", spec.self_gap_m},
+                        {"yield_strain", spec.yield_strain},
+                        {"thickness_m", spec.thickness_m},
+                        {"rotate_to_rest", spec.rotate_to_rest}};
+    const StartResult& best_start = result.starts[result.best_start];
+    file["optimum"] = {
+        {"problem", problem.name},
+        {"objective", goal_name(objective.goal)},
+        {"score", result.best.score},
+        {"parameters", parameters},
+        {"outcome", outcome_json(result.best.outcome)},
+        {"dish", outcome_json(dish)},
+        {"height_over_dish", result.best.outcome.apex_height_m / dish.apex_height_m},
+        {"found_by", best_start.found_by},
+        {"start", result.best_start},
+        {"seed", problem.search.seed},
+        {"search", {{"global", problem.search.global},
+                    {"local", problem.search.local},
+                    {"evaluations_per_start", problem.search.evaluations},
+                    {"starts", problem.search.starts}}},
+        {"evaluations", result.evaluations},
+        {"made_by", "ringjump optimize"}};
+    return file;
+}
+
+void write_trace(const std::string& path, const SearchResult& result) {
+    std::ofstream out(path);
+    if (!out) throw InputError("cannot write trace '" + path + "'");
+    out << "start,evaluation,score,best_score,valid,unstable,wall_s\n";
+    for (const StartResult& s : result.starts) {
+        double best = -std::numeric_limits<double>::infinity();
+        for (std::size_t i = 0; i < s.records.size(); ++i) {
+            const Record& r = s.records[i];
+            best = std::max(best, r.score);
+            char line[200];
+            std::snprintf(line, sizeof line, "%d,%zu,%.9g,%.9g,%d,%d,%.6f\n", s.start, i + 1,
+                          r.score, best, r.valid, r.unstable, r.wall_s);
+            out << line;
+        }
+    }
+}
+
+void print_summary(const OptimizeProblem& problem, const SearchResult& result, const Outcome& dish) {
+    const ShapeObjective& objective = problem.objective;
+    const Outcome& best = result.best.outcome;
+    const SearchSettings& s = problem.search;
+    std::printf("problem      %s: %s\n", problem.name.c_str(), problem.description.c_str());
+    std::printf("objective    %s at %.4g J stored, N = %d, dt = %.3g s; %d variables\n",
+                goal_name(objective.goal), objective.base.stored_energy_J,
+                objective.model.particles, objective.run.dt_s, objective.dimension());
+    std::printf("search       %s then %s, %ld evaluations per start, %d starts, seed %lu\n",
+                s.global.c_str(), s.local.c_str(), s.evaluations, s.starts,
+                static_cast<unsigned long>(s.seed));
+    std::printf("\n              apex [mm]  take-off [ms]  conversion  paper conv.\n");
+    auto row = [](const char* label, const Outcome& o) {
+        std::printf("  %-10s %9.1f  %13.2f  %8.1f %%  %9.1f %%\n", label, o.apex_height_m * 1e3,
+                    o.took_off ? o.takeoff_time_s * 1e3 : 0.0, o.conversion * 100,
+                    o.conversion_paper * 100);
+    };
+    row("best", best);
+    row("dish", dish);
+    std::printf("\nbest         %.1f %% above the dish; found by %s in start %d\n",
+                (best.apex_height_m / dish.apex_height_m - 1) * 100,
+                result.starts[result.best_start].found_by.c_str(), result.best_start);
+    std::printf("parameters  ");
+    for (int i = 0; i < objective.dimension(); ++i)
+        std::printf(" %s = %.5f", objective.variables[i].name.c_str(), result.best_x(i));
+    std::printf("\nstarts      ");
+    for (const StartResult& st : result.starts)
+        std::printf(" [%d] %.5g (%s, %ld evals, %s)", st.start, st.best_score, st.found_by.c_str(),
+                    st.evaluations, st.stop_reason.c_str());
+    std::printf("\nevaluations  %ld (%ld new, %ld from the checkpoint); %ld invalid shapes "
+                "scored by penalty, %ld unstable runs\n",
+                result.evaluations, result.new_evaluations,
+                result.evaluations - result.new_evaluations, result.invalid_evaluations,
+                result.unstable_evaluations);
+    std::printf("wall time    %.1f s\n", result.wall_time_s);
+}
+
+}  // namespace
+
+int optimize(const OptimizeOptions& o) {
+    const nlohmann::json document = document_with_overrides(o);
+    OptimizeProblem problem = parse_optimize_problem(document, o.problem, PhysicalConstants{});
+    SearchSettings& s = problem.search;
+    s.threads = o.threads;
+    if (o.time_limit_s) s.time_limit_s = *o.time_limit_s;
+    if (o.target) s.target = *o.target;
+    s.checkpoint_path = o.checkpoint;
+    s.progress = !o.quiet;
+    s.interrupt_after = o.interrupt_after;
+    validate(s);
+    if (!o.checkpoint.empty() && std::filesystem::exists(o.checkpoint) && !o.quiet)
+        std::cerr << "optimise: resuming from checkpoint '" << o.checkpoint << "'\n";
+
+    std::signal(SIGINT, on_interrupt);
+    const SearchResult result = search(problem.objective, s);
+    std::signal(SIGINT, SIG_DFL);
+    if (!o.trace.empty()) write_trace(o.trace, result);
+    if (result.interrupted) {
+        std::cerr << "optimise: interrupted after " << result.evaluations << " evaluations; "
+                  << (o.checkpoint.empty()
+                          ? "nothing kept (give --checkpoint FILE to resume a search)"
+                          : "run the same command again to resume from '" + o.checkpoint + "'")
+                  << "\n";
+        return kExitInterrupted;
+    }
+    if (!result.best.valid)
+        throw std::runtime_error("the search found no valid shape in " +
+                                 std::to_string(result.evaluations) + " evaluations");
+    const Outcome dish = dish_at(problem.objective);
+    if (dish.status != RunStatus::ok) throw std::runtime_error("the dish went unstable: " + dish.message);
+    const Json file = shape_file(problem, result, dish);
+    if (!o.out.empty()) {
+        if (const auto dir = std::filesystem::path(o.out).parent_path(); !dir.empty())
+            std::filesystem::create_directories(dir);
+        std::ofstream out(o.out);
+        out << file.dump(2) << "\n";
+        if (!out) throw InputError("cannot write '" + o.out + "'");
+    }
+    if (o.json) {
+        Json j;
+        j["problem"] = problem.name;
+        j["objective"] = goal_name(problem.objective.goal);
+        j["stored_energy_J"] = problem.objective.base.stored_energy_J;
+        j["best_score"] = result.best.score;
+        j["best_parameters"] = file["optimum"]["parameters"];
+        j["shape"] = file["shape"];
+        Json xy = Json::array();
+        const Points& x = build_shape(problem.objective.model, problem.objective.spec_at(result.best_x)).position;
+        for (Eigen::Index k = 0; k < x.cols(); ++k) xy.push_back({x(0, k), x(1, k)});
+        j["coordinates_m"] = xy;
+        j["outcome"] = file["optimum"]["outcome"];
+        j["dish"] = file["optimum"]["dish"];
+        j["height_over_dish"] = file["optimum"]["height_over_dish"];
+        j["found_by"] = file["optimum"]["found_by"];
+        j["evaluations"] = result.evaluations;
+        j["new_evaluations"] = result.new_evaluations;
+        j["invalid_evaluations"] = result.invalid_evaluations;
+        j["unstable_evaluations"] = result.unstable_evaluations;
+        j["wall_time_s"] = result.wall_time_s;
+        Json starts = Json::array();
+        for (const StartResult& st : result.starts)
+            starts.push_back({{"start", st.start},
+                              {"best_score", st.best_score},
+                              {"evaluations", st.evaluations},
+                              {"found_by", st.found_by},
+                              {"stop_reason", st.stop_reason}});
+        j["starts"] = starts;
+        std::cout << j.dump(2) << "\n";
+    } else {
+        print_summary(problem, result, dish);
+    }
+    return 0;
+}
+
+}  // namespace ringjump::commands
