@@ -46,12 +46,17 @@ nlohmann::json document_with_overrides(const OptimizeOptions& o) {
     return document;
 }
 
-Outcome dish_at(const ShapeObjective& objective) {
-    const ShapeProblem dish = preset_problem("dish");
-    const Model model = make_model(objective.model.constants, objective.model.particles);
-    ShapeSpec spec = dish.spec;
+// The dish preset at the objective's energy, particle count and step: the shape to beat.
+Scene dish_scene(const ShapeObjective& objective) {
+    ShapeSpec spec = preset_problem("dish").spec;
     spec.stored_energy_J = objective.base.stored_energy_J;
-    return simulate({model, make_shape(model, spec, "the dish")}, objective.run);
+    return {objective.model, make_shape(objective.model, spec, "the dish")};
+}
+
+Json coordinates_json(const Points& x) {
+    Json xy = Json::array();
+    for (Eigen::Index k = 0; k < x.cols(); ++k) xy.push_back({x(0, k), x(1, k)});
+    return xy;
 }
 
 Json shape_file(const OptimizeProblem& problem, const SearchResult& result, const Outcome& dish) {
@@ -176,7 +181,8 @@ int optimize(const OptimizeOptions& o) {
     if (!result.best.valid)
         throw std::runtime_error("the search found no valid shape in " +
                                  std::to_string(result.evaluations) + " evaluations");
-    const Outcome dish = dish_at(problem.objective);
+    const Scene dish_start = dish_scene(problem.objective);
+    const Outcome dish = simulate(dish_start, problem.objective.run);
     if (dish.status != RunStatus::ok) throw std::runtime_error("the dish went unstable: " + dish.message);
     const Json file = shape_file(problem, result, dish);
     if (!o.out.empty()) {
@@ -194,10 +200,9 @@ int optimize(const OptimizeOptions& o) {
         j["best_score"] = result.best.score;
         j["best_parameters"] = file["optimum"]["parameters"];
         j["shape"] = file["shape"];
-        Json xy = Json::array();
-        const Points& x = build_shape(problem.objective.model, problem.objective.spec_at(result.best_x)).position;
-        for (Eigen::Index k = 0; k < x.cols(); ++k) xy.push_back({x(0, k), x(1, k)});
-        j["coordinates_m"] = xy;
+        j["coordinates_m"] = coordinates_json(
+            build_shape(problem.objective.model, problem.objective.spec_at(result.best_x)).position);
+        j["dish_coordinates_m"] = coordinates_json(dish_start.initial_position);
         j["outcome"] = file["optimum"]["outcome"];
         j["dish"] = file["optimum"]["dish"];
         j["height_over_dish"] = file["optimum"]["height_over_dish"];
