@@ -1,12 +1,16 @@
 // GCC 12 falsely warns -Wmaybe-uninitialized in Eigen 3.4's matrix-vector kernels as the
 // eigensolver instantiates them; the pragma must cover the first inclusion of Eigen/Core. (The
 // CMake build sees Eigen as a system header anyway; a bare -I does not.)
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include "cmaes.hpp"
 
 #include <Eigen/Eigenvalues>
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -18,8 +22,8 @@ namespace ringjump::optim {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kMaxCondition = 1e14;      // of C
-constexpr double kStagnationRelative = 1e-12;  // smallest improvement of the best cost that counts
+constexpr double kMaxCondition = 1e14;         // of C
+constexpr double kStagnationRelative = 1e-12;  // spread of recent generation-best costs, relative
 
 void require(bool condition, const std::string& message) {
     if (!condition) throw std::invalid_argument("cmaes_minimize: " + message);
@@ -80,7 +84,8 @@ Strategy default_strategy(int n, int population) {
 // (Hansen's TolHistFun).
 bool stagnated(const std::vector<double>& generation_best, int window) {
     if (static_cast<int>(generation_best.size()) < window) return false;
-    const auto [lo, hi] = std::minmax_element(generation_best.end() - window, generation_best.end());
+    const auto [lo, hi] =
+        std::minmax_element(generation_best.end() - window, generation_best.end());
     return *lo == *hi || *hi - *lo <= kStagnationRelative * std::abs(*lo);
 }
 
@@ -113,7 +118,6 @@ CmaesResult cmaes_minimize(const BatchCost& cost, const Eigen::VectorXd& lower,
 
     CmaesResult result;
     result.best_point = start;
-    result.best_cost = kInf;
     const auto stop = [&](const char* reason) {
         result.stop_reason = reason;
         return result;
@@ -126,7 +130,8 @@ CmaesResult cmaes_minimize(const BatchCost& cost, const Eigen::VectorXd& lower,
 
     std::vector<Eigen::VectorXd> y(s.lambda);  // samples in the unit box, unprojected
     std::vector<Eigen::VectorXd> x;            // what the cost sees: y projected into the bounds
-    std::vector<double> ranked_cost(s.lambda);  // cost plus bound penalty
+    std::vector<double> penalty(s.lambda);      // bound_penalty * ||y - clip(y)||^2
+    std::vector<double> ranked_cost(s.lambda);  // cost plus penalty
     std::vector<int> order(s.lambda);
     Eigen::VectorXd z(n);
     Eigen::MatrixXd steps(n, s.mu);  // the mu best (y - m_old) / sigma
@@ -137,7 +142,9 @@ CmaesResult cmaes_minimize(const BatchCost& cost, const Eigen::VectorXd& lower,
         for (int k = 0; k < count; ++k) {
             for (int i = 0; i < n; ++i) z[i] = normal(rng);
             y[k] = m + sigma * (B * D.cwiseProduct(z));
-            x[k] = to_bounds(y[k].cwiseMax(0.0).cwiseMin(1.0));
+            const Eigen::VectorXd clipped = y[k].cwiseMax(0.0).cwiseMin(1.0);
+            x[k] = to_bounds(clipped);
+            penalty[k] = settings.bound_penalty * (y[k] - clipped).squaredNorm();
         }
         const std::vector<double> f = cost(x);
         if (f.size() != x.size()) {
@@ -153,8 +160,7 @@ CmaesResult cmaes_minimize(const BatchCost& cost, const Eigen::VectorXd& lower,
                 result.best_cost = fk;
                 result.best_point = x[k];
             }
-            const double outside = (y[k] - y[k].cwiseMax(0.0).cwiseMin(1.0)).squaredNorm();
-            ranked_cost[k] = fk + settings.bound_penalty * outside;
+            ranked_cost[k] = fk + penalty[k];
         }
         if (settings.stop_cost && result.best_cost <= *settings.stop_cost) return stop("stop cost");
         if (count < s.lambda) return stop("evaluations");  // no update from a partial generation
@@ -172,10 +178,11 @@ CmaesResult cmaes_minimize(const BatchCost& cost, const Eigen::VectorXd& lower,
         // Cumulation: p_sigma uses C^-1/2 step = B D^-1 B^T step.
         ps = (1 - s.cs) * ps + std::sqrt(s.cs * (2 - s.cs) * s.mueff) *
                                    (B * (B.transpose() * step).cwiseQuotient(D));
-        // h_sigma stalls the rank-one update while |p_sigma| is large (sigma is still growing).
-        const bool hsig = ps.norm() / std::sqrt(1 - std::pow(1 - s.cs, 2.0 * result.generations)) /
-                              s.chiN <
-                          1.4 + 2.0 / (n + 1);
+        // h_sigma stalls the rank-one update while |p_sigma| is large (sigma is still growing);
+        // E|p_sigma| under random selection, corrected for the path's start at zero.
+        const double ps_expected =
+            s.chiN * std::sqrt(1 - std::pow(1 - s.cs, 2.0 * result.generations));
+        const bool hsig = ps.norm() / ps_expected < 1.4 + 2.0 / (n + 1);
         pc = (1 - s.cc) * pc + (hsig ? std::sqrt(s.cc * (2 - s.cc) * s.mueff) : 0.0) * step;
 
         // Covariance: rank-one update from p_c, rank-mu update from the selected steps.
@@ -184,11 +191,16 @@ CmaesResult cmaes_minimize(const BatchCost& cost, const Eigen::VectorXd& lower,
         C = (1 - s.c1 - s.cmu) * C + s.c1 * (pc * pc.transpose() + lost_variance * C) +
             s.cmu * steps * s.w.asDiagonal() * steps.transpose();
 
-        // Cumulative step-size adaptation: compare |p_sigma| with its length under random selection.
+        // Cumulative step-size adaptation: |p_sigma| against its length under random selection.
         sigma *= std::exp(s.cs / s.damps * (ps.norm() / s.chiN - 1));
+        // Flat fitness (e.g. every point infinite): widen the search, as purecmaes does.
+        const int seventy_percent = static_cast<int>(std::ceil(0.7 * s.lambda)) - 1;
+        if (ranked_cost[order[0]] == ranked_cost[order[seventy_percent]])
+            sigma *= std::exp(0.2 + s.cs / s.damps);
 
         if (result.evaluations >= settings.max_evaluations) return stop("evaluations");
-        // B and D lag C by O(1/(n (c1 + cmu))) generations at most, which costs little (purecmaes).
+        // Decompose C only every 1 / (10 n (c1 + cmu)) generations (purecmaes): O(n^3) work kept
+        // to O(n^2) per sample, while B and D lag C by less than it changes.
         if (result.evaluations - eigen_evaluations > s.lambda / (s.c1 + s.cmu) / n / 10) {
             eigen_evaluations = result.evaluations;
             C = Eigen::MatrixXd(C.selfadjointView<Eigen::Lower>());  // exactly symmetric

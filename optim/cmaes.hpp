@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -35,17 +36,20 @@ struct CmaesSettings {
 };
 
 struct CmaesResult {
-    Eigen::VectorXd best_point;  // always inside the bounds (the start if no cost was finite)
-    double best_cost;            // raw cost at best_point; +infinity if no cost was finite
+    Eigen::VectorXd best_point;  // always inside the bounds; the start if no cost was finite
+    double best_cost = std::numeric_limits<double>::infinity();  // raw (unpenalised), at best_point
     long evaluations = 0;
-    int generations = 0;         // batches evaluated, a cut-short last one included
-    std::string stop_reason;     // "evaluations", "stop cost", "tolerance x", "condition",
-                                 // "stagnation"
+    int generations = 0;      // batches evaluated, a cut-short last one included
+    // "evaluations", "stop cost", "tolerance x", "condition" (of C) or "stagnation"
+    std::string stop_reason;
 };
 
-// Minimises cost over lower <= x <= upper from the mean `start` (inside the bounds). Throws
-// std::invalid_argument on bad bounds, start or settings, and std::runtime_error if the cost
-// returns the wrong number of values. The result depends only on the seed and the costs.
+// Minimises cost over lower <= x <= upper from the mean `start` (inside the bounds). Besides
+// max_evaluations, stop_cost and tolerance_x it stops on "condition", cond(C) > 1e14, and on
+// "stagnation", the best (penalised) cost of each of the last 10 + ceil(30 n / lambda) generations
+// all within 1e-12 (relative) of each other. Throws std::invalid_argument on bad bounds, start or
+// settings, and std::runtime_error if the cost returns the wrong number of values. The result
+// depends only on the seed and the costs: same seed, same costs, bitwise the same result.
 CmaesResult cmaes_minimize(const BatchCost& cost, const Eigen::VectorXd& lower,
                            const Eigen::VectorXd& upper, const Eigen::VectorXd& start,
                            const CmaesSettings& settings);

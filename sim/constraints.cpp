@@ -1,6 +1,7 @@
 #include "constraints.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "geometry.hpp"
 
@@ -39,13 +40,19 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new, doubl
     else lambda_.setZero(n);
     // Quasi-Newton: the Jacobian G(x) M^-1 G(x_ref)^T is replaced by the factorised A(x_ref);
     // within one step x moves by far less than l, so each iteration gains several digits.
+    // Far from the origin the edges themselves carry rounding error (an edge is the difference of
+    // two coordinates of size |x|): below that floor no iteration can go, so the tolerance never
+    // asks for less. It matters for a fine ring (small l) high in a long flight.
+    const double rounding_floor =
+        8 * std::numeric_limits<double>::epsilon() * x_new.cwiseAbs().maxCoeff() * model.edge_length_m;
+    const double allowed = std::max(tolerance * l2, rounding_floor);
     for (int iteration = 0; iteration < 20; ++iteration) {
         double worst = 0;
         for (int k = 0; k < n; ++k) {
             work_(k) = 0.5 * (edge(x_new, k).squaredNorm() - l2);
             worst = std::max(worst, std::abs(work_(k)));
         }
-        if (worst <= tolerance * l2) return true;
+        if (worst <= allowed) return true;
         if (!std::isfinite(worst) || worst > l2) return false;  // hopeless: far too large a step
         solver_.solve(work_);  // the correction to lambda
         shift(work_);

@@ -19,8 +19,9 @@ public:
     void factorize(const Model& model, const Points& x);
 
     // Moves x_new along M^-1 G(x_ref)^T lambda until every edge has length l to `tolerance`
-    // (relative, on |e|^2), x_ref being the positions last factorised. Returns false when it
-    // does not converge in a few iterations (the step was far too large).
+    // (relative, on |e|^2, but never below the rounding of edges at |x|), x_ref being the
+    // positions last factorised. Returns false when it does not converge in a few iterations
+    // (the step was far too large).
     bool project_positions(const Model& model, Points& x_new, double tolerance = 1e-13);
 
     // Removes from v the component that would change edge lengths at x (the positions last

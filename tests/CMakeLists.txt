@@ -8,6 +8,7 @@ add_executable(ringjump_tests
   test_shapes.cpp
   test_problem.cpp
   test_stress.cpp
+  test_cmaes.cpp
   test_optim.cpp)
 target_link_libraries(ringjump_tests PRIVATE ringjump_sim ringjump_optim GTest::gtest_main OpenMP::OpenMP_CXX
   ringjump_warnings)

@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -34,7 +37,9 @@ struct Recorder {
     }
     [[nodiscard]] bool all_inside(const VectorXd& lower, const VectorXd& upper) const {
         for (const VectorXd& x : seen) {
-            if ((x.array() < lower.array()).any() || (x.array() > upper.array()).any()) return false;
+            if ((x.array() < lower.array()).any() || (x.array() > upper.array()).any()) {
+                return false;
+            }
         }
         return true;
     }
@@ -68,18 +73,25 @@ TEST(Cmaes, SphereInTenDimensions) {
     EXPECT_EQ(result.best_cost, sphere(result.best_point));
 }
 
-// From 0, 187 of seeds 1..200 reach (1, ..., 1) (at most 4725 evaluations, ~3600 on average);
-// the other 13 end in the local minimum near (-1, 1, ..., 1), f = 3.97, as CMA-ES with the
-// default population does on 6-D Rosenbrock. Seed 1 is one of the 187.
+// Default CMA-ES ends in the local minimum near (-1, 1, ..., 1), f = 3.97, in some 6% of runs
+// on 6-D Rosenbrock (from 0: 471 of seeds 1..500; the rest reach (1, ..., 1) in at most 5787
+// evaluations, ~3700 on average). So: every run ends in one of the two, and the best of three
+// independent runs is the global one (the usual remedy is restarts).
 TEST(Cmaes, RosenbrockInSixDimensions) {
-    Recorder recorder{rosenbrock, {}, {}};
-    CmaesSettings settings;
-    settings.max_evaluations = 20000;
-    const CmaesResult result = cmaes_minimize(recorder.batch(), constant(6, -2), constant(6, 2),
-                                              VectorXd::Zero(6), settings);
-    EXPECT_LT((result.best_point - VectorXd::Ones(6)).lpNorm<Eigen::Infinity>(), 1e-6);
-    EXPECT_LT(result.best_cost, 1e-12);
-    EXPECT_LE(result.evaluations, 20000);
+    CmaesResult best;
+    for (const std::uint64_t seed : {1, 2, 3}) {
+        Recorder recorder{rosenbrock, {}, {}};
+        CmaesSettings settings;
+        settings.max_evaluations = 20000;
+        settings.seed = seed;
+        const CmaesResult result = cmaes_minimize(recorder.batch(), constant(6, -2),
+                                                  constant(6, 2), VectorXd::Zero(6), settings);
+        EXPECT_LE(result.evaluations, 20000);
+        const bool global = result.best_cost < 1e-12;
+        EXPECT_TRUE(global || std::abs(result.best_cost - 3.97394) < 1e-5) << result.best_cost;
+        if (result.best_cost < best.best_cost) best = result;
+    }
+    EXPECT_LT((best.best_point - VectorXd::Ones(6)).lpNorm<Eigen::Infinity>(), 1e-6);
 }
 
 // Every coordinate wants x = 3 beyond the upper bound 2.
@@ -132,22 +144,26 @@ TEST(Cmaes, NeverExceedsMaxEvaluations) {
 }
 
 TEST(Cmaes, StopCostStopsEarly) {
-    Recorder recorder{sphere, {}, {}};
-    CmaesSettings settings;
-    settings.max_evaluations = 5000;
-    settings.stop_cost = 1e-3;
-    const CmaesResult result = cmaes_minimize(recorder.batch(), constant(10, -5), constant(10, 5),
-                                              VectorXd::LinSpaced(10, -4, 4), settings);
+    const auto run = [](std::optional<double> stop_cost, Recorder& recorder) {
+        CmaesSettings settings;
+        settings.max_evaluations = 5000;
+        settings.stop_cost = stop_cost;
+        return cmaes_minimize(recorder.batch(), constant(10, -5), constant(10, 5),
+                              VectorXd::LinSpaced(10, -4, 4), settings);
+    };
+    Recorder stopped{sphere, {}, {}}, full{sphere, {}, {}};
+    const CmaesResult result = run(1e-3, stopped);
+    run(std::nullopt, full);
     EXPECT_EQ(result.stop_reason, "stop cost");
     EXPECT_LE(result.best_cost, 1e-3);
-    // The generation before the last had not reached it: the search stopped at once.
-    const long before_last = result.evaluations - recorder.batch_sizes.back();
-    double best_before_last = std::numeric_limits<double>::infinity();
-    for (long k = 0; k < before_last; ++k) {
-        best_before_last = std::min(best_before_last, sphere(recorder.seen[k]));
+    // The same search cut short: a prefix of the full run, ending with the first generation that
+    // holds a cost <= 1e-3.
+    ASSERT_LT(stopped.seen.size(), full.seen.size());
+    for (std::size_t k = 0; k < stopped.seen.size(); ++k) {
+        ASSERT_TRUE(stopped.seen[k] == full.seen[k]) << "point " << k;
     }
-    EXPECT_GT(best_before_last, 1e-3);
-    EXPECT_LT(result.evaluations, 2000);
+    const long before_last = result.evaluations - stopped.batch_sizes.back();
+    for (long k = 0; k < before_last; ++k) EXPECT_GT(sphere(stopped.seen[k]), 1e-3);
 }
 
 TEST(Cmaes, SameSeedIsBitwiseIdenticalAndOtherSeedsDiffer) {
@@ -192,15 +208,17 @@ TEST(Cmaes, NonFiniteCostsRankLast) {
     EXPECT_TRUE(std::isfinite(result.best_cost));
 }
 
-// A line of minima: C grows along it and shrinks across it until its condition number stops.
-TEST(Cmaes, RidgeStopsOnCondition) {
-    Recorder recorder{[](const VectorXd& x) { return std::pow(x[0] - x[1], 2); }, {}, {}};
+// Curvatures 1 and 1e16: C has to learn a condition number of 1e16, so with tolerance x off the
+// search ends on the limit of 1e14 (within 1400 evaluations on seeds 1..300).
+TEST(Cmaes, IllConditionedStopsOnCondition) {
+    Recorder recorder{[](const VectorXd& x) { return x[0] * x[0] + 1e16 * x[1] * x[1]; }, {}, {}};
     CmaesSettings settings;
     settings.max_evaluations = 20000;
-    const CmaesResult result = cmaes_minimize(recorder.batch(), constant(4, -1), constant(4, 2),
-                                              VectorXd::Zero(4), settings);
+    settings.tolerance_x = 0;
+    const CmaesResult result = cmaes_minimize(recorder.batch(), constant(2, -1), constant(2, 2),
+                                              constant(2, 0.5), settings);
     EXPECT_EQ(result.stop_reason, "condition");
-    EXPECT_LT(result.best_cost, 1e-20);
+    EXPECT_LT(result.evaluations, 20000);
 }
 
 TEST(Cmaes, CostErrorsPropagate) {

@@ -77,6 +77,21 @@ TEST(Integrator, FreeFlightConservesEnergyAndMomentaAndEdgeLengths) {
     EXPECT_LT(coarse.spin_error, 1e-10);
 }
 
+// A fine ring high in the air: its edges are differences of coordinates of several metres, so
+// they carry rounding error of 1e-13 of an edge; the constraints must not ask for less (a
+// 0.26 s flight at N = 128 once failed so).
+TEST(Integrator, FineRingHighInFlightKeepsItsConstraints) {
+    const Model model = testing::paper_model(256);
+    RingState state = ring_in_flight(model, 0.05);
+    state.position.row(1).array() += 5.0;
+    Integrator integrator;
+    const double dt = 2.5e-6;
+    integrator.start(model, dt, state);
+    for (int n = 0; n < 2000; ++n)
+        ASSERT_TRUE(integrator.step(model, dt, state).constraints_held) << "step " << n;
+    EXPECT_LT(max_edge_strain(model, state.position), 1e-11);
+}
+
 // The shape of a vibrating ring at t = 10 ms, relative to its centre of gravity.
 Points shape_after(const Model& model, double dt) {
     RingState state = ring_in_flight(model, 0.05);
