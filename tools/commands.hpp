@@ -64,3 +64,23 @@ struct OptimizeOptions {
 int optimize(const OptimizeOptions& options);
 
 }  // namespace ringjump::commands
+
+namespace ringjump::commands {
+
+struct CalibrateOptions {
+    std::string data;        // CSV of measurements; empty: the paper's Table I
+    std::string parameters;  // comma-separated; empty: the default set
+    std::string loss = "none";
+    double relative_step = 0.02;
+    int max_iterations = 40;
+    int particles = 64;
+    double dt_s = 1e-5;
+    int threads = 0;
+    bool no_cv = false;
+    bool json = false;
+    bool quiet = false;
+    std::string results_dir;  // write calibration.md/.json here (with the step scan)
+};
+int calibrate(const CalibrateOptions& options);
+
+}  // namespace ringjump::commands

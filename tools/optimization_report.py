@@ -137,29 +137,38 @@ def main(results):
         "dt = 2.5e-6 s, at N = 64 and with the shape's profile resampled at N = 128. The issue "
         "asks, at level 3: conversion of at least 75 % and a height at least 10 % above the "
         "dish, for both objectives.\n")
-    add("| level | objective | N | apex [mm] | dish [mm] | vs dish | conversion | "
-        "search's apex [mm] |")
-    add("|---|---|---|---|---|---|---|---|")
+    add("| level | objective | N | apex [mm] | conversion | vs the search's apex | dish, same N "
+        "[mm] | vs dish, same N | vs dish, N = 64 |")
+    add("|---|---|---|---|---|---|---|---|---|")
     verdicts = []
     for level in (1, 2, 3):
+        dish64 = load(os.path.join(raw, f"dish-level{level}-full-n64.json"))
         for objective in ("height", "conversion"):
+            searched = runs[level][objective]["outcome"]["apex_height_m"]
             for n in (64, 128):
                 full = load(os.path.join(raw, f"{objective}-level{level}-full-n{n}.json"))
                 dish = load(os.path.join(raw, f"dish-level{level}-full-n{n}.json"))
                 ratio = full["apex_height_m"] / dish["apex_height_m"]
+                ratio64 = full["apex_height_m"] / dish64["apex_height_m"]
                 add(f"| {level} | {objective} | {n} | {full['apex_height_m'] * 1e3:.1f} | "
-                    f"{dish['apex_height_m'] * 1e3:.1f} | {ratio:.3f} | "
                     f"{full['conversion'] * 100:.1f} % | "
-                    f"{runs[level][objective]['outcome']['apex_height_m'] * 1e3:.1f} |")
+                    f"{(full['apex_height_m'] / searched - 1) * 100:+.2f} % | "
+                    f"{dish['apex_height_m'] * 1e3:.1f} | {ratio:.3f} | {ratio64:.3f} |")
                 if level == 3:
-                    verdicts.append((objective, n, full["conversion"], ratio))
+                    verdicts.append((objective, n, full["conversion"], min(ratio, ratio64)))
     add("")
     ok = all(c >= 0.75 and r >= 1.10 for _, _, c, r in verdicts)
     worst_c = min(c for _, _, c, _ in verdicts)
     worst_r = min(r for _, _, _, r in verdicts)
     add(f"**At level 3 the criteria {'hold' if ok else 'do NOT hold'}** in all four plain runs: "
         f"the lowest conversion is {worst_c * 100:.1f} % (target 75 %), the smallest gain over "
-        f"the dish {(worst_r - 1) * 100:.1f} % (target 10 %).\n")
+        f"the dish {(worst_r - 1) * 100:.1f} % (target 10 %; the smaller of the two columns).\n")
+    add("The optimum is a Fourier profile, so resampling it at N = 128 keeps its shape; its plain "
+        "height at N = 128 is within the 'vs the search's apex' column of the fast search value. "
+        "The dish preset is not resampled alike: its flat run is counted in particles (9), so at "
+        "N = 128 its foot is half as long and it jumps lower. That is why the table also gives "
+        "the gain over the dish at N = 64 (dt = 2.5e-6 s, full), the fair comparison; the "
+        "criteria are checked against the smaller of the two.\n")
 
     # --- search spaces
     add("## Search spaces at level 3 (height)\n")
@@ -240,6 +249,54 @@ def main(results):
     fig.savefig(os.path.join(results, "optimization-algorithms.png"), dpi=110)
     plt.close(fig)
     add("![algorithms](optimization-algorithms.png)\n")
+
+    # --- findings, from the numbers above, placed after the introduction
+    best3 = runs[3]["height"]
+    conv3 = runs[3]["conversion"]
+    full128 = load(os.path.join(raw, "height-level3-full-n128.json"))
+    dish64 = load(os.path.join(raw, "dish-level3-full-n64.json"))
+    converged = [r["best_score"] for r, rows in comparison.values()
+                 if reached(rows, best_value)[0]]
+    converged += [sym["best_score"]] + [r["best_score"] for r in spaces.values()]
+    local_evals = [reached(rows, best_value)[0] for name, (r, rows) in comparison.items()
+                   if name.startswith("local-")]
+    start_gap_mm = abs(best3["outcome"]["start_height_m"] - conv3["outcome"]["start_height_m"]) * 1e3
+    findings = [
+        "## Findings\n",
+        f"- **The best shape found at level 3 jumps {best3['outcome']['apex_height_m'] * 1e3:.0f} mm** "
+        f"(plain simulation at N = 128: {full128['apex_height_m'] * 1e3:.0f} mm), "
+        f"{full128['apex_height_m'] / dish64['apex_height_m']:.2f} times the dish preset "
+        f"(plain, N = 64: {dish64['apex_height_m'] * 1e3:.0f} mm), converting "
+        f"{full128['conversion'] * 100:.1f} % of the stored energy. It is flat-footed with a "
+        "deeply concave top: the shape the independent search in the issue kept arriving at "
+        "(about 77 %). Our dish converts only "
+        f"{best3['dish']['conversion'] * 100:.1f} % (the preset was fitted to the paper's "
+        "simulated height), so the gain over it is far above the 14 % the issue quotes over a "
+        "good dish; the conversion is the comparable number, and it agrees.",
+        "- **Both objectives find the same shape.** At a fixed stored energy they differ only by "
+        "the start height of the centre of gravity, which differs by "
+        f"{start_gap_mm:.2f} mm between the two optima.",
+        f"- **How sure the search is.** {len(converged)} searches that came within 0.1 % of the "
+        f"best value found agree to {(max(converged) - min(converged)) * 1e3:.1f} mm "
+        f"({min(converged) * 1e3:.1f} to {max(converged) * 1e3:.1f} mm): three search spaces "
+        "(6 to 13 variables; Fourier modes, symmetric or not, and spline nodes), starts at the "
+        "oval and at random points, CMA-ES and CRS2 on three seeds each, and four local methods "
+        "from the oval. No search found anything higher; the asymmetric space holds the "
+        "symmetric one and its best is the symmetric optimum (turned to rest). What the search "
+        "cannot rule out: shapes outside these families (more modes, flat runs, sharper local "
+        "features), and it is one model: the optimum converts more than any of the paper's "
+        "shapes, in a model whose heights are 17-23 % off the measured ones at level 1 (see "
+        "`results/reproduction.md`).",
+        f"- **Cost.** From the oval a local method gets within 0.1 % in about "
+        f"{statistics.median([e for e in local_evals if e]):.0f} evaluations (about a second on "
+        "one core); CMA-ES (its first generation spread over 0.3 of the box about the oval) in a median of "
+        f"{statistics.median([e for e in medians.get('cmaes', []) if e]):.0f}, CRS2 in "
+        f"{statistics.median([e for e in medians.get('crs2', []) if e]):.0f}; ISRES, ESCH and "
+        "DIRECT-L had not got there after 1500. The landscape near the oval is one smooth hill; "
+        "the global stage is insurance for problems whose start is not so well placed. The "
+        "main job (2 starts of 2000 evaluations) takes about a minute on 2 cores.\n",
+    ]
+    md[2:2] = findings  # after the title and the introduction
 
     with open(os.path.join(results, "optimization.md"), "w") as f:
         f.write("\n".join(md))

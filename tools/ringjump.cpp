@@ -251,6 +251,31 @@ int main(int argc, char** argv) {
                              "testing: stop as an interrupt would after N new evaluations")
         ->group("");
 
+    ringjump::commands::CalibrateOptions cal;
+    CLI::App* calibrate_cmd = app.add_subcommand(
+        "calibrate", "fit the model's constants (and the presets' dent widths) to measured heights");
+    calibrate_cmd->add_option("--data", cal.data,
+                              "CSV: shape, level or stored_energy_J, height_mm, [sigma_mm] "
+                              "(default: the paper's Table I)");
+    calibrate_cmd->add_option("--params", cal.parameters,
+                              "comma-separated: k_bend, b_bend, k_ground, b_ground, mu_static, "
+                              "mu_kinetic, SHAPE.width (default b_bend,b_ground,mu_kinetic)");
+    calibrate_cmd->add_option("--loss", cal.loss, "none, huber, cauchy or soft_l1 (scale one sigma)")
+        ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}))
+        ->capture_default_str();
+    calibrate_cmd->add_option("--relative-step", cal.relative_step,
+                              "central-difference step, relative")->capture_default_str();
+    calibrate_cmd->add_option("--max-iterations", cal.max_iterations, "Ceres iterations")
+        ->capture_default_str();
+    calibrate_cmd->add_option("--particles", cal.particles, "particle count")->capture_default_str();
+    calibrate_cmd->add_option("--dt", cal.dt_s, "time step [s]")->capture_default_str();
+    calibrate_cmd->add_option("--threads", cal.threads, "OpenMP threads (0: all cores)");
+    calibrate_cmd->add_flag("--no-cv", cal.no_cv, "skip the cross-validation refits");
+    calibrate_cmd->add_flag("--json", cal.json, "print one JSON object instead of the summary");
+    calibrate_cmd->add_flag("--quiet", cal.quiet, "no progress lines");
+    calibrate_cmd->add_option("--results", cal.results_dir,
+                              "write calibration.md and calibration.json here (with a step scan)");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -268,6 +293,7 @@ int main(int argc, char** argv) {
         if (*fit_cmd) return ringjump::commands::fit_presets(fit);
         if (*bench_cmd) return ringjump::commands::bench(bench);
         if (*optimize_cmd) return ringjump::commands::optimize(opt);
+        if (*calibrate_cmd) return ringjump::commands::calibrate(cal);
         return ringjump::commands::optimize(opt);  // the main job: the embedded default problem
     } catch (const InputError& e) {
         std::cerr << "ringjump: error: " << e.what() << "\n";

@@ -1,0 +1,280 @@
+// `ringjump calibrate`: fits model constants (and the presets' dent widths) to measured jump
+// heights, with uncertainties, cross-validation and, with --results, results/calibration.md.
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "calibration.hpp"
+#include "commands.hpp"
+#include "errors.hpp"
+#include "problem.hpp"
+
+namespace ringjump::commands {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+using namespace ringjump::optim;
+
+std::vector<std::string> split_names(const std::string& list) {
+    std::vector<std::string> names;
+    std::stringstream in(list);
+    std::string name;
+    while (std::getline(in, name, ','))
+        if (!name.empty()) names.push_back(name);
+    return names;
+}
+
+// The paper's own simulation of a row, when the row is one of its scenes.
+std::optional<double> paper_simulation(const Measurement& m) {
+    for (const PaperRow& row : paper_table())
+        if (row.shape == m.shape && row.level == m.level && m.level > 0) return row.paper_simulation_m;
+    return std::nullopt;
+}
+
+// The paper's simulation against its experiment, as the paper's own accuracy to beat.
+void paper_errors(double& rms, double& largest) {
+    double sum = 0;
+    largest = 0;
+    const std::vector<PaperRow> rows = paper_table();
+    for (const PaperRow& r : rows) {
+        const double e = (r.paper_simulation_m - r.experiment_m) / r.experiment_m;
+        sum += e * e;
+        largest = std::max(largest, std::abs(e));
+    }
+    rms = std::sqrt(sum / static_cast<double>(rows.size()));
+}
+
+double relative(double ours, double measured) { return (ours - measured) / measured; }
+
+Json fit_json(const std::vector<Measurement>& data, const Fit& fit,
+              const std::optional<CrossValidation>& cv, const std::vector<std::optional<double>>& before) {
+    Json j;
+    Json values = Json::object(), deviations = Json::object(), relative_deviations = Json::object();
+    for (std::size_t i = 0; i < fit.names.size(); ++i) {
+        values[fit.names[i]] = fit.values[i];
+        // ln p has standard deviation s: p's is p s to first order.
+        deviations[fit.names[i]] = fit.values[i] * fit.log_std_dev[i];
+        relative_deviations[fit.names[i]] = fit.log_std_dev[i];
+    }
+    j["parameters"] = fit.names;
+    j["start"] = fit.start;
+    j["fitted"] = values;
+    j["std_dev"] = deviations;
+    j["relative_std_dev"] = relative_deviations;
+    Json correlation = Json::array();
+    for (Eigen::Index a = 0; a < fit.correlation.rows(); ++a) {
+        Json row = Json::array();
+        for (Eigen::Index b = 0; b < fit.correlation.cols(); ++b) row.push_back(fit.correlation(a, b));
+        correlation.push_back(row);
+    }
+    j["correlation"] = correlation;
+    j["covariance_ok"] = fit.covariance_ok;
+    j["covariance_note"] = fit.covariance_note;
+    Json rows = Json::array();
+    for (std::size_t r = 0; r < data.size(); ++r) {
+        const Measurement& m = data[r];
+        Json row = {{"shape", m.shape},
+                    {"level", m.level > 0 ? Json(m.level) : Json(nullptr)},
+                    {"stored_energy_J", m.stored_energy_J},
+                    {"measured_m", m.height_m},
+                    {"sigma_m", m.sigma_m},
+                    {"start_m", before[r] ? Json(*before[r]) : Json(nullptr)},
+                    {"fitted_m", fit.simulated_m[r]},
+                    {"residual", (fit.simulated_m[r] - m.height_m) / m.sigma_m},
+                    {"relative_error", relative(fit.simulated_m[r], m.height_m)}};
+        if (const auto paper = paper_simulation(m)) row["paper_simulation_m"] = *paper;
+        if (cv) {
+            row["leave_one_out_m"] = cv->leave_one_out_m[r];
+            row["leave_shape_out_m"] = cv->leave_shape_out_m[r];
+        }
+        rows.push_back(row);
+    }
+    j["rows"] = rows;
+    j["rms_relative_error"] = fit.rms_relative_error;
+    j["max_relative_error"] = fit.max_relative_error;
+    j["cv_rms_relative_error"] = cv ? Json(cv->rms_relative_error) : Json(nullptr);
+    j["cv_max_relative_error"] = cv ? Json(cv->max_relative_error) : Json(nullptr);
+    j["cv_shape_rms_relative_error"] = cv ? Json(cv->shape_rms_relative_error) : Json(nullptr);
+    j["cv_shape_max_relative_error"] = cv ? Json(cv->shape_max_relative_error) : Json(nullptr);
+    j["solver"] = {{"iterations", fit.iterations},
+                   {"initial_cost", fit.initial_cost},
+                   {"final_cost", fit.final_cost},
+                   {"cost_history", fit.cost_history},
+                   {"termination", fit.termination},
+                   {"report", fit.summary}};
+    return j;
+}
+
+void print_summary(const std::vector<Measurement>& data, const Fit& fit,
+                   const std::optional<CrossValidation>& cv) {
+    std::printf("\n  parameter          start         fitted        std. dev.\n");
+    for (std::size_t i = 0; i < fit.names.size(); ++i)
+        std::printf("  %-14s %12.5g  %12.5g  %10.2g (%.1f %%)\n", fit.names[i].c_str(), fit.start[i],
+                    fit.values[i], fit.values[i] * fit.log_std_dev[i], fit.log_std_dev[i] * 100);
+    std::printf("  %s\n\n  shape    level  measured [mm]  fitted [mm]  error\n", fit.covariance_note.c_str());
+    for (std::size_t r = 0; r < data.size(); ++r)
+        std::printf("  %-8s %5s  %13.1f  %11.1f  %+5.1f %%\n", data[r].shape.c_str(),
+                    data[r].level ? std::to_string(data[r].level).c_str() : "-",
+                    data[r].height_m * 1e3, fit.simulated_m[r] * 1e3,
+                    relative(fit.simulated_m[r], data[r].height_m) * 100);
+    std::printf("\nin sample        RMS %.1f %%, largest %.1f %% (relative height error)\n",
+                fit.rms_relative_error * 100, fit.max_relative_error * 100);
+    if (cv)
+        std::printf("leave one out    RMS %.1f %%, largest %.1f %%\nleave shape out  RMS %.1f %%, "
+                    "largest %.1f %%\n",
+                    cv->rms_relative_error * 100, cv->max_relative_error * 100,
+                    cv->shape_rms_relative_error * 100, cv->shape_max_relative_error * 100);
+    std::printf("solver           %s\n", fit.summary.c_str());
+}
+
+void write_report(const std::string& dir, const std::vector<Measurement>& data, const Fit& fit,
+                  const std::optional<CrossValidation>& cv,
+                  const std::vector<std::optional<double>>& before,
+                  const std::vector<StepScanRow>& scan, const CalibrationSettings& settings,
+                  const std::string& data_name, const ModelSetup& setup, const Json& json) {
+    std::filesystem::create_directories(dir);
+    std::ofstream(dir + "/calibration.json") << json.dump(2) << "\n";
+    std::ofstream md(dir + "/calibration.md");
+    double paper_rms = 0, paper_max = 0;
+    paper_errors(paper_rms, paper_max);
+    md << "# Calibration against measured heights\n\n"
+       << "Made by `ringjump calibrate --results " << dir << "` on " << data_name << " (N = "
+       << setup.particles << ", dt = " << setup.run.dt_s << " s; parameters "
+       << json["parameters"].dump() << ", loss " << settings.loss << ", central differences in "
+       << "ln p with relative step " << settings.relative_step << "; sigma "
+       << kDefaultRelativeSigma * 100 << " % of each height where the data give none).\n\n"
+       << "## Fitted values\n\n| parameter | paper's value (start) | fitted | std. dev. | relative |\n"
+       << "|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < fit.names.size(); ++i) {
+        char line[300];
+        std::snprintf(line, sizeof line, "| %s | %.5g | %.5g | %.2g | %.1f %% |\n", fit.names[i].c_str(),
+                      fit.start[i], fit.values[i], fit.values[i] * fit.log_std_dev[i], fit.log_std_dev[i] * 100);
+        md << line;
+    }
+    md << "\n" << fit.covariance_note << ". Correlations (of ln p):\n\n|   |";
+    for (const std::string& n : fit.names) md << " " << n << " |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < fit.names.size(); ++i) md << "---|";
+    md << "\n";
+    for (std::size_t a = 0; a < fit.names.size(); ++a) {
+        md << "| " << fit.names[a] << " |";
+        for (std::size_t b = 0; b < fit.names.size(); ++b) {
+            char c[32];
+            std::snprintf(c, sizeof c, " %+.2f |", fit.correlation(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)));
+            md << c;
+        }
+        md << "\n";
+    }
+    md << "\n## Heights\n\n| shape | level | measured [mm] | paper's simulation [mm] | ours, paper's "
+          "constants [mm] | ours, fitted [mm] | error | leave one out [mm] | leave shape out [mm] |\n"
+       << "|---|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t r = 0; r < data.size(); ++r) {
+        const Measurement& m = data[r];
+        const auto paper = paper_simulation(m);
+        char line[400];
+        std::snprintf(line, sizeof line, "| %s | %s | %.0f | %s | %s | %.1f | %+.1f %% | %s | %s |\n",
+                      m.shape.c_str(), m.level ? std::to_string(m.level).c_str() : "-", m.height_m * 1e3,
+                      paper ? std::to_string(static_cast<int>(std::lround(*paper * 1e3))).c_str() : "-",
+                      before[r] ? (std::to_string(static_cast<int>(std::lround(*before[r] * 1e3)))).c_str() : "-",
+                      fit.simulated_m[r] * 1e3, relative(fit.simulated_m[r], m.height_m) * 100,
+                      cv ? std::to_string(static_cast<int>(std::lround(cv->leave_one_out_m[r] * 1e3))).c_str() : "-",
+                      cv ? std::to_string(static_cast<int>(std::lround(cv->leave_shape_out_m[r] * 1e3))).c_str() : "-");
+        md << line;
+    }
+    char errors[800];
+    std::snprintf(errors, sizeof errors,
+                  "\n## Errors (relative, over the rows)\n\n| | RMS | largest |\n|---|---|---|\n"
+                  "| the paper's simulation against its experiment | %.1f %% | %.1f %% |\n"
+                  "| ours, fitted (in sample) | %.1f %% | %.1f %% |\n",
+                  paper_rms * 100, paper_max * 100, fit.rms_relative_error * 100, fit.max_relative_error * 100);
+    md << errors;
+    if (cv) {
+        std::snprintf(errors, sizeof errors,
+                      "| ours, leave one measurement out | %.1f %% | %.1f %% |\n"
+                      "| ours, leave one shape out | %.1f %% | %.1f %% |\n",
+                      cv->rms_relative_error * 100, cv->max_relative_error * 100,
+                      cv->shape_rms_relative_error * 100, cv->shape_max_relative_error * 100);
+        md << errors;
+    }
+    md << "\nLeaving a shape out, its dent width (if fitted) cannot be learnt and stays at the "
+          "preset's; so the leave-shape-out column tests whether the constants carry over to a "
+          "shape the fit has not seen.\n\n## Cost against iterations\n\nCeres' cost (half the sum "
+          "of squared residuals in sigma units), at the start and after each successful step: ";
+    for (std::size_t k = 0; k < fit.cost_history.size(); ++k)
+        md << (k ? ", " : "") << std::setprecision(4) << fit.cost_history[k];
+    md << ". " << fit.summary << "\n\n## The differentiation step\n\nThe gradient component "
+          "g = sum_j r_j dr_j/d ln p at the start (the paper's constants), by central "
+          "differences over a range of relative steps. The apex moves in small jumps as contact "
+          "events cross step boundaries, so tiny steps measure that noise; large ones leave the "
+          "local slope. The fit uses the step where g has levelled off.\n\n| parameter |";
+    std::vector<double> steps;
+    for (const StepScanRow& row : scan)
+        if (std::find(steps.begin(), steps.end(), row.relative_step) == steps.end()) steps.push_back(row.relative_step);
+    for (double s : steps) md << " h = " << s << " |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < steps.size(); ++i) md << "---|";
+    std::string current;
+    for (const StepScanRow& row : scan) {
+        if (row.parameter != current) {
+            md << "\n| " << row.parameter << " |";
+            current = row.parameter;
+        }
+        char g[32];
+        std::snprintf(g, sizeof g, " %.4g |", row.gradient);
+        md << g;
+    }
+    md << "\n";
+}
+
+}  // namespace
+
+int calibrate(const CalibrateOptions& o) {
+    const std::vector<Measurement> data =
+        o.data.empty() ? paper_measurements() : read_measurements(o.data);
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+    CalibrationSettings settings;
+    if (!o.parameters.empty()) settings.parameters = split_names(o.parameters);
+    settings.loss = o.loss;
+    settings.relative_step = o.relative_step;
+    settings.max_iterations = o.max_iterations;
+    settings.progress = !o.quiet;
+    if (o.particles < 8) throw InputError("particles must be at least 8");
+    if (!(o.dt_s > 0)) throw InputError("dt must be positive");
+    const ModelSetup setup = make_setup(data, o.particles, o.dt_s);
+    for (const std::string& name : settings.parameters) (void)parameter_value(setup, name);
+
+    const std::vector<std::optional<double>> before = simulate_heights(setup, data);
+    for (std::size_t r = 0; r < data.size(); ++r)
+        if (!before[r])
+            throw InputError(data[r].where + ": cannot be simulated at the start values (the shape "
+                             "is not valid at this energy, or the run is unstable at this dt)");
+    std::vector<StepScanRow> scan;
+    if (!o.results_dir.empty()) {
+        if (!o.quiet) std::cerr << "calibrate: scanning the differentiation step\n";
+        scan = step_scan(setup, data, settings.parameters, {1e-4, 1e-3, 5e-3, 2e-2, 5e-2, 2e-1});
+    }
+    const Fit fit = calibrate(setup, data, settings);
+    std::optional<CrossValidation> cv;
+    if (!o.no_cv) cv = cross_validate(apply(setup, fit), data, settings);
+    const Json json = fit_json(data, fit, cv, before);
+    if (!o.results_dir.empty())
+        write_report(o.results_dir, data, fit, cv, before, scan, settings,
+                     o.data.empty() ? "the paper's 12 measured heights (Table I)" : "'" + o.data + "'",
+                     setup, json);
+    if (o.json)
+        std::cout << json.dump(2) << "\n";
+    else
+        print_summary(data, fit, cv);
+    return 0;
+}
+
+}  // namespace ringjump::commands
