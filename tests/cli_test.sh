@@ -161,5 +161,16 @@ expect 2 "badvar.json: variables: .*cosines\[3\]" optimize --problem "$work/badv
 echo '{"objective": "height", "level": 1,' > "$work/broken.json"
 expect 2 "broken.json: not valid JSON" optimize --problem "$work/broken.json"
 
+# calibrate: bad data files are refused with the file, line and what is wrong.
+printf 'shape,level\ndish,3\n' > "$work/nocol.csv"
+expect 2 "nocol.csv:1: the header has no column 'height_mm'" calibrate --data "$work/nocol.csv"
+printf 'shape,level,height_mm\nbowl,3,500\n' > "$work/badshape.csv"
+expect 2 "badshape.csv:2: unknown shape 'bowl'" calibrate --data "$work/badshape.csv"
+printf 'shape,level,height_mm\ndish,3,-500\n' > "$work/neg.csv"
+expect 2 "neg.csv:2: the measured height must be positive" calibrate --data "$work/neg.csv"
+expect 2 "unknown parameter 'stiffness'" calibrate --params stiffness --no-cv
+printf 'shape,level,height_mm\ndish,3,1180\n' > "$work/dish.csv"
+expect 2 "the data name no shape 'cap'" calibrate --data "$work/dish.csv" --params cap.width --no-cv
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

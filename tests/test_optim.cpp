@@ -172,6 +172,19 @@ TEST(Search, StopsAtTheTarget) {
     EXPECT_LT(r.evaluations, p.search.evaluations);
 }
 
+// The wall-time stop ends a search with a huge budget, with its best so far.
+TEST(Search, StopsAtTheTimeLimit) {
+    OptimizeProblem p = parse(small_problem());
+    p.search.evaluations = 1000000;
+    p.search.time_limit_s = 0.5;
+    const SearchResult r = search(p.objective, p.search);
+    EXPECT_FALSE(r.interrupted);
+    EXPECT_LT(r.evaluations, 5000);  // some hundreds in half a second
+    EXPECT_GT(r.evaluations, 0);
+    EXPECT_TRUE(r.best.valid);
+    for (const StartResult& s : r.starts) EXPECT_EQ(s.stop_reason, "time limit");
+}
+
 // Interrupted after some evaluations and resumed from its checkpoint, a search ends where the
 // uninterrupted one does, having simulated only what the checkpoint lacked.
 TEST(Search, ResumesFromItsCheckpointToTheSameAnswer) {

@@ -205,9 +205,46 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
                       cv->shape_rms_relative_error * 100, cv->shape_max_relative_error * 100);
         md << errors;
     }
-    md << "\nLeaving a shape out, its dent width (if fitted) cannot be learnt and stays at the "
-          "preset's; so the leave-shape-out column tests whether the constants carry over to a "
-          "shape the fit has not seen.\n\n## Cost against iterations\n\nCeres' cost (half the sum "
+    // What the data pin down: relative standard deviations and strong correlations.
+    md << "\n## What the fit says about the model\n\n";
+    std::vector<std::string> pinned, loose, undetermined;
+    for (std::size_t i = 0; i < fit.names.size(); ++i) {
+        const double sd = fit.log_std_dev[i];
+        (sd < 0.25 ? pinned : sd < 1.0 ? loose : undetermined).push_back(fit.names[i]);
+    }
+    auto list = [](const std::vector<std::string>& names) {
+        std::string out;
+        for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+        return out.empty() ? std::string("none") : out;
+    };
+    md << "- Pinned down by these data (relative standard deviation below 25 %): " << list(pinned)
+       << ".\n- Loosely (25-100 %): " << list(loose)
+       << ".\n- Not determined (above 100 %: the heights hardly depend on them): "
+       << list(undetermined) << ".\n";
+    for (std::size_t a = 0; a < fit.names.size(); ++a)
+        for (std::size_t b = a + 1; b < fit.names.size(); ++b) {
+            const double r = fit.correlation(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
+            if (std::abs(r) > 0.8) {
+                char line[200];
+                std::snprintf(line, sizeof line, "- %s and %s are correlated (%+.2f): the data fix a "
+                              "combination of them more than either.\n",
+                              fit.names[a].c_str(), fit.names[b].c_str(), r);
+                md << line;
+            }
+        }
+    char verdict[400];
+    std::snprintf(verdict, sizeof verdict,
+                  "- In sample the fit's RMS error is %.1f %% and its largest %.1f %%, against the "
+                  "paper's own %.1f %% and %.1f %%: %s.\n",
+                  fit.rms_relative_error * 100, fit.max_relative_error * 100, paper_rms * 100,
+                  paper_max * 100,
+                  fit.rms_relative_error < paper_rms && fit.max_relative_error < paper_max
+                      ? "both below" : "not both below");
+    md << verdict;
+    md << "\nLeaving a shape out, its dent width (if fitted) cannot be learnt: it goes back to "
+          "the preset's, and the constants are refitted on the other shapes; so the "
+          "leave-shape-out column tests whether the fit carries over to a shape it has not "
+          "seen.\n\n## Cost against iterations\n\nCeres' cost (half the sum "
           "of squared residuals in sigma units), at the start and after each successful step: ";
     for (std::size_t k = 0; k < fit.cost_history.size(); ++k)
         md << (k ? ", " : "") << std::setprecision(4) << fit.cost_history[k];
@@ -264,7 +301,7 @@ int calibrate(const CalibrateOptions& o) {
     }
     const Fit fit = calibrate(setup, data, settings);
     std::optional<CrossValidation> cv;
-    if (!o.no_cv) cv = cross_validate(apply(setup, fit), data, settings);
+    if (!o.no_cv) cv = cross_validate(setup, fit, data, settings);
     const Json json = fit_json(data, fit, cv, before);
     if (!o.results_dir.empty())
         write_report(o.results_dir, data, fit, cv, before, scan, settings,

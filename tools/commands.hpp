@@ -71,7 +71,7 @@ struct CalibrateOptions {
     std::string data;        // CSV of measurements; empty: the paper's Table I
     std::string parameters;  // comma-separated; empty: the default set
     std::string loss = "none";
-    double relative_step = 0.02;
+    double relative_step = 0.05;
     int max_iterations = 40;
     int particles = 64;
     double dt_s = 1e-5;

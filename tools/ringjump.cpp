@@ -259,7 +259,7 @@ int main(int argc, char** argv) {
                               "(default: the paper's Table I)");
     calibrate_cmd->add_option("--params", cal.parameters,
                               "comma-separated: k_bend, b_bend, k_ground, b_ground, mu_static, "
-                              "mu_kinetic, SHAPE.width (default b_bend,b_ground,mu_kinetic)");
+                              "mu_kinetic, SHAPE.width (default b_bend,b_ground and the four presets' .width)");
     calibrate_cmd->add_option("--loss", cal.loss, "none, huber, cauchy or soft_l1 (scale one sigma)")
         ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}))
         ->capture_default_str();

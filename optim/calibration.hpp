@@ -1,0 +1,127 @@
+// Calibration: fits model constants (and the presets' shape parameters) to measured jump
+// heights with Ceres, with numeric derivatives, covariance and cross-validation.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model.hpp"
+#include "problem.hpp"
+#include "simulate.hpp"
+
+namespace ringjump::optim {
+
+// One measured jump.
+struct Measurement {
+    std::string shape;       // a preset (cap, cup, peanut, dish) or a shape problem file (.json)
+    double stored_energy_J = 0;
+    int level = 0;           // the paper's level when given as one (0 otherwise)
+    double height_m = 0;     // apex of the centre of gravity
+    double sigma_m = 0;      // its standard uncertainty
+    std::string where;       // "file:line", for messages
+};
+
+// Without a sigma, a measurement is taken as good to 5 % of its height: the spread the paper
+// reports between repeated jumps is of that order, and it weighs every row by relative error.
+constexpr double kDefaultRelativeSigma = 0.05;
+
+// Reads a data file: CSV with a header naming the columns shape, level or stored_energy_J (one
+// of them filled in each row), height_mm or height_m, and optionally sigma_mm or sigma_m; '#'
+// starts a comment line. InputError naming the file, line and column for anything wrong (a
+// missing column, an unknown shape, a height that is not a positive number).
+std::vector<Measurement> read_measurements(const std::string& path);
+// The paper's 12 measured heights (Table I, experiment), sigma by the default rule.
+std::vector<Measurement> paper_measurements();
+
+// What can be fitted, by name: k_bend, b_bend (per particle at N = 64, as the paper gives
+// them), k_ground, b_ground, mu_static, mu_kinetic, and SHAPE.width (the width of every dent of a
+// bumps preset or shape file named in the data).
+const std::vector<std::string>& constant_names();
+
+// The model being fitted: the constants and the shapes, each adjustable by name. The shapes
+// keep every validity rule but the yield strain: a measured ring existed as measured.
+struct ModelSetup {
+    PhysicalConstants constants;
+    std::map<std::string, ShapeProblem> shapes;  // every shape the data names
+    int particles = 64;
+    RunOptions run;
+};
+ModelSetup make_setup(const std::vector<Measurement>& data, int particles, double dt_s);
+double parameter_value(const ModelSetup& setup, const std::string& name);
+void set_parameter(ModelSetup& setup, const std::string& name, double value);  // InputError
+
+// Simulated apex height of each measurement (OpenMP across rows; the same numbers on any thread
+// count). A row whose shape cannot be built or whose run goes unstable gets no value.
+std::vector<std::optional<double>> simulate_heights(const ModelSetup& setup,
+                                                    const std::vector<Measurement>& data);
+
+struct CalibrationSettings {
+    // The bending damper, the ground damper and the dent width of each preset: k_bend stays at
+    // the strip's measured flexural rigidity (results/calibration.md shows what freeing it does).
+    std::vector<std::string> parameters = {"b_bend",      "b_ground",     "cap.width",
+                                           "cup.width",   "peanut.width", "dish.width"};
+    std::string loss = "none";  // none, huber, cauchy, soft_l1 (scale: one sigma)
+    // Central differences in log space, h = ln(1 + relative_step): the simulator's apex moves in
+    // small jumps as contact events cross step boundaries at dt = 1e-5 s, so the step must be
+    // large enough that the change it measures dwarfs them (see the scan in
+    // results/calibration.md).
+    double relative_step = 0.05;
+    double bound_factor = 20;  // each parameter within [start / f, start * f] (widths: sqrt f)
+    int max_iterations = 40;
+    bool progress = false;     // a line per iteration on stderr
+};
+
+struct Fit {
+    std::vector<std::string> names;
+    std::vector<double> start, values;
+    std::vector<double> log_std_dev;   // of ln(value): its relative standard deviation
+    Eigen::MatrixXd correlation;
+    bool covariance_ok = false;
+    std::string covariance_note;       // rank deficiency, when there is one
+    std::vector<double> simulated_m;   // per measurement, at the fitted values
+    double rms_relative_error = 0, max_relative_error = 0;
+    double initial_cost = 0, final_cost = 0;
+    std::vector<double> cost_history;  // Ceres' cost (1/2 sum of squared residuals) per iteration
+    int iterations = 0;
+    std::string termination;
+    std::string summary;               // Ceres' brief report
+};
+
+// Fits the data; rows in `held_out` are left out of the fit (their simulated_m is still the
+// prediction at the fitted values, and the errors are over the rows fitted). Parameters of
+// shapes no fitted row uses stay fixed. Throws InputError for unknown names or bad settings.
+Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
+              const CalibrationSettings& settings, const std::vector<int>& held_out = {});
+
+struct CrossValidation {
+    std::vector<double> leave_one_out_m;    // each row predicted by a fit without it
+    std::vector<double> leave_shape_out_m;  // each row predicted by a fit without its shape
+    double rms_relative_error = 0, max_relative_error = 0;             // leave one out
+    double shape_rms_relative_error = 0, shape_max_relative_error = 0;  // leave one shape out
+};
+// Refits from the full fit's values (fewer iterations needed). Leaving a shape out, its own
+// parameters (its width) go back to their start values: a new shape comes with its nominal
+// dimensions, not with ones fitted to its own heights.
+CrossValidation cross_validate(const ModelSetup& start, const Fit& fit,
+                               const std::vector<Measurement>& data,
+                               const CalibrationSettings& settings);
+
+// The derivative of each residual-weighted cost gradient component, g_i = sum_j r_j dr_j/dln p_i,
+// by central differences over a range of relative steps: where it levels off, the step is
+// large enough to rise above the simulator's noise and small enough to stay local.
+struct StepScanRow {
+    std::string parameter;
+    double relative_step = 0;
+    double gradient = 0;
+};
+std::vector<StepScanRow> step_scan(const ModelSetup& setup, const std::vector<Measurement>& data,
+                                   const std::vector<std::string>& parameters,
+                                   const std::vector<double>& relative_steps);
+
+// The fitted setup: `start` with the fit's values set.
+ModelSetup apply(const ModelSetup& start, const Fit& fit);
+
+}  // namespace ringjump::optim
