@@ -40,11 +40,12 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new, doubl
     else lambda_.setZero(n);
     // Quasi-Newton: the Jacobian G(x) M^-1 G(x_ref)^T is replaced by the factorised A(x_ref);
     // within one step x moves by far less than l, so each iteration gains several digits.
-    // Far from the origin the edges themselves carry rounding error (an edge is the difference of
-    // two coordinates of size |x|): below that floor no iteration can go, so the tolerance never
-    // asks for less. It matters for a fine ring (small l) high in a long flight.
+    // Far from the origin the edges themselves carry rounding error: an edge is the difference of
+    // two coordinates of size |x|, so 1/2 |e|^2 is off by about sqrt(2) eps |x| l. No iteration
+    // gets below that, so the tolerance never asks for less (3 eps |x| l: a margin of two). It
+    // matters for a fine ring (small l) high in a long flight.
     const double rounding_floor =
-        8 * std::numeric_limits<double>::epsilon() * x_new.cwiseAbs().maxCoeff() * model.edge_length_m;
+        3 * std::numeric_limits<double>::epsilon() * x_new.cwiseAbs().maxCoeff() * model.edge_length_m;
     const double allowed = std::max(tolerance * l2, rounding_floor);
     for (int iteration = 0; iteration < 20; ++iteration) {
         double worst = 0;
