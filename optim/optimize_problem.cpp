@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "errors.hpp"
+#include "json_reader.hpp"
 #include "problem.hpp"
 
 namespace ringjump::optim {
@@ -12,26 +13,7 @@ namespace {
 
 using Json = nlohmann::json;
 
-struct Reader {
-    std::string where;
-
-    [[noreturn]] void fail(const std::string& path, const std::string& what) const {
-        throw InputError(where + ": " + path + ": " + what);
-    }
-    double number(const Json& value, const std::string& path) const {
-        if (!value.is_number()) fail(path, "expected a number, found " + value.dump());
-        return value.get<double>();
-    }
-    long whole(const Json& value, const std::string& path) const {
-        const double x = number(value, path);
-        if (x != static_cast<double>(static_cast<long>(x))) fail(path, "expected a whole number");
-        return static_cast<long>(x);
-    }
-    std::string text(const Json& value, const std::string& path) const {
-        if (!value.is_string()) fail(path, "expected a string, found " + value.dump());
-        return value.get<std::string>();
-    }
-};
+using Reader = JsonReader;
 
 std::vector<Variable> parse_variables(const Json& list, const Reader& read) {
     if (!list.is_array() || list.empty()) read.fail("variables", "expected a non-empty array");

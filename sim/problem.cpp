@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "errors.hpp"
+#include "json_reader.hpp"
 
 namespace ringjump {
 
@@ -17,36 +18,7 @@ namespace {
 
 using Json = nlohmann::json;
 
-// Typed access with errors that name the source and the key path.
-struct Reader {
-    std::string where;
-
-    [[noreturn]] void fail(const std::string& path, const std::string& what) const {
-        throw InputError(where + ": " + path + ": " + what);
-    }
-    const Json& member(const Json& object, const std::string& path, const char* key) const {
-        if (!object.is_object()) fail(path, "expected an object");
-        const auto it = object.find(key);
-        if (it == object.end()) fail(path, std::string("missing key '") + key + "'");
-        return *it;
-    }
-    double number(const Json& value, const std::string& path) const {
-        if (!value.is_number()) fail(path, "expected a number, found " + value.dump());
-        return value.get<double>();
-    }
-    double number(const Json& object, const std::string& path, const char* key,
-                  double fallback) const {
-        if (!object.contains(key)) return fallback;
-        return number(object.at(key), path + "." + key);
-    }
-    std::vector<double> numbers(const Json& value, const std::string& path) const {
-        if (!value.is_array()) fail(path, "expected an array of numbers");
-        std::vector<double> out;
-        for (std::size_t i = 0; i < value.size(); ++i)
-            out.push_back(number(value[i], path + "[" + std::to_string(i) + "]"));
-        return out;
-    }
-};
+using Reader = JsonReader;
 
 CurvatureProfile parse_profile(const Json& shape, const Reader& read) {
     CurvatureProfile profile;

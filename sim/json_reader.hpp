@@ -1,0 +1,52 @@
+// Typed reading of JSON problem files, with errors that name the source and the key path.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "errors.hpp"
+
+namespace ringjump {
+
+struct JsonReader {
+    using Json = nlohmann::json;
+    std::string where;  // the source, first in every message
+
+    [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+        throw InputError(where + ": " + path + ": " + what);
+    }
+    const Json& member(const Json& object, const std::string& path, const char* key) const {
+        if (!object.is_object()) fail(path, "expected an object");
+        const auto it = object.find(key);
+        if (it == object.end()) fail(path, std::string("missing key '") + key + "'");
+        return *it;
+    }
+    double number(const Json& value, const std::string& path) const {
+        if (!value.is_number()) fail(path, "expected a number, found " + value.dump());
+        return value.get<double>();
+    }
+    double number(const Json& object, const std::string& path, const char* key,
+                  double fallback) const {
+        if (!object.contains(key)) return fallback;
+        return number(object.at(key), path + "." + key);
+    }
+    long whole(const Json& value, const std::string& path) const {
+        const double x = number(value, path);
+        if (x != static_cast<double>(static_cast<long>(x))) fail(path, "expected a whole number");
+        return static_cast<long>(x);
+    }
+    std::string text(const Json& value, const std::string& path) const {
+        if (!value.is_string()) fail(path, "expected a string, found " + value.dump());
+        return value.get<std::string>();
+    }
+    std::vector<double> numbers(const Json& value, const std::string& path) const {
+        if (!value.is_array()) fail(path, "expected an array of numbers");
+        std::vector<double> out;
+        for (std::size_t i = 0; i < value.size(); ++i)
+            out.push_back(number(value[i], path + "[" + std::to_string(i) + "]"));
+        return out;
+    }
+};
+
+}  // namespace ringjump
