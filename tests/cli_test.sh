@@ -172,5 +172,18 @@ expect 2 "unknown parameter 'stiffness'" calibrate --params stiffness --no-cv
 printf 'shape,level,height_mm\ndish,3,1180\n' > "$work/dish.csv"
 expect 2 "the data name no shape 'cap'" calibrate --data "$work/dish.csv" --params cap.width --no-cv
 
+# render: a short scene draws every figure, of the expected kind, not empty.
+if "$ringjump" render --shape oval --energy 0.02 --particles 32 --out "$work/render" --quiet; then
+    ok=1
+    for f in strip.png force.png energies.png shape.png; do
+        [[ -s "$work/render/$f" ]] && head -c 8 "$work/render/$f" | grep -q PNG || { ok=0; echo "FAIL: render $f"; }
+    done
+    [[ -s "$work/render/jump.gif" ]] && head -c 6 "$work/render/jump.gif" | grep -q GIF8 || { ok=0; echo "FAIL: render jump.gif"; }
+    if ((ok)); then passed=$((passed + 1)); else failed=$((failed + 1)); fi
+else
+    failed=$((failed + 1)); echo "FAIL: render exited non-zero"
+fi
+expect 2 "unknown shape 'bowl'" render --shape bowl --out "$work/render-bad"
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

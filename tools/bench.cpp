@@ -144,15 +144,6 @@ std::string format_dt(double dt) {
     return out.str();
 }
 
-void plot(const std::string& script, const std::string& csv, const std::string& png) {
-    const std::string python =
-        std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-    const std::string command = python + " '" + script + "' '" + csv + "' '" + png + "'";
-    if (std::system(command.c_str()) != 0)
-        throw std::runtime_error("the figure could not be drawn (" + command +
-                                 "): is Debian's python3-matplotlib installed? (tools/setup)");
-}
-
 int work_precision(const BenchOptions& options) {
     const std::vector<SceneId> scenes = parse_scenes(options.scenes);
     const double default_dt = RunOptions{}.dt_s;
@@ -268,8 +259,7 @@ int work_precision(const BenchOptions& options) {
                 << m.reference_m << ',' << m.error << ',' << m.seconds << ',' << m.steps << ','
                 << (m.unstable ? 1 : 0) << '\n';
     }
-    plot(std::string(RINGJUMP_SOURCE_DIR) + "/tools/plot_work_precision.py", csv_path,
-         options.results_dir + "/work-precision.png");
+    draw_figure("plot_work_precision.py", {csv_path, options.results_dir + "/work-precision.png"});
 
     // Cheapest setting of each integrator (N = 64) meeting 1e-3 on every scene.
     auto cheapest = [&](IntegratorKind kind) -> const Summary* {

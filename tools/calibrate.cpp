@@ -143,6 +143,7 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
                   const std::string& data_name, const ModelSetup& setup, const Json& json) {
     std::filesystem::create_directories(dir);
     std::ofstream(dir + "/calibration.json") << json.dump(2) << "\n";
+    draw_figure("plot_calibration.py", {dir + "/calibration.json", dir + "/calibration.png"});
     std::ofstream md(dir + "/calibration.md");
     double paper_rms = 0, paper_max = 0;
     paper_errors(paper_rms, paper_max);
@@ -152,6 +153,7 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
        << json["parameters"].dump() << ", loss " << settings.loss << ", central differences in "
        << "ln p with relative step " << settings.relative_step << "; sigma "
        << kDefaultRelativeSigma * 100 << " % of each height where the data give none).\n\n"
+       << "![measured against simulated heights, and the cost](calibration.png)\n\n"
        << "## Fitted values\n\n| parameter | paper's value (start) | fitted | std. dev. | relative |\n"
        << "|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < fit.names.size(); ++i) {

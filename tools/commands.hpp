@@ -4,7 +4,9 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "problem.hpp"
 #include "simulate.hpp"
 
 namespace ringjump::commands {
@@ -41,6 +43,9 @@ int bench(const BenchOptions& options);
 }  // namespace ringjump::commands
 
 namespace ringjump::commands {
+
+// Runs the figure script tools/SCRIPT with these arguments; std::runtime_error if it fails.
+void draw_figure(const std::string& script, const std::vector<std::string>& arguments);
 
 // An outcome as the JSON object `simulate --json` prints.
 nlohmann::ordered_json outcome_json(const Outcome& outcome);
@@ -82,5 +87,19 @@ struct CalibrateOptions {
     std::string results_dir;  // write calibration.md/.json here (with the step scan)
 };
 int calibrate(const CalibrateOptions& options);
+
+}  // namespace ringjump::commands
+
+namespace ringjump::commands {
+
+struct RenderOptions {
+    SceneRequest scene;
+    std::string out_dir = "render";
+    std::string title;         // default: the shape's name
+    double dt_s = 1e-5;
+    int record_every = 20;
+    bool quiet = false;
+};
+int render(const RenderOptions& options);
 
 }  // namespace ringjump::commands

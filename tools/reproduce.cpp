@@ -139,6 +139,7 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
     md << "# Reproduction of the paper's Tables I and II\n\n"
        << "Made by `ringjump reproduce` (N = 64, dt = " << dt_s << " s, the paper's constants; "
        << "presets from `problems/`). Heights are of the centre of gravity at the apex.\n\n"
+       << "![heights](reproduction.png)\n\n"
        << "| shape | level | dU [J] | ours [mm] | paper sim. [mm] | experiment [mm] | vs paper sim. | "
           "vs experiment | take-off [ms] (observed) | conversion | paper conv. (ours / Table II) |\n"
        << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
@@ -196,6 +197,8 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
        << "`conversion` is the physical M g (h_apex - h_start) / dU; the paper's Table II equals "
           "h_apex x 63.8 mN / dU (NOTES item 3), which we also report for comparison "
           "(`paper conv.`).\n";
+    csv.close();
+    draw_figure("plot_reproduction.py", {dir + "/reproduction.csv", dir + "/reproduction.png"});
 }
 
 }  // namespace

@@ -276,6 +276,23 @@ int main(int argc, char** argv) {
     calibrate_cmd->add_option("--results", cal.results_dir,
                               "write calibration.md and calibration.json here (with a step scan)");
 
+    ringjump::commands::RenderOptions ren;
+    CLI::App* render_cmd = app.add_subcommand(
+        "render", "simulate one jump and draw it: strip, animation, force, energies, shape");
+    render_cmd->add_option("--shape", ren.scene.shape,
+                           "oval, cap, cup, peanut, dish, a shape problem (.json) or coordinates (.csv)")
+        ->capture_default_str();
+    render_cmd->add_option("--energy", ren.scene.energy_J, "stored energy above the circle [J]");
+    render_cmd->add_option("--level", ren.scene.level, "the paper's energy level 1, 2 or 3");
+    render_cmd->add_option("--particles", ren.scene.particles, "particle count N");
+    render_cmd->add_option("--out", ren.out_dir, "folder for the figures and the recording")
+        ->capture_default_str();
+    render_cmd->add_option("--title", ren.title, "title of the figures (default: the shape)");
+    render_cmd->add_option("--dt", ren.dt_s, "time step [s]")->capture_default_str();
+    render_cmd->add_option("--record-every", ren.record_every, "steps between recorded frames")
+        ->capture_default_str();
+    render_cmd->add_flag("--quiet", ren.quiet, "no summary line");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -294,6 +311,7 @@ int main(int argc, char** argv) {
         if (*bench_cmd) return ringjump::commands::bench(bench);
         if (*optimize_cmd) return ringjump::commands::optimize(opt);
         if (*calibrate_cmd) return ringjump::commands::calibrate(cal);
+        if (*render_cmd) return ringjump::commands::render(ren);
         return ringjump::commands::optimize(opt);  // the main job: the embedded default problem
     } catch (const InputError& e) {
         std::cerr << "ringjump: error: " << e.what() << "\n";
