@@ -61,13 +61,15 @@ add_library(ringjump_optim
   optim/search.cpp
   optim/optimize_problem.cpp
   optim/calibration.cpp
-  optim/sensitivity_methods.cpp)
+  optim/sensitivity_methods.cpp
+  optim/sensitivity.cpp)
 target_include_directories(ringjump_optim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/optim)
 target_link_libraries(ringjump_optim PUBLIC ringjump_sim PRIVATE NLopt::nlopt_cxx Ceres::ceres OpenMP::OpenMP_CXX
   ringjump_warnings)
 
 add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp tools/optimize.cpp
-  tools/calibrate.cpp tools/render.cpp tools/figures.cpp)
+  tools/calibrate.cpp tools/render.cpp tools/figures.cpp
+  tools/sensitivity.cpp)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
 target_compile_definitions(ringjump PRIVATE
   RINGJUMP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"

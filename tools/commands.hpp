@@ -103,3 +103,24 @@ struct RenderOptions {
 int render(const RenderOptions& options);
 
 }  // namespace ringjump::commands
+
+namespace ringjump::commands {
+
+struct SensitivityOptions {
+    std::string study;               // a study file or an embedded study-* name
+    std::string shard;               // "I/N": run part I of N and write it; empty: everything
+    std::string results_dir = "results";
+    int threads = 0;
+    bool json = false;
+    bool quiet = false;
+};
+int sensitivity(const SensitivityOptions& options);
+
+struct MergeOptions {
+    std::vector<std::string> files;  // the shards of one study
+    std::string results_dir = "results";
+    bool json = false;
+};
+int merge(const MergeOptions& options);
+
+}  // namespace ringjump::commands

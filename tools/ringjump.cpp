@@ -293,6 +293,23 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     render_cmd->add_flag("--quiet", ren.quiet, "no summary line");
 
+    ringjump::commands::SensitivityOptions sens;
+    CLI::App* sensitivity_cmd = app.add_subcommand(
+        "sensitivity", "a sensitivity study of the apex height: sweeps, elasticities, Morris, Sobol");
+    sensitivity_cmd->add_option("--study", sens.study, "study file, or an embedded problems/study-*.json name")
+        ->required();
+    sensitivity_cmd->add_option("--shard", sens.shard, "I/N: run part I of N and write it (join with merge)");
+    sensitivity_cmd->add_option("--results", sens.results_dir, "output folder")->capture_default_str();
+    sensitivity_cmd->add_option("--threads", sens.threads, "OpenMP threads (0: all cores)");
+    sensitivity_cmd->add_flag("--json", sens.json, "print the analysis as JSON");
+    sensitivity_cmd->add_flag("--quiet", sens.quiet, "no progress bar");
+
+    ringjump::commands::MergeOptions mrg;
+    CLI::App* merge_cmd = app.add_subcommand("merge", "join the shards of a sensitivity study and analyse it");
+    merge_cmd->add_option("files", mrg.files, "the shard files (.csv)")->required();
+    merge_cmd->add_option("--results", mrg.results_dir, "output folder")->capture_default_str();
+    merge_cmd->add_flag("--json", mrg.json, "print the analysis as JSON");
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -312,6 +329,8 @@ int main(int argc, char** argv) {
         if (*optimize_cmd) return ringjump::commands::optimize(opt);
         if (*calibrate_cmd) return ringjump::commands::calibrate(cal);
         if (*render_cmd) return ringjump::commands::render(ren);
+        if (*sensitivity_cmd) return ringjump::commands::sensitivity(sens);
+        if (*merge_cmd) return ringjump::commands::merge(mrg);
         return ringjump::commands::optimize(opt);  // the main job: the embedded default problem
     } catch (const InputError& e) {
         std::cerr << "ringjump: error: " << e.what() << "\n";

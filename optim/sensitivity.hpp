@@ -1,0 +1,79 @@
+// Sensitivity studies of a jump: one-at-a-time sweeps, local elasticities, Morris and Sobol, over
+// physical constants, shape parameters and the numerics (dt, N); sharded runs and their merge.
+#pragma once
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model.hpp"
+
+namespace ringjump::optim {
+
+// One studied parameter: a constant (k_bend, b_bend per particle at N = 64; k_ground, b_ground,
+// mu_static, mu_kinetic), a number of the shape's profile (cosines[i], bumps[i].width, ...),
+// or a numerical one (dt_s, particles).
+struct StudyParameter {
+    std::string name;
+    double lower = 0, upper = 0;
+    bool log_scale = false;
+};
+
+struct Study {
+    std::string name, description;
+    std::string shape = "dish";  // preset or shape problem file
+    std::optional<int> level;    // or the file's/an energy
+    std::optional<double> stored_energy_J;
+    int particles = 64;
+    double dt_s = 1e-5;
+    std::string method = "sweep";  // sweep, local, morris, sobol
+    std::vector<StudyParameter> parameters;
+    int points = 9;          // sweep: grid points per parameter
+    std::vector<double> relative_steps = {0.01, 0.05};  // local: central steps in ln p
+    int trajectories = 20, levels = 4;  // morris
+    int base_samples = 256;  // sobol: N of the Saltelli design (rows N (k + 2))
+    int bootstrap = 200;
+    std::uint64_t seed = 1;
+    nlohmann::json document;  // as read
+};
+
+// Reads a study file (or an embedded problems/study-*.json by name); InputError saying where.
+Study load_study(const std::string& name_or_path);
+Study parse_study(const nlohmann::json& document, const std::string& where);
+
+// What one run of the study gives.
+struct StudyOutputs {
+    bool ok = false;
+    std::string failure;  // why not (invalid shape, unstable run)
+    double apex_height_m = 0, conversion = 0, takeoff_time_s = 0, peak_ground_force_N = 0,
+           ground_impulse_Ns = 0;
+};
+
+// The study's design: row r holds the parameter values of run r (physical units), in an order
+// fixed by the study alone, so that any subset of rows can be run anywhere.
+Eigen::MatrixXd study_design(const Study& study);
+// The base values (the scene's own) of the parameters.
+Eigen::VectorXd base_values(const Study& study);
+StudyOutputs run_point(const Study& study, const Eigen::VectorXd& values);
+
+struct StudyRow {
+    long index = 0;
+    Eigen::VectorXd values;
+    StudyOutputs outputs;
+};
+// Runs the rows of shard `shard` of `shards` (rows r with r % shards == shard), in parallel with
+// OpenMP, with a progress bar on stderr when asked. The same numbers on any thread count.
+std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool progress);
+
+void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows);
+// Reads shard files and joins them into `study` and its rows; InputError unless they are of the
+// same study and together hold every row exactly once.
+std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& study);
+
+// The analysis of a complete set of rows, as JSON (the indices with their intervals, the sweeps,
+// the elasticities, the correlation of peak force and height across the runs).
+nlohmann::json analyse(const Study& study, const std::vector<StudyRow>& rows);
+
+}  // namespace ringjump::optim

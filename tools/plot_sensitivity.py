@@ -1,0 +1,88 @@
+"""Figure of ringjump sensitivity / merge: sweeps as lines, elasticities and indices as bars.
+
+Usage: plot_sensitivity.py STUDY.json STUDY.png
+"""
+import json
+import math
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def sweeps(a):
+    n = len(a["sweeps"])
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
+    for ax, s in zip(axes.flat, a["sweeps"]):
+        pairs = [(v, h * 1e3, f) for v, h, f in zip(s["values"], s["apex_height_m"],
+                                                     s["peak_ground_force_N"]) if h is not None]
+        if not pairs:
+            continue
+        xs, hs, fs = zip(*pairs)
+        ax.plot(xs, hs, "o-", color="tab:blue")
+        ax.set_xlabel(s["parameter"])
+        ax.set_ylabel("apex [mm]", color="tab:blue")
+        if max(xs) / max(min(xs), 1e-300) > 20:
+            ax.set_xscale("log")
+        twin = ax.twinx()
+        twin.plot(xs, fs, "s--", color="tab:red", ms=4)
+        twin.set_ylabel("peak ground force [N]", color="tab:red")
+        ax.set_title(f"corr(force, apex) {s['peak_force_height_correlation']:+.2f}", fontsize=9)
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.suptitle(f"{a['study']}: one at a time ({a['shape']})")
+    return fig
+
+
+def bars(a, title, series, ylabel):
+    names = a["parameters"]
+    fig, ax = plt.subplots(figsize=(max(6, 1.1 * len(names) + 2), 4))
+    width = 0.8 / len(series)
+    for k, (label, values, low, high) in enumerate(series):
+        xs = [i + (k - (len(series) - 1) / 2) * width for i in range(len(names))]
+        errors = None
+        if low is not None:
+            errors = [[v - lo for v, lo in zip(values, low)], [hi - v for v, hi in zip(values, high)]]
+        ax.bar(xs, values, width, yerr=errors, capsize=3, label=label)
+    ax.set_xticks(range(len(names)))
+    ax.set_xticklabels(names, rotation=20, ha="right")
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=9)
+    ax.grid(True, axis="y", alpha=0.3)
+    return fig
+
+
+def main(json_path, png_path):
+    with open(json_path) as f:
+        a = json.load(f)
+    method = a["method"]
+    if method == "sweep":
+        fig = sweeps(a)
+    elif method == "local":
+        series = [(f"relative step {e['relative_step']}", [e["elasticity"][n] for n in a["parameters"]],
+                   None, None) for e in a["elasticities"]]
+        fig = bars(a, f"{a['study']}: local elasticities of the apex ({a['shape']})", series,
+                   "d ln(apex) / d ln(p)")
+    elif method == "morris":
+        series = [("mu*", [v * 1e3 for v in a["mu_star_m"]], None, None),
+                  ("sigma", [v * 1e3 for v in a["sigma_m"]], None, None)]
+        fig = bars(a, f"{a['study']}: Morris elementary effects ({a['shape']})", series,
+                   "effect on the apex over the range [mm]")
+    else:
+        series = [("first order S1", a["S1"], a["S1_low"], a["S1_high"]),
+                  ("total ST", a["ST"], a["ST_low"], a["ST_high"])]
+        fig = bars(a, f"{a['study']}: Sobol indices of the apex, 95 % intervals ({a['shape']})",
+                   series, "share of the apex's variance")
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=110)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2])

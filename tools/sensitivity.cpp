@@ -1,0 +1,107 @@
+// `ringjump sensitivity` and `ringjump merge`: a study's runs (all, or one shard of them), the
+// merge of shards, and the analysis with its CSV, JSON and figure.
+
+#include <omp.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "commands.hpp"
+#include "errors.hpp"
+#include "sensitivity.hpp"
+
+namespace ringjump::commands {
+
+namespace {
+
+using namespace ringjump::optim;
+
+void parse_shard(const std::string& text, int& shard, int& shards) {
+    const auto slash = text.find('/');
+    try {
+        if (slash == std::string::npos) throw std::invalid_argument("");
+        std::size_t used = 0;
+        shard = std::stoi(text.substr(0, slash), &used) - 1;
+        shards = std::stoi(text.substr(slash + 1));
+    } catch (const std::exception&) {
+        throw InputError("--shard '" + text + "': expected I/N, for example 2/8");
+    }
+    if (shards < 1 || shard < 0 || shard >= shards)
+        throw InputError("--shard '" + text + "': expected I/N with 1 <= I <= N");
+}
+
+void print_summary(const Study& study, const nlohmann::json& a) {
+    std::printf("study        %s (%s of the apex height, %s): %s\n", study.name.c_str(),
+                study.method.c_str(), study.shape.c_str(), study.description.c_str());
+    std::printf("runs         %zu, %zu failed\n", a["runs"].get<std::size_t>(), a["failed_runs"].size());
+    const auto& names = a["parameters"];
+    if (study.method == "local")
+        for (const auto& step : a["elasticities"]) {
+            std::printf("elasticity d ln h / d ln p at relative step %g:\n", step["relative_step"].get<double>());
+            for (const auto& n : names)
+                std::printf("  %-16s %+.4f\n", n.get<std::string>().c_str(), step["elasticity"][n.get<std::string>()].get<double>());
+        }
+    if (study.method == "sobol") {
+        std::printf("  parameter          S1 [95 %% interval]          ST [95 %% interval]\n");
+        for (std::size_t i = 0; i < names.size(); ++i)
+            std::printf("  %-16s %6.3f [%6.3f, %6.3f]   %6.3f [%6.3f, %6.3f]\n", names[i].get<std::string>().c_str(),
+                        a["S1"][i].get<double>(), a["S1_low"][i].get<double>(), a["S1_high"][i].get<double>(),
+                        a["ST"][i].get<double>(), a["ST_low"][i].get<double>(), a["ST_high"][i].get<double>());
+    }
+    if (study.method == "morris") {
+        std::printf("  parameter          mu* [mm]   sigma [mm]\n");
+        for (std::size_t i = 0; i < names.size(); ++i)
+            std::printf("  %-16s %9.2f  %9.2f\n", names[i].get<std::string>().c_str(),
+                        a["mu_star_m"][i].get<double>() * 1e3, a["sigma_m"][i].get<double>() * 1e3);
+    }
+    if (study.method == "sweep")
+        for (const auto& s : a["sweeps"]) {
+            std::printf("sweep of %s: apex [mm]", s["parameter"].get<std::string>().c_str());
+            for (const auto& h : s["apex_height_m"])
+                if (h.is_null()) std::printf(" -"); else std::printf(" %.1f", h.get<double>() * 1e3);
+            std::printf("; peak force vs height correlation %+.2f\n", s["peak_force_height_correlation"].get<double>());
+        }
+    std::printf("peak ground force against apex height across the runs: correlation %+.2f\n",
+                a["peak_force_height_correlation"].get<double>());
+}
+
+int finish(const Study& study, const std::vector<StudyRow>& rows, const std::string& dir, bool json) {
+    const std::string base = dir + "/" + study.name;
+    write_rows(base + ".csv", study, rows);
+    const nlohmann::json analysis = analyse(study, rows);
+    std::ofstream(base + ".json") << analysis.dump(2) << "\n";
+    draw_figure("plot_sensitivity.py", {base + ".json", base + ".png"});
+    if (json) std::cout << analysis.dump(2) << "\n";
+    else print_summary(study, analysis);
+    return 0;
+}
+
+}  // namespace
+
+int sensitivity(const SensitivityOptions& o) {
+    const Study study = load_study(o.study);
+    if (o.threads > 0) omp_set_num_threads(o.threads);
+    int shard = 0, shards = 1;
+    if (!o.shard.empty()) parse_shard(o.shard, shard, shards);
+    const std::vector<StudyRow> rows = run_shard(study, shard, shards, !o.quiet);
+    if (shards > 1) {
+        const std::string path = o.results_dir + "/" + study.name + ".shard-" + std::to_string(shard + 1) +
+                                 "-of-" + std::to_string(shards) + ".csv";
+        write_rows(path, study, rows);
+        std::cout << "sensitivity: wrote " << rows.size() << " runs to " << path
+                  << "; join the parts with: ringjump merge " << o.results_dir << "/" << study.name
+                  << ".shard-*-of-" << shards << ".csv\n";
+        return 0;
+    }
+    return finish(study, rows, o.results_dir, o.json);
+}
+
+int merge(const MergeOptions& o) {
+    Study study;
+    const std::vector<StudyRow> rows = merge_rows(o.files, study);
+    return finish(study, rows, o.results_dir, o.json);
+}
+
+}  // namespace ringjump::commands
