@@ -12,6 +12,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
+UNITS = {"k_bend": "N m/rad", "b_bend": "N m s/rad", "k_ground": "N/m", "b_ground": "N s/m",
+         "dt_s": "s", "stored_energy_J": "J"}
+
+
+def label(name):
+    return f"{name} [{UNITS[name]}]" if name in UNITS else name
+
+
 def sweeps(a):
     n = len(a["sweeps"])
     cols = min(n, 3)
@@ -24,7 +32,7 @@ def sweeps(a):
             continue
         xs, hs, fs = zip(*pairs)
         ax.plot(xs, hs, "o-", color="tab:blue")
-        ax.set_xlabel(s["parameter"])
+        ax.set_xlabel(label(s["parameter"]))
         ax.set_ylabel("apex [mm]", color="tab:blue")
         if max(xs) / max(min(xs), 1e-300) > 20:
             ax.set_xscale("log")

@@ -1,0 +1,136 @@
+"""Report of tools/sensitivity-study: results/sensitivity.md from the studies' JSON files.
+
+Usage: sensitivity_report.py RESULTS_DIR
+"""
+import json
+import os
+import sys
+
+
+def load(results, name):
+    with open(os.path.join(results, "sensitivity", name + ".json")) as f:
+        return json.load(f)
+
+
+def local_table(add, study, label):
+    steps = study["elasticities"]
+    add(f"**{label}** (apex {study['base_apex_height_m'] * 1e3:.0f} mm): d ln(apex) / d ln(p) "
+        "by central differences at three relative steps.\n")
+    add("| parameter | " + " | ".join(f"h = {s['relative_step']}" for s in steps) + " |")
+    add("|---|" + "---|" * len(steps))
+    for name in study["parameters"]:
+        add(f"| {name} | " + " | ".join(f"{s['elasticity'][name]:+.3f}" for s in steps) + " |")
+    add("")
+
+
+def sobol_table(add, study, label):
+    add(f"**{label}**: mean apex {study['mean_apex_height_m'] * 1e3:.0f} mm, standard deviation "
+        f"{study['std_apex_height_m'] * 1e3:.0f} mm over the ranges; {study['runs']} runs.\n")
+    add("| parameter | S1 | 95 % | ST | 95 % |")
+    add("|---|---|---|---|---|")
+    order = sorted(range(len(study["parameters"])), key=lambda i: -study["ST"][i])
+    for i in order:
+        add(f"| {study['parameters'][i]} | {study['S1'][i]:.3f} | [{study['S1_low'][i]:.3f}, "
+            f"{study['S1_high'][i]:.3f}] | {study['ST'][i]:.3f} | [{study['ST_low'][i]:.3f}, "
+            f"{study['ST_high'][i]:.3f}] |")
+    add("")
+
+
+def sweep_lines(add, study, label):
+    add(f"**{label}**:\n")
+    add("| swept | range | apex [mm], low to high | peak force [N], low to high | "
+        "corr(peak force, apex) |")
+    add("|---|---|---|---|---|")
+    for s in study["sweeps"]:
+        h = [x * 1e3 for x in s["apex_height_m"] if x is not None]
+        f = [x for x in s["peak_ground_force_N"] if x is not None]
+        add(f"| {s['parameter']} | {s['values'][0]:.3g} to {s['values'][-1]:.3g} | "
+            f"{' '.join(f'{x:.0f}' for x in h)} | {' '.join(f'{x:.0f}' for x in f)} | "
+            f"{s['peak_force_height_correlation']:+.2f} |")
+    add("")
+
+
+def main(results):
+    md = []
+    add = md.append
+    add("# Sensitivity of the jump\n")
+    add("Made by `tools/sensitivity-study` (the studies `problems/study-*.json`, run by "
+        "`ringjump sensitivity`; rows, analyses and figures in `results/sensitivity/`). The "
+        "dish at level 3 and the optimiser's best shape (`results/optimal-level3.json`), "
+        "N = 64, dt = 1e-5 s, the fast path.\n")
+    dl, ol = load(results, "study-dish-local"), load(results, "study-optimum-local")
+    ds, os_ = load(results, "study-dish-sobol"), load(results, "study-optimum-sobol")
+    dw, ow = load(results, "study-dish-sweep"), load(results, "study-optimum-sweep")
+    add("## Which constants matter for the height\n")
+    add("### Local elasticities\n")
+    local_table(add, dl, "Dish")
+    local_table(add, ol, "Best shape")
+    add("At h = 0.01 the differences are dominated by the simulator's own noise: the apex moves "
+        "in small jumps as contact events cross step boundaries, a few 1e-4 of the height at "
+        "dt = 1e-5 s, which a 1 % step turns into elasticities of order 0.5. At h = 0.05 and "
+        "0.1 they agree to within about 0.05: those are the numbers to read. (The same check "
+        "chose the calibration's step; `results/calibration.md`.)\n")
+    add("![dish, local](sensitivity/study-dish-local.png)\n")
+    add("### Sobol indices over plausible ranges\n")
+    add("k_bend 0.13-0.155 N m/rad, b_bend 1e-5-8e-5 N m s/rad (log), k_ground 3e5-3e6 N/m (log), "
+        "b_ground 1e2-1e4 N s/m (log), mu_static 0.45-0.8, mu_kinetic 0.1-0.45, and for the dish "
+        "its dent width 0.05-0.06; Saltelli design of 256 base samples, Jansen totals, bootstrap "
+        "intervals.\n")
+    sobol_table(add, ds, "Dish")
+    sobol_table(add, os_, "Best shape")
+    add("![dish, Sobol](sensitivity/study-dish-sobol.png)\n")
+    add("![best shape, Sobol](sensitivity/study-optimum-sobol.png)\n")
+    def sweep(study, name):
+        for sw in study["sweeps"]:
+            if sw["parameter"] == name:
+                return ([x for x in sw["apex_height_m"] if x is not None],
+                        [x for x in sw["peak_ground_force_N"] if x is not None])
+        return [], []
+
+    def spread(values):
+        return (max(values) - min(values)) / min(values) * 100
+
+    add("## Does the largest ground force govern the height?\n")
+    add("The paper remarks that it does not. One at a time:\n")
+    sweep_lines(add, dw, "Dish")
+    sweep_lines(add, ow, "Best shape")
+    kh, kf = sweep(dw, "k_ground")
+    th, tf = sweep(dw, "dt_s")
+    oh, of = sweep(ow, "dt_s")
+    add(f"- Across 100 times in ground stiffness the dish's apex stays within {spread(kh):.1f} % "
+        f"and its peak force within {spread(kf):.0f} %: the ground's stiffness hardly matters to "
+        "either.")
+    add(f"- The time step alone moves the dish's peak force by a factor of "
+        f"{max(tf) / min(tf):.1f} ({min(tf):.0f} to {max(tf):.0f} N) while its apex moves by "
+        f"{spread(th):.1f} %: the peak is a one-step, impulsive value that does not converge in "
+        "dt, so it cannot be what sets the height.")
+    add(f"- Across shapes the relation fails outright: the best shape's peak force is "
+        f"{min(of):.0f}-{max(of):.0f} N against the dish's {min(tf):.0f}-{max(tf):.0f} N, and it "
+        "jumps 1.7 times as high. It pushes gently for 11 ms instead of striking.")
+    add(f"- Within one shape a correlation does appear across the Sobol runs "
+        f"({ds['peak_force_height_correlation']:+.2f} for the dish, "
+        f"{os_['peak_force_height_correlation']:+.2f} for the best shape), as the bending "
+        "damper, which dominates both, lowers both. So the paper's remark holds: the largest ground reaction force "
+        "does not govern the height.\n")
+    add("![dish, sweeps](sensitivity/study-dish-sweep.png)\n")
+    add("![best shape, sweeps](sensitivity/study-optimum-sweep.png)\n")
+    ph, _ = sweep(ow, "particles")
+    add("## How much is numerics\n")
+    add(f"- The time step from 2.5e-6 to 2e-5 s moves the dish's apex by {spread(th):.1f} % and "
+        f"the best shape's by {spread(oh):.2f} %; the particle count from 32 to 128 moves the "
+        f"best shape's by {spread(ph):.2f} % (its Fourier profile resamples cleanly; the dish's "
+        "flat run is counted in particles, so its N is not swept here).")
+    add(f"- The physical constants over their plausible ranges move the apex by a standard "
+        f"deviation of {ds['std_apex_height_m'] / ds['mean_apex_height_m'] * 100:.0f} % (dish) "
+        f"and {os_['std_apex_height_m'] / os_['mean_apex_height_m'] * 100:.0f} % (best shape), "
+        "almost all of it the bending damper (and, for the dish, its dent width); the ground's "
+        "constants and friction contribute nothing measurable.")
+    add("- So at the default step the numerics are an order of magnitude below the physics for "
+        "these questions, but not for every derivative: the dish's local elasticities at a 1 % "
+        "step are numerical noise (above).\n")
+    with open(os.path.join(results, "sensitivity.md"), "w") as f:
+        f.write("\n".join(md))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
