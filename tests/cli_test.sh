@@ -185,5 +185,27 @@ else
 fi
 expect 2 "unknown shape 'bowl'" render --shape bowl --out "$work/render-bad"
 
+# sensitivity: a small Morris study, whole and in two shards merged, gives the same analysis.
+cat > "$work/study-small.json" <<'JSON'
+{"description": "test", "shape": "cup", "level": 1, "particles": 32, "dt_s": 2e-5,
+ "method": "morris", "trajectories": 3, "levels": 4, "seed": 2,
+ "parameters": [{"name": "b_bend", "lower": 1e-5, "upper": 4e-5, "log": true},
+                {"name": "bumps[0].width", "lower": 0.05, "upper": 0.06}]}
+JSON
+expect 0 "mu\* \[mm\]" sensitivity --study "$work/study-small.json" --results "$work/sens" --quiet
+if "$ringjump" sensitivity --study "$work/study-small.json" --results "$work/shards" --shard 1/2 --quiet >/dev/null &&
+   "$ringjump" sensitivity --study "$work/study-small.json" --results "$work/shards" --shard 2/2 --quiet >/dev/null &&
+   "$ringjump" merge "$work"/shards/study-small.shard-*-of-2.csv --results "$work/merged" >/dev/null &&
+   cmp -s "$work/sens/study-small.json" "$work/merged/study-small.json" &&
+   cmp -s "$work/sens/study-small.csv" "$work/merged/study-small.csv" &&
+   head -c 8 "$work/merged/study-small.png" | grep -q PNG; then
+    passed=$((passed + 1))
+else
+    failed=$((failed + 1)); echo "FAIL: sensitivity shards merged differ from the whole study"
+fi
+expect 2 "a part is missing" merge "$work/shards/study-small.shard-1-of-2.csv" --results "$work/merged2"
+expect 2 "expected I/N" sensitivity --study "$work/study-small.json" --shard 3 --results "$work/x"
+expect 2 "no such file or embedded study" sensitivity --study nothing-here
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]
