@@ -146,13 +146,7 @@ Json read_optimize_document(const std::string& name_or_path) {
         throw InputError("problem '" + name_or_path + "': no such file or embedded problem "
                          "(embedded: optimize-level1, optimize-level2, optimize-level3)");
     }
-    std::ifstream in(name_or_path);
-    if (!in) throw InputError("cannot open problem file '" + name_or_path + "'");
-    try {
-        return Json::parse(in);
-    } catch (const Json::parse_error& e) {
-        throw InputError(name_or_path + ": not valid JSON: " + e.what());
-    }
+    return read_json_file(name_or_path);
 }
 
 Json search_fingerprint(const Json& document, const PhysicalConstants& constants) {

@@ -158,14 +158,7 @@ Study load_study(const std::string& name_or_path) {
                              "(embedded: problems/study-*.json)");
         return parse_study(Json::parse(text), name_or_path);
     }
-    std::ifstream in(name_or_path);
-    Json document;
-    try {
-        document = Json::parse(in);
-    } catch (const Json::parse_error& e) {
-        throw InputError(name_or_path + ": not valid JSON: " + e.what());
-    }
-    return parse_study(document, name_or_path);
+    return parse_study(read_json_file(name_or_path), name_or_path);
 }
 
 Eigen::VectorXd base_values(const Study& study) {

@@ -1,6 +1,7 @@
 // Typed reading of JSON problem files, with errors that name the source and the key path.
 #pragma once
 
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -48,5 +49,16 @@ struct JsonReader {
         return out;
     }
 };
+
+// Reads a JSON file; InputError naming the file when it cannot be opened or parsed.
+inline nlohmann::json read_json_file(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw InputError("cannot open file '" + path + "'");
+    try {
+        return nlohmann::json::parse(in);
+    } catch (const nlohmann::json::parse_error& e) {
+        throw InputError(path + ": not valid JSON: " + e.what());
+    }
+}
 
 }  // namespace ringjump

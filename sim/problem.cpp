@@ -99,15 +99,7 @@ ShapeProblem parse_shape_problem(const Json& document, const std::string& where)
 }
 
 ShapeProblem load_shape_problem(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw InputError("cannot open problem file '" + path + "'");
-    Json document;
-    try {
-        document = Json::parse(in);
-    } catch (const Json::parse_error& e) {
-        throw InputError(path + ": not valid JSON: " + e.what());
-    }
-    return parse_shape_problem(document, path);
+    return parse_shape_problem(read_json_file(path), path);
 }
 
 Json profile_to_json(const CurvatureProfile& profile) {
