@@ -21,6 +21,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
 add_library(ringjump_warnings INTERFACE)
 target_compile_options(ringjump_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
 
@@ -50,7 +53,8 @@ add_library(ringjump_sim
   sim/problem.cpp
   sim/stress.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp)
-target_include_directories(ringjump_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sim)
+target_include_directories(ringjump_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ringjump>)
 target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE ringjump_warnings)
 
@@ -63,7 +67,8 @@ add_library(ringjump_optim
   optim/calibration.cpp
   optim/sensitivity_methods.cpp
   optim/sensitivity.cpp)
-target_include_directories(ringjump_optim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/optim)
+target_include_directories(ringjump_optim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/optim>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ringjump>)
 target_link_libraries(ringjump_optim PUBLIC ringjump_sim PRIVATE NLopt::nlopt_cxx Ceres::ceres OpenMP::OpenMP_CXX
   ringjump_warnings)
 
@@ -77,6 +82,31 @@ target_compile_definitions(ringjump PRIVATE
   RINGJUMP_BUILD_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}}")
 target_link_libraries(ringjump PRIVATE ringjump_sim ringjump_optim CLI11::CLI11 nlohmann_json::nlohmann_json
   OpenMP::OpenMP_CXX ringjump_warnings)
+
+# The installable package: `cmake --install build --prefix P`, then find_package(ringjump) and
+# ringjump::sim, ringjump::optim. The headers installed are the public ones and what they include.
+set_target_properties(ringjump_sim PROPERTIES EXPORT_NAME sim)
+set_target_properties(ringjump_optim PROPERTIES EXPORT_NAME optim)
+add_library(ringjump::sim ALIAS ringjump_sim)
+add_library(ringjump::optim ALIAS ringjump_optim)
+install(TARGETS ringjump_sim ringjump_optim ringjump_warnings EXPORT ringjumpTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES
+  sim/model.hpp sim/errors.hpp sim/state.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
+  sim/problem.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
+  sim/cyclic_band.hpp sim/geometry.hpp
+  optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
+  optim/sensitivity.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump)
+install(EXPORT ringjumpTargets NAMESPACE ringjump:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringjump)
+configure_package_config_file(cmake/ringjumpConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringjump)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringjump)
 
 enable_testing()
 add_subdirectory(tests)

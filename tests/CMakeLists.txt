@@ -22,3 +22,8 @@ gtest_discover_tests(ringjump_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:ringjump>)
 set_tests_properties(cli PROPERTIES TIMEOUT 300)
+
+# The installed package, used by an outside project.
+add_test(NAME package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_BINARY_DIR}
+  ${PROJECT_SOURCE_DIR} $<TARGET_FILE:ringjump>)
+set_tests_properties(package PROPERTIES TIMEOUT 300)

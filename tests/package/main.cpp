@@ -1,0 +1,22 @@
+// Uses the installed library: the dish at level 3 simulated, and one evaluation of the default
+// optimisation problem's objective; prints both apex heights (m) on one line.
+#include <cstdio>
+
+#include "objective.hpp"
+#include "optimize_problem.hpp"
+#include "problem.hpp"
+#include "simulate.hpp"
+
+int main() {
+    ringjump::SceneRequest request;
+    request.shape = "dish";
+    request.level = 3;
+    const ringjump::Outcome dish =
+        ringjump::simulate(ringjump::make_scene(request, ringjump::PhysicalConstants{}), ringjump::RunOptions{});
+    const ringjump::optim::OptimizeProblem problem = ringjump::optim::parse_optimize_problem(
+        ringjump::optim::read_optimize_document("optimize-level3"), "optimize-level3",
+        ringjump::PhysicalConstants{});
+    const ringjump::optim::Evaluation oval = ringjump::optim::evaluate(problem.objective, problem.objective.start());
+    std::printf("%.17g %.17g\n", dish.apex_height_m, oval.score);
+    return dish.status == ringjump::RunStatus::ok && oval.valid ? 0 : 1;
+}
