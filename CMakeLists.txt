@@ -4,6 +4,8 @@ project(ringjump VERSION 0.1.0 LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
+# The libraries also go into the Python module, a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -20,6 +22,8 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
+find_package(pybind11 CONFIG REQUIRED)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -107,6 +111,12 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfigVersi
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringjump)
+
+# The Python module `ringjump`, in build/python (PYTHONPATH=build/python).
+pybind11_add_module(ringjump_python NO_EXTRAS python/module.cpp)
+set_target_properties(ringjump_python PROPERTIES OUTPUT_NAME ringjump
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/python)
+target_link_libraries(ringjump_python PRIVATE ringjump_sim ringjump_optim OpenMP::OpenMP_CXX)
 
 enable_testing()
 add_subdirectory(tests)

@@ -2,6 +2,7 @@
 // a recording of the time series.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -102,6 +103,9 @@ struct Outcome {
 // Checks the scene and options (InputError if unusable), then runs it. Never throws for an
 // unstable run: the outcome says so. Time series are kept only when `recording` is given.
 Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recording = nullptr);
+
+// The outcome as the JSON object `ringjump simulate --json` prints (keys in the README).
+nlohmann::ordered_json outcome_json(const Outcome& outcome);
 
 // Writes series.csv and frames.csv into `directory` (created if needed).
 void write_recording(const std::string& directory, const Recording& recording);

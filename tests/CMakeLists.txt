@@ -27,3 +27,9 @@ set_tests_properties(cli PROPERTIES TIMEOUT 300)
 add_test(NAME package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_BINARY_DIR}
   ${PROJECT_SOURCE_DIR} $<TARGET_FILE:ringjump>)
 set_tests_properties(package PROPERTIES TIMEOUT 300)
+
+# The Python module's tests (pytest), against this build's module and program.
+add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q ${PROJECT_SOURCE_DIR}/python/tests
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(python PROPERTIES TIMEOUT 300 ENVIRONMENT
+  "PYTHONPATH=${PROJECT_BINARY_DIR}/python;RINGJUMP_BIN=$<TARGET_FILE:ringjump>")

@@ -47,9 +47,6 @@ namespace ringjump::commands {
 // Runs the figure script tools/SCRIPT with these arguments; std::runtime_error if it fails.
 void draw_figure(const std::string& script, const std::vector<std::string>& arguments);
 
-// An outcome as the JSON object `simulate --json` prints.
-nlohmann::ordered_json outcome_json(const Outcome& outcome);
-
 struct OptimizeOptions {
     std::string problem = "optimize-level3";  // embedded name or file
     std::optional<std::string> objective;     // overrides the problem's

@@ -24,7 +24,7 @@ namespace {
 
 using ringjump::InputError;
 using Json = nlohmann::ordered_json;
-using ringjump::commands::outcome_json;
+using ringjump::outcome_json;
 
 constexpr int kExitBadInput = 2;
 constexpr int kExitUnstable = 3;
@@ -123,45 +123,6 @@ int run_simulate(const SimulateOptions& o) {
 
 }  // namespace
 
-namespace ringjump::commands {
-
-nlohmann::ordered_json outcome_json(const Outcome& r) {
-    using Json = nlohmann::ordered_json;
-    Json j;
-    j["status"] = r.status == RunStatus::ok ? "ok" : "unstable";
-    j["apex_height_m"] = r.apex_height_m;
-    j["apex_time_s"] = r.apex_time_s;
-    j["start_height_m"] = r.start_height_m;
-    j["took_off"] = r.took_off;
-    j["takeoff_time_s"] = r.took_off ? Json(r.takeoff_time_s) : Json(nullptr);
-    j["conversion"] = r.conversion;
-    j["conversion_paper"] = r.conversion_paper;
-    j["stored_energy_J"] = r.stored_energy_J;
-    j["ground_impulse_Ns"] = r.ground_impulse_Ns;
-    j["peak_ground_force_N"] = r.peak_ground_force_N;
-    j["steps"] = r.steps;
-    j["dt_s"] = r.dt_s;
-    j["integrator"] = r.integrator;
-    j["particles"] = r.particles;
-    j["simulated_time_s"] = r.simulated_time_s;
-    j["wall_time_s"] = r.wall_time_s;
-    j["energy_residual"] = r.energy_residual;
-    j["energy_error"] = r.energy_error;
-    j["max_energy_residual"] = r.max_energy_residual;
-    j["max_edge_strain"] = r.max_edge_strain;
-    j["constraint_work_J"] = r.constraint_work_J;
-    j["stop_reason"] = r.stop_reason;
-    j["dissipated_J"] = {{"bending_damper", r.dissipated.bending_damper_J},
-                         {"ground_damper", r.dissipated.ground_damper_J},
-                         {"friction", r.dissipated.friction_J}};
-    j["final_energy_J"] = {{"kinetic", r.final_energy.kinetic_J},
-                           {"bending", r.final_energy.bending_J},
-                           {"gravitational", r.final_energy.gravitational_J},
-                           {"ground_spring", r.final_energy.ground_spring_J}};
-    return j;
-}
-
-}  // namespace ringjump::commands
 
 int main(int argc, char** argv) {
     CLI::App app{"ringjump: simulate, optimise and calibrate the jump of an elastic ring"};

@@ -1,0 +1,85 @@
+"""The Python module against the command line: same heights, same errors, arrays of the
+expected shapes, and the same numbers from simulate_many on any thread count."""
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import ringjump
+
+RINGJUMP = os.environ.get("RINGJUMP_BIN", "build/ringjump")
+
+
+def cli(*args):
+    return json.loads(subprocess.run([RINGJUMP, *args], check=True, capture_output=True,
+                                     text=True).stdout)
+
+
+def test_simulate_gives_the_command_lines_height():
+    ours = ringjump.simulate("dish", level=3)
+    theirs = cli("simulate", "--shape", "dish", "--level", "3", "--json")
+    assert ours["apex_height_m"] == theirs["apex_height_m"]
+    assert ours["conversion"] == theirs["conversion"]
+
+
+def test_constants_and_errors_are_those_of_the_command_line():
+    ours = ringjump.simulate("cap", level=1, b_bend=3e-5)
+    theirs = cli("simulate", "--shape", "cap", "--level", "1", "--b-bend", "3e-5", "--json")
+    assert ours["apex_height_m"] == theirs["apex_height_m"]
+    with pytest.raises(ValueError, match="unknown shape 'bowl'"):
+        ringjump.simulate("bowl")
+    with pytest.raises(ValueError, match="level 4"):
+        ringjump.simulate("dish", level=4)
+    with pytest.raises(ValueError, match="unknown constant 'stiffness'"):
+        ringjump.simulate("dish", stiffness=1.0)
+    with pytest.raises(ringjump.InputError):
+        ringjump.simulate(np.zeros((3, 2)))
+
+
+def test_recording_gives_time_series_and_frames():
+    r = ringjump.simulate("cup", level=1, particles=32, dt=2e-5, record=True)
+    series = r["series"]
+    n = len(series["time_s"])
+    assert n > 10 and all(len(v) == n for v in series.values())
+    assert r["frames_m"].shape[1:] == (32, 2)
+    assert abs(series["cog_height_m"].max() - r["apex_height_m"]) < 1e-3
+
+
+def test_a_built_shape_simulates_as_coordinates():
+    s = ringjump.shape({"basis": "fourier", "cosines": [-1, 0.2], "sines": [0, 0]}, level=2)
+    assert s["valid"] and s["problems"] == ""
+    assert s["coordinates_m"].shape == (64, 2)
+    r = ringjump.simulate(s["coordinates_m"])
+    assert r["took_off"] and r["apex_height_m"] > 0.5
+    bad = ringjump.shape({"basis": "fourier", "cosines": [-1], "sines": [0]}, energy=1.0)
+    assert not bad["valid"] and bad["problems"]
+
+
+def test_simulate_many_is_the_same_on_one_and_two_threads():
+    scenes = [{"shape": s, "level": 1, "particles": 32, "dt": 2e-5} for s in ("cap", "cup", "peanut", "dish")]
+    one = ringjump.simulate_many(scenes, threads=1)
+    two = ringjump.simulate_many(scenes, threads=2)
+    assert [r["apex_height_m"] for r in one] == [r["apex_height_m"] for r in two]
+    assert [r["apex_height_m"] for r in one] == [ringjump.simulate(**s)["apex_height_m"] for s in scenes]
+
+
+def test_optimize_runs_a_problem_with_overrides():
+    r = ringjump.optimize("optimize-level1", evals=20, starts=1, algorithm="none", local="bobyqa")
+    assert r["evaluations"] <= 20
+    assert r["best_score"] >= ringjump.simulate("oval", level=1)["apex_height_m"]
+    with pytest.raises(ValueError, match="unknown option 'budget'"):
+        ringjump.optimize(budget=3)
+
+
+def test_calibrate_refuses_bad_data(tmp_path):
+    path = tmp_path / "data.csv"
+    path.write_text("shape,level\ndish,3\n")
+    with pytest.raises(ValueError, match="no column 'height_mm'"):
+        ringjump.calibrate(str(path))
+
+
+def test_everything_public_has_a_docstring():
+    for name in ("simulate", "simulate_many", "shape", "optimize", "calibrate"):
+        assert len(getattr(ringjump, name).__doc__) > 100
