@@ -129,8 +129,8 @@ py::dict result(const Job& job) {
                 m(static_cast<py::ssize_t>(i), k, 1) = job.recording.frames[i](1, k);
         d["frames_m"] = f;
         d["frame_times_s"] = job.recording.frame_times_s;
+        d["initial_coordinates_m"] = points_array(job.scene.initial_position);
     }
-    d["initial_coordinates_m"] = points_array(job.scene.initial_position);
     return d;
 }
 
@@ -155,13 +155,14 @@ PYBIND11_MODULE(ringjump, m) {
           py::arg("particles") = py::none(), py::arg("dt") = 1e-5, py::arg("full") = false,
           py::arg("record") = false,
           R"(Simulates one jump and returns its outcome as a dict (the keys of `ringjump simulate --json`,
-with apex_height_m, takeoff_time_s, conversion, ...; and initial_coordinates_m).
+with apex_height_m, takeoff_time_s, conversion, ...). Needs numpy only for arrays in or out.
 
 shape: 'oval', a preset ('cap', 'cup', 'peanut', 'dish'), a shape file (.json or .csv), or an
     (N, 2) numpy array of particle coordinates in metres, counterclockwise.
 level / energy: the paper's level 1, 2, 3 or a stored energy in J (not for coordinates).
 particles: N for shapes built from a profile; dt: time step [s]; full: no shortcuts.
-record: also return 'series' (numpy arrays against time) and 'frames_m' (frames x N x 2); implies full.
+record: also return 'series' (numpy arrays against time), 'frames_m' (frames x N x 2) and
+    'initial_coordinates_m'; implies full.
 Further keywords override constants: k_bend, b_bend (at N = 64), k_ground, b_ground, mu_static, mu_kinetic.
 Raises InputError (a ValueError) with the command line's message for bad input, RuntimeError if unstable.)");
 
