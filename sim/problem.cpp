@@ -77,6 +77,7 @@ ShapeProblem parse_shape_problem(const Json& document, const std::string& where)
     if (particles != static_cast<int>(particles) || particles < 8)
         read.fail("particles", "expected a whole number of at least 8");
     problem.particles = static_cast<int>(particles);
+    for (CurvatureProfile::FlatRun& run : problem.spec.profile.flat_runs) run.of_particles = problem.particles;
     if (document.contains("validity")) {
         const Json& v = document.at("validity");
         problem.spec.self_gap_m = read.number(v, "validity", "self_gap_m", problem.spec.self_gap_m);

@@ -1,6 +1,7 @@
 #include "profile.hpp"
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -17,6 +18,13 @@ const char* basis_name(CurvatureProfile::Basis basis) {
         case CurvatureProfile::Basis::bumps: return "bumps";
     }
     return "?";
+}
+
+int CurvatureProfile::FlatRun::particles_at(int n) const {
+    if (of_particles <= 0 || n == of_particles) return particles;
+    const double scaled = static_cast<double>(particles) * n / of_particles;
+    const int parity = particles % 2;
+    return std::max(parity, 2 * static_cast<int>(std::lround((scaled - parity) / 2)) + parity);
 }
 
 int CurvatureProfile::parameter_count() const {

@@ -24,6 +24,12 @@ struct CurvatureProfile {
     struct FlatRun {
         double at = 0;
         int particles = 0;  // number of particles whose turning angle is zero
+        // The ring's N that `particles` counts for (a problem file's "particles"); 0: any N.
+        // Built at another N the run keeps its share of the circumference, so a resampled shape
+        // is the same shape: particles x N / of_particles, rounded to the same parity (a run
+        // centred on a particle stays symmetric about it).
+        int of_particles = 0;
+        [[nodiscard]] int particles_at(int n) const;
     };
 
     Basis basis = Basis::fourier;

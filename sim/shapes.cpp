@@ -312,8 +312,9 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
     }
     for (const CurvatureProfile::FlatRun& run : spec.profile.flat_runs) {
         const int centre = static_cast<int>(std::lround(run.at * n));
-        const int first = centre - (run.particles - 1) / 2;
-        for (int k = 0; k < run.particles; ++k) setup.fixed[wrap(first + k, n)] = 1;
+        const int count = run.particles_at(n);
+        const int first = centre - (count - 1) / 2;
+        for (int k = 0; k < count; ++k) setup.fixed[wrap(first + k, n)] = 1;
     }
     int free_count = 0;
     double free_square = 0, fixed_energy = 0;

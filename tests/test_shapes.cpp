@@ -219,3 +219,36 @@ TEST(Shapes, MalformedProblemsNameTheKey) {
 
 }  // namespace
 }  // namespace ringjump
+
+namespace ringjump {
+namespace {
+
+// A flat run keeps its share of the circumference when a problem is built at another N, with
+// the parity of its count (so a run centred on a particle stays symmetric about it).
+TEST(Shapes, FlatRunsKeepTheirShareOfTheRingAtAnotherParticleCount) {
+    CurvatureProfile::FlatRun run{0.0, 9, 64};
+    EXPECT_EQ(run.particles_at(64), 9);
+    EXPECT_EQ(run.particles_at(32), 5);
+    EXPECT_EQ(run.particles_at(128), 19);
+    EXPECT_EQ(run.particles_at(256), 37);
+    EXPECT_EQ((CurvatureProfile::FlatRun{0.0, 8, 64}.particles_at(128)), 16);
+    EXPECT_EQ((CurvatureProfile::FlatRun{0.0, 9, 0}.particles_at(128)), 9);  // no reference N
+
+    // The dish preset at N = 64 and 128: the same length of straight foot, within one edge.
+    const ShapeProblem dish = preset_problem("dish");
+    for (int n : {64, 128}) {
+        const Model model = make_model(PhysicalConstants{}, n);
+        ShapeSpec spec = dish.spec;
+        spec.stored_energy_J = level_energy(3);
+        const ShapeResult shape = build_shape(model, spec);
+        ASSERT_TRUE(shape.validity.valid());
+        int straight = 0;
+        for (int j = 0; j < n; ++j) straight += shape.theta(j) == -model.rest_turning_rad;
+        EXPECT_EQ(straight, n == 64 ? 9 : 19);
+        const double foot_m = (straight - 1) * model.edge_length_m;
+        EXPECT_NEAR(foot_m, 8 * kPi * 0.1 / 64, kPi * 0.1 / 64) << "N = " << n;
+    }
+}
+
+}  // namespace
+}  // namespace ringjump

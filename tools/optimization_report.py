@@ -163,12 +163,9 @@ def main(results):
     add(f"**At level 3 the criteria {'hold' if ok else 'do NOT hold'}** in all four plain runs: "
         f"the lowest conversion is {worst_c * 100:.1f} % (target 75 %), the smallest gain over "
         f"the dish {(worst_r - 1) * 100:.1f} % (target 10 %; the smaller of the two columns).\n")
-    add("The optimum is a Fourier profile, so resampling it at N = 128 keeps its shape; its plain "
-        "height at N = 128 is within the 'vs the search's apex' column of the fast search value. "
-        "The dish preset is not resampled alike: its flat run is counted in particles (9), so at "
-        "N = 128 its foot is half as long and it jumps lower. That is why the table also gives "
-        "the gain over the dish at N = 64 (dt = 2.5e-6 s, full), the fair comparison; the "
-        "criteria are checked against the smaller of the two.\n")
+    add("Resampled at N = 128 both keep their shapes: the optimum is a Fourier profile, and the "
+        "dish's flat run keeps its share of the circumference (9 of 64 particles, 19 of 128). "
+        "The criteria are checked against the smaller gain of the two dish columns.\n")
 
     # --- search spaces
     add("## Search spaces at level 3 (height)\n")
