@@ -33,8 +33,6 @@ std::vector<std::string> split(const std::string& line) {
     return fields;
 }
 
-double edge_at_64(const PhysicalConstants& c) { return kPi * c.diameter_m / 64.0; }
-
 bool is_width(const std::string& name) {
     return name.size() > 6 && name.compare(name.size() - 6, 6, ".width") == 0;
 }
@@ -304,12 +302,6 @@ std::vector<Measurement> paper_measurements() {
     return data;
 }
 
-const std::vector<std::string>& constant_names() {
-    static const std::vector<std::string> names = {"k_bend", "b_bend", "k_ground",
-                                                   "b_ground", "mu_static", "mu_kinetic"};
-    return names;
-}
-
 ModelSetup make_setup(const std::vector<Measurement>& data, int particles, double dt_s) {
     ModelSetup setup;
     setup.particles = particles;
@@ -330,13 +322,7 @@ ModelSetup make_setup(const std::vector<Measurement>& data, int particles, doubl
 }
 
 double parameter_value(const ModelSetup& setup, const std::string& name) {
-    const PhysicalConstants& c = setup.constants;
-    if (name == "k_bend") return c.flexural_rigidity_Nm2 / edge_at_64(c);
-    if (name == "b_bend") return c.bend_damping_Nm2s / edge_at_64(c);
-    if (name == "k_ground") return c.ground_stiffness_N_per_m;
-    if (name == "b_ground") return c.ground_damping_Ns_per_m;
-    if (name == "mu_static") return c.mu_static;
-    if (name == "mu_kinetic") return c.mu_kinetic;
+    if (is_constant_name(name)) return constant_value(setup.constants, name);
     if (is_width(name)) {
         const std::string shape = name.substr(0, name.size() - 6);
         const auto it = setup.shapes.find(shape);
@@ -353,14 +339,9 @@ double parameter_value(const ModelSetup& setup, const std::string& name) {
 }
 
 void set_parameter(ModelSetup& setup, const std::string& name, double value) {
-    PhysicalConstants& c = setup.constants;
-    if (name == "k_bend") c = with_paper_bending(c, value, parameter_value(setup, "b_bend"));
-    else if (name == "b_bend") c = with_paper_bending(c, parameter_value(setup, "k_bend"), value);
-    else if (name == "k_ground") c.ground_stiffness_N_per_m = value;
-    else if (name == "b_ground") c.ground_damping_Ns_per_m = value;
-    else if (name == "mu_static") c.mu_static = value;
-    else if (name == "mu_kinetic") c.mu_kinetic = value;
-    else {
+    if (is_constant_name(name)) {
+        set_constant(setup.constants, name, value);
+    } else {
         (void)parameter_value(setup, name);  // the checks and their messages
         for (CurvatureProfile::Bump& b : setup.shapes[name.substr(0, name.size() - 6)].spec.profile.bumps)
             b.width = value;

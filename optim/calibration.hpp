@@ -36,10 +36,8 @@ std::vector<Measurement> read_measurements(const std::string& path);
 // The paper's 12 measured heights (Table I, experiment), sigma by the default rule.
 std::vector<Measurement> paper_measurements();
 
-// What can be fitted, by name: k_bend, b_bend (per particle at N = 64, as the paper gives
-// them), k_ground, b_ground, mu_static, mu_kinetic, and SHAPE.width (the width of every dent of a
-// bumps preset or shape file named in the data).
-const std::vector<std::string>& constant_names();
+// What can be fitted, by name: the constants (constant_names() of model.hpp) and SHAPE.width
+// (the width of every dent of a bumps preset or shape file named in the data).
 
 // The model being fitted: the constants and the shapes, each adjustable by name. The shapes
 // keep every validity rule but the yield strain: a measured ring existed as measured.

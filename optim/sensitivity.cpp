@@ -26,36 +26,6 @@ namespace {
 
 using Json = nlohmann::json;
 
-double edge_at_64(const PhysicalConstants& c) { return kPi * c.diameter_m / 64.0; }
-
-bool is_constant(const std::string& name) {
-    for (const char* c : {"k_bend", "b_bend", "k_ground", "b_ground", "mu_static", "mu_kinetic"})
-        if (name == c) return true;
-    return false;
-}
-
-ShapeProblem study_shape(const Study& study) {
-    return is_preset(study.shape) ? preset_problem(study.shape) : load_shape_problem(study.shape);
-}
-
-double constant_value(const PhysicalConstants& c, const std::string& name) {
-    if (name == "k_bend") return c.flexural_rigidity_Nm2 / edge_at_64(c);
-    if (name == "b_bend") return c.bend_damping_Nm2s / edge_at_64(c);
-    if (name == "k_ground") return c.ground_stiffness_N_per_m;
-    if (name == "b_ground") return c.ground_damping_Ns_per_m;
-    if (name == "mu_static") return c.mu_static;
-    return c.mu_kinetic;
-}
-
-void set_constant(PhysicalConstants& c, const std::string& name, double value) {
-    if (name == "k_bend") c = with_paper_bending(c, value, constant_value(c, "b_bend"));
-    else if (name == "b_bend") c = with_paper_bending(c, constant_value(c, "k_bend"), value);
-    else if (name == "k_ground") c.ground_stiffness_N_per_m = value;
-    else if (name == "b_ground") c.ground_damping_Ns_per_m = value;
-    else if (name == "mu_static") c.mu_static = value;
-    else c.mu_kinetic = value;
-}
-
 Eigen::VectorXd unit_to_values(const Study& study, const Eigen::VectorXd& unit) {
     const int k = static_cast<int>(study.parameters.size());
     Eigen::VectorXd lower(k), upper(k);
@@ -135,6 +105,11 @@ Study parse_study(const Json& document, const std::string& where) {
     if (s.points < 2) read.fail("points", "at least 2");
     if (s.base_samples < 2) read.fail("base_samples", "at least 2");
     if (s.trajectories < 2) read.fail("trajectories", "at least 2");
+    try {  // read once: every run of the study starts from it
+        s.shape_problem = is_preset(s.shape) ? preset_problem(s.shape) : load_shape_problem(s.shape);
+    } catch (const InputError& e) {
+        read.fail("shape", e.what());
+    }
     for (double h : s.relative_steps)
         if (!(h > 0 && h < 1)) read.fail("relative_steps", "each in (0, 1)");
     // Every name must be usable on this scene: try the base point.
@@ -163,12 +138,12 @@ Study load_study(const std::string& name_or_path) {
 
 Eigen::VectorXd base_values(const Study& study) {
     const PhysicalConstants constants;
-    const ShapeProblem shape = study_shape(study);
+    const ShapeProblem& shape = study.shape_problem;
     Eigen::VectorXd base(static_cast<Eigen::Index>(study.parameters.size()));
     for (std::size_t i = 0; i < study.parameters.size(); ++i) {
         const std::string& name = study.parameters[i].name;
         const auto k = static_cast<Eigen::Index>(i);
-        if (is_constant(name)) base(k) = constant_value(constants, name);
+        if (is_constant_name(name)) base(k) = constant_value(constants, name);
         else if (name == "dt_s") base(k) = study.dt_s;
         else if (name == "particles") base(k) = study.particles;
         else base(k) = profile_parameter(shape.spec.profile, name);  // InputError if unknown
@@ -219,14 +194,14 @@ StudyOutputs run_point(const Study& study, const Eigen::VectorXd& values) {
     StudyOutputs out;
     try {
         PhysicalConstants constants;
-        ShapeProblem shape = study_shape(study);
+        ShapeProblem shape = study.shape_problem;
         int particles = study.particles;
         RunOptions run;
         run.dt_s = study.dt_s;
         for (std::size_t i = 0; i < study.parameters.size(); ++i) {
             const std::string& name = study.parameters[i].name;
             const double v = values(static_cast<Eigen::Index>(i));
-            if (is_constant(name)) set_constant(constants, name, v);
+            if (is_constant_name(name)) set_constant(constants, name, v);
             else if (name == "dt_s") run.dt_s = v;
             else if (name == "particles") particles = static_cast<int>(std::lround(v));
             else set_profile_parameter(shape.spec.profile, name, v);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "model.hpp"
+#include "problem.hpp"
 
 namespace ringjump::optim {
 
@@ -36,7 +37,8 @@ struct Study {
     int base_samples = 256;  // sobol: N of the Saltelli design (rows N (k + 2))
     int bootstrap = 200;
     std::uint64_t seed = 1;
-    nlohmann::json document;  // as read
+    nlohmann::json document;     // as read
+    ShapeProblem shape_problem;  // `shape`, read once
 };
 
 // Reads a study file (or an embedded problems/study-*.json by name); InputError saying where.

@@ -25,11 +25,12 @@ using namespace ringjump;
 
 namespace {
 
-// nlohmann JSON to Python objects, through the json module: exact for numbers and strings.
-py::object to_python(const nlohmann::ordered_json& j) {
+// nlohmann JSON (ordered or not) to Python objects, through the json module: exact for numbers
+// and strings.
+template <class Json>
+py::object to_python(const Json& j) {
     return py::module_::import("json").attr("loads")(j.dump());
 }
-py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 py::array_t<double> points_array(const Points& x) {
     py::array_t<double> a({static_cast<py::ssize_t>(x.cols()), static_cast<py::ssize_t>(2)});
@@ -41,20 +42,8 @@ py::array_t<double> points_array(const Points& x) {
 // The paper's constants with keyword overrides, named as on the command line.
 PhysicalConstants constants_from(const py::dict& kw) {
     PhysicalConstants c;
-    const double edge_at_64 = kPi * c.diameter_m / 64.0;
-    double k_bend = c.flexural_rigidity_Nm2 / edge_at_64, b_bend = c.bend_damping_Nm2s / edge_at_64;
-    for (const auto& [key, value] : kw) {
-        const std::string name = py::str(key);
-        const double v = value.cast<double>();
-        if (name == "k_bend") k_bend = v;
-        else if (name == "b_bend") b_bend = v;
-        else if (name == "k_ground") c.ground_stiffness_N_per_m = v;
-        else if (name == "b_ground") c.ground_damping_Ns_per_m = v;
-        else if (name == "mu_static") c.mu_static = v;
-        else if (name == "mu_kinetic") c.mu_kinetic = v;
-        else throw InputError("unknown constant '" + name + "' (k_bend, b_bend, k_ground, b_ground, mu_static, mu_kinetic)");
-    }
-    return with_paper_bending(c, k_bend, b_bend);
+    for (const auto& [key, value] : kw) set_constant(c, py::str(key), value.cast<double>());
+    return c;
 }
 
 struct Job {

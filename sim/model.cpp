@@ -44,6 +44,40 @@ PhysicalConstants with_paper_bending(PhysicalConstants constants, double k_bend_
     return constants;
 }
 
+const std::vector<std::string>& constant_names() {
+    static const std::vector<std::string> names = {"k_bend",   "b_bend",    "k_ground",
+                                                   "b_ground", "mu_static", "mu_kinetic"};
+    return names;
+}
+
+bool is_constant_name(const std::string& name) {
+    for (const std::string& n : constant_names())
+        if (n == name) return true;
+    return false;
+}
+
+double constant_value(const PhysicalConstants& c, const std::string& name) {
+    const double edge_at_64 = kPi * c.diameter_m / 64.0;
+    if (name == "k_bend") return c.flexural_rigidity_Nm2 / edge_at_64;
+    if (name == "b_bend") return c.bend_damping_Nm2s / edge_at_64;
+    if (name == "k_ground") return c.ground_stiffness_N_per_m;
+    if (name == "b_ground") return c.ground_damping_Ns_per_m;
+    if (name == "mu_static") return c.mu_static;
+    if (name == "mu_kinetic") return c.mu_kinetic;
+    throw InputError("unknown constant '" + name +
+                     "' (k_bend, b_bend, k_ground, b_ground, mu_static, mu_kinetic)");
+}
+
+void set_constant(PhysicalConstants& c, const std::string& name, double value) {
+    if (name == "k_bend") c = with_paper_bending(c, value, constant_value(c, "b_bend"));
+    else if (name == "b_bend") c = with_paper_bending(c, constant_value(c, "k_bend"), value);
+    else if (name == "k_ground") c.ground_stiffness_N_per_m = value;
+    else if (name == "b_ground") c.ground_damping_Ns_per_m = value;
+    else if (name == "mu_static") c.mu_static = value;
+    else if (name == "mu_kinetic") c.mu_kinetic = value;
+    else (void)constant_value(c, name);  // the error for an unknown name
+}
+
 Model make_model(const PhysicalConstants& constants, int particles) {
     if (const std::string problem = constants.validate(); !problem.empty())
         throw InputError("non-physical constant: " + problem);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace ringjump {
 
@@ -36,6 +37,14 @@ struct PhysicalConstants {
 // discretisation rule (k_bend = R_flex / l) in one place.
 PhysicalConstants with_paper_bending(PhysicalConstants constants, double k_bend_at_64,
                                      double b_bend_at_64);
+
+// The constants a user names (command line, Python, calibration, studies): k_bend, b_bend (per
+// particle at N = 64, as the paper gives them), k_ground, b_ground, mu_static, mu_kinetic.
+const std::vector<std::string>& constant_names();
+bool is_constant_name(const std::string& name);
+// Reads or sets one by name; InputError for any other name.
+double constant_value(const PhysicalConstants& constants, const std::string& name);
+void set_constant(PhysicalConstants& constants, const std::string& name, double value);
 
 // Constants of one discretisation into N particles. Immutable during a run.
 struct Model {

@@ -43,16 +43,12 @@ struct ConstantOptions {
     }
 
     [[nodiscard]] ringjump::PhysicalConstants resolve() const {
-        ringjump::PhysicalConstants c;
-        if (k_bend || b_bend) {  // keep what is not given at the paper's value
-            const double edge_at_64 = ringjump::kPi * c.diameter_m / 64.0;
-            c = ringjump::with_paper_bending(c, k_bend.value_or(c.flexural_rigidity_Nm2 / edge_at_64),
-                                             b_bend.value_or(c.bend_damping_Nm2s / edge_at_64));
-        }
-        if (k_ground) c.ground_stiffness_N_per_m = *k_ground;
-        if (b_ground) c.ground_damping_Ns_per_m = *b_ground;
-        if (mu_static) c.mu_static = *mu_static;
-        if (mu_kinetic) c.mu_kinetic = *mu_kinetic;
+        ringjump::PhysicalConstants c;  // what is not given stays at the paper's value
+        const std::pair<const char*, const std::optional<double>&> given[] = {
+            {"k_bend", k_bend},       {"b_bend", b_bend},       {"k_ground", k_ground},
+            {"b_ground", b_ground},   {"mu_static", mu_static}, {"mu_kinetic", mu_kinetic}};
+        for (const auto& [name, value] : given)
+            if (value) ringjump::set_constant(c, name, *value);
         return c;
     }
 };
