@@ -50,6 +50,7 @@ add_library(ringjump_sim
   sim/ground.cpp
   sim/constraints.cpp
   sim/integrator.cpp
+  sim/velocity_stage.cpp
   sim/explicit_integrator.cpp
   sim/profile.cpp
   sim/shapes.cpp
@@ -98,7 +99,7 @@ install(TARGETS ringjump_sim ringjump_optim ringjump_warnings EXPORT ringjumpTar
 install(FILES
   sim/model.hpp sim/errors.hpp sim/state.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
   sim/problem.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
-  sim/cyclic_band.hpp sim/geometry.hpp
+  sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp
   optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
   optim/sensitivity.hpp
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump)

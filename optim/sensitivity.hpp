@@ -10,6 +10,7 @@
 
 #include "model.hpp"
 #include "problem.hpp"
+#include "simulate.hpp"
 
 namespace ringjump::optim {
 
@@ -28,7 +29,7 @@ struct Study {
     std::optional<int> level;    // or the file's/an energy
     std::optional<double> stored_energy_J;
     int particles = 64;
-    double dt_s = 1e-5;
+    double dt_s = kDefaultTimeStep_s;
     std::string method = "sweep";  // sweep, local, morris, sobol
     std::vector<StudyParameter> parameters;
     int points = 9;          // sweep: grid points per parameter

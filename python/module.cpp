@@ -141,7 +141,7 @@ PYBIND11_MODULE(ringjump, m) {
               return result(job);
           },
           py::arg("shape"), py::kw_only(), py::arg("level") = py::none(), py::arg("energy") = py::none(),
-          py::arg("particles") = py::none(), py::arg("dt") = 1e-5, py::arg("full") = false,
+          py::arg("particles") = py::none(), py::arg("dt") = kDefaultTimeStep_s, py::arg("full") = false,
           py::arg("record") = false,
           R"(Simulates one jump and returns its outcome as a dict (the keys of `ringjump simulate --json`,
 with apex_height_m, takeoff_time_s, conversion, ...). Needs numpy only for arrays in or out.
@@ -163,7 +163,7 @@ Raises InputError (a ValueError) with the command line's message for bad input, 
                   py::dict constants;
                   std::optional<int> level, particles;
                   std::optional<double> energy;
-                  double dt = 1e-5;
+                  double dt = kDefaultTimeStep_s;
                   bool full = false;
                   py::object shape = py::str("oval");
                   for (const auto& [k, v] : d) {
@@ -268,7 +268,7 @@ best_parameters, shape (the profile), outcome, evaluations, wall_time_s.)");
               optim::CalibrationSettings settings;
               if (params) settings.parameters = *params;
               settings.loss = loss;
-              const optim::ModelSetup setup = optim::make_setup(rows, 64, 1e-5);
+              const optim::ModelSetup setup = optim::make_setup(rows, 64, kDefaultTimeStep_s);
               py::dict d;
               optim::Fit fit;
               std::optional<optim::CrossValidation> cv;

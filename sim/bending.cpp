@@ -62,38 +62,4 @@ Eigen::VectorXd bending_rates(const Points& x, const Points& v) {
     return rates;
 }
 
-void BendingDamper::apply(const Model& model, const BendingGeometry& geometry, double dt,
-                          Points& v) {
-    if (model.b_bend == 0) return;
-    const int n = static_cast<int>(geometry.theta.size());
-    const std::vector<TurningGradient>& grad = geometry.gradient;
-
-    // Row j of J touches particles j-1, j, j+1; rows j and j+1 share particles j and j+1,
-    // rows j and j+2 share particle j+1.
-    const double scale = dt * model.b_bend / model.particle_mass_kg;
-    solver_.resize(n, 2);
-    for (int j = 0; j < n; ++j) {
-        const TurningGradient& a = grad[j];
-        const TurningGradient& b = grad[wrap(j + 1, n)];
-        const TurningGradient& c = grad[wrap(j + 2, n)];
-        const double diagonal =
-            a.previous.squaredNorm() + a.self.squaredNorm() + a.next.squaredNorm();
-        solver_.set(j, j, 1.0 + scale * diagonal);
-        solver_.set(j, wrap(j + 1, n), scale * (a.self.dot(b.previous) + a.next.dot(b.self)));
-        solver_.set(j, wrap(j + 2, n), scale * a.next.dot(c.previous));
-    }
-    solver_.factorize();  // I + positive semidefinite: always positive definite
-
-    bending_rates(geometry, v, impulse_);
-    impulse_ *= dt * model.b_bend;  // mu = dt b theta_dot+, after the solve
-    solver_.solve(impulse_);
-    const double inverse_mass = 1.0 / model.particle_mass_kg;
-    for (int j = 0; j < n; ++j) {
-        const double dv = inverse_mass * impulse_(j);
-        v.col(wrap(j - 1, n)) -= dv * grad[j].previous;
-        v.col(j) -= dv * grad[j].self;
-        v.col(wrap(j + 1, n)) -= dv * grad[j].next;
-    }
-}
-
 }  // namespace ringjump

@@ -1,11 +1,11 @@
 // Bending of the strip, eq. (2): a torsional Voigt element at each particle. Its spring is a
-// potential (energy and forces); its damper is applied implicitly as a velocity stage.
+// potential (energy and forces); its damper acts in the implicit velocity stage
+// (velocity_stage.hpp), from the turning rates and their gradients here.
 #pragma once
 
 #include <Eigen/Core>
 #include <vector>
 
-#include "cyclic_band.hpp"
 #include "geometry.hpp"
 #include "model.hpp"
 #include "state.hpp"
@@ -13,7 +13,7 @@
 namespace ringjump {
 
 // Turning angles and their gradients at one configuration, computed once a step and shared by
-// the spring forces, the stored energy and the damper.
+// the spring forces, the stored energy and the dampers.
 struct BendingGeometry {
     Eigen::VectorXd theta;                 // turning angle minus its rest value 2 pi / N
     std::vector<TurningGradient> gradient;  // of the turning angle at each particle
@@ -33,19 +33,5 @@ void bending_rates(const BendingGeometry& geometry, const Points& v, Eigen::Vect
 double bending_energy(const Model& model, const Points& x);
 void add_bending_forces(const Model& model, const Points& x, Points& force);
 Eigen::VectorXd bending_rates(const Points& x, const Points& v);
-
-// The bending damper, backward Euler: solves (M + dt b J^T J) v+ = M v- with J the Jacobian of
-// the turning angles. Explicitly the damper would limit the step to m l^2 / (8 b), 1e-5 s at
-// the paper's constants and far less for finer rings or stronger damping.
-// Through Woodbury the solve is one N x N system, (I + dt b/m J J^T) mu = dt b J v-, then
-// v+ = v- - J^T mu / m; J J^T is cyclic pentadiagonal (CyclicBandSolver, p = 2).
-class BendingDamper {
-public:
-    void apply(const Model& model, const BendingGeometry& geometry, double dt, Points& v);
-
-private:
-    CyclicBandSolver solver_;
-    Eigen::VectorXd impulse_;
-};
 
 }  // namespace ringjump

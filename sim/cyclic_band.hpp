@@ -1,6 +1,7 @@
 // Direct solver for symmetric positive definite cyclic band matrices: nonzero only where the
 // cyclic distance |i - j| mod N is at most p. Such are the matrices of a closed ring's
-// constraints (p = 1) and bending damper (p = 2). O(N p^2) to factorise, O(N p) to solve, no
+// constraints (p = 1), bending damper (p = 2) and of both coupled with the contacts (p = 4,
+// velocity_stage.hpp). O(N p^2) to factorise, O(N p) to solve, no
 // allocation after the first use at a given size.
 #pragma once
 
@@ -12,8 +13,9 @@ namespace ringjump {
 
 class CyclicBandSolver {
 public:
-    // Starts a matrix of size n and half-bandwidth p (1 or 2; n > 2 p + 1), all zero.
+    // Starts a matrix of size n and half-bandwidth p (1 to 4; n > 2 p + 1), all zero.
     void resize(int n, int p);
+    [[nodiscard]] int size() const { return n_; }
     // Sets A(i, j) = A(j, i) = value for cyclic distance of i, j at most p.
     void set(int i, int j, double value);
     // Cholesky factorisation; false if the matrix is not positive definite.
@@ -24,7 +26,8 @@ public:
 private:
     // The matrix as [[B, C], [C^T, D]] with B the first m = n - p rows (banded, no wrap),
     // D the last p: z2 = S^-1 (r2 - C^T B^-1 r1) with S = D - C^T B^-1 C, z1 = B^-1 (r1 - C z2).
-    void band_solve(double* x) const;  // B^-1 in place on a vector of length m
+    // B^-1 in place on `columns` vectors of length m, stored one after another.
+    void band_solve(double* x, int columns) const;
     int n_ = 0, p_ = 0, m_ = 0;
     std::vector<double> band_;   // B: band_[i * (p + 1) + k] = B(i, i - k); then its Cholesky L
     std::vector<double> inverse_diagonal_;  // 1 / L(i, i)

@@ -1,6 +1,7 @@
 // The ground y = 0: a Voigt element under each particle (eq. 3 with the rate typo mended, NOTES
-// item 6) and Coulomb friction. The spring is a potential; damper and friction are implicit
-// velocity stages, per particle.
+// item 6) and Coulomb friction. Here: the spring's energy and its force as a potential (the
+// explicit baseline's); the default integrator applies the whole element and the friction in
+// its implicit velocity stage (velocity_stage.hpp).
 #pragma once
 
 #include <Eigen/Core>
@@ -20,16 +21,5 @@ struct ContactStep {
     double normal_impulse_Ns = 0;  // sum over particles, spring and damper, over the step
     int contacts = 0;             // particles that received a normal impulse
 };
-
-// Ground damper and friction for one step of length dt, applied to v in place.
-// A particle takes part when it penetrates now or would within the step (y + dt v_y < 0).
-// - Damper, backward Euler: v_y+ = v_y / (1 + dt b / m). The Voigt element never pulls, so the
-//   damper may pull a leaving particle down by at most the spring's push: the total normal
-//   force (spring + damper) is clamped at zero.
-// - Friction, implicit Coulomb with the step's normal impulse P: the particle sticks (its
-//   horizontal velocity becomes zero) if that needs at most mu_static P, otherwise it slides
-//   with an impulse mu_kinetic P against its motion. Sticking is exact, so nothing creeps.
-ContactStep apply_ground_damping_and_friction(const Model& model, const Points& x, double dt,
-                                              Points& v);
 
 }  // namespace ringjump

@@ -20,12 +20,13 @@ StateEnergy state_energy(const Model& model, const RingState& state) {
 void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
                    double potential_J, const Points& drift_in, const Points& drift_out,
                    const Points& conservative_force, const Points& damper_impulse,
-                   const Points& contact_impulse) {
+                   const Points& contact_impulse, double stage_spring_J) {
     const double m = model.particle_mass_kg;
     double kinetic = 0, damper = 0, friction = 0, ground = 0, constraint = 0;
     for (int j = 0; j < drift_in.cols(); ++j) {
         const Eigen::Vector2d mean_drift = 0.5 * (drift_in.col(j) + drift_out.col(j));
-        kinetic += drift_in.col(j).dot(drift_out.col(j));
+        kinetic += m * drift_out.col(j).squaredNorm() -
+                   dt * conservative_force.col(j).dot(drift_out.col(j));
         damper += damper_impulse.col(j).dot(mean_drift);
         friction += contact_impulse(0, j) * mean_drift.x();
         ground += contact_impulse(1, j) * mean_drift.y();
@@ -35,10 +36,13 @@ void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
         constraint += constraint_impulse.dot(mean_drift);
     }
     ledger.time_s = time_s;
-    ledger.energy_J = 0.5 * m * kinetic + potential_J;
+    ledger.energy_J = 0.5 * kinetic + potential_J;
     ledger.dissipated.bending_damper_J -= damper;
     ledger.dissipated.friction_J -= friction;
-    ledger.dissipated.ground_damper_J -= ground;
+    // A ground spring that acts in the contact stage did part of that stage's work; what it
+    // stores is in E_n, so the Voigt element dissipated the rest.
+    ledger.dissipated.ground_damper_J -= ground + (stage_spring_J - ledger.stage_spring_J);
+    ledger.stage_spring_J = stage_spring_J;
     ledger.constraint_work_J += constraint;
 }
 
@@ -53,7 +57,8 @@ bool drift_and_book(const Model& model, double dt, double time_s, EdgeConstraint
     v += (x - drift.drifted) / dt;
     drift.out = (x - drift.start) / dt;
     update_ledger(ledger, model, dt, time_s, conservative.potential.potential(), drift.in,
-                  drift.out, conservative.force, damper_impulse, contact_impulse);
+                  drift.out, conservative.force, damper_impulse, contact_impulse,
+                  conservative.with_ground_spring ? 0.0 : conservative.potential.ground_spring_J);
     drift.in.swap(drift.out);
     return held;
 }
@@ -64,7 +69,7 @@ void ConservativeState::evaluate(const Model& model, const Points& x) {
     force.row(0).setZero();
     force.row(1).setConstant(-model.particle_mass_kg * model.constants.gravity_m_per_s2);
     add_bending_forces(model, geometry, force);
-    add_ground_spring_forces(model, x, force);
+    if (with_ground_spring) add_ground_spring_forces(model, x, force);
     potential.bending_J = geometry.energy(model);
     potential.gravitational_J = model.weight_N() * x.row(1).mean();
     potential.ground_spring_J = ground_spring_energy(model, x);
@@ -77,12 +82,14 @@ StateEnergy ConservativeState::energy(const Model& model, const Points& v) const
 }
 
 void Integrator::start(const Model& model, double dt, RingState& state) {
+    conservative_.with_ground_spring = false;
+    stage_.reset();
     conservative_.evaluate(model, state.position);
     constraints_.factorize(model, state.position);
     constraints_.project_velocities(model, state.velocity);
     // Leapfrog's drift velocity half a step before the start.
     drift_.in = state.velocity - (0.5 * dt / model.particle_mass_kg) * conservative_.force;
-    ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0};
+    ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0, conservative_.potential.ground_spring_J};
 }
 
 StepReport Integrator::step(const Model& model, double dt, RingState& state) {
@@ -94,13 +101,8 @@ StepReport Integrator::step(const Model& model, double dt, RingState& state) {
 
     v += half_kick * conservative_.force;
 
-    before_stage_ = v;
-    damper_.apply(model, conservative_.geometry, dt, v);
-    impulse_damper_ = m * (v - before_stage_);
-
-    before_stage_ = v;
-    report.contact = apply_ground_damping_and_friction(model, x, dt, v);
-    impulse_contact_ = m * (v - before_stage_);  // row 0 friction, row 1 ground damper
+    report.contact = stage_.apply(model, x, conservative_.geometry, dt, v, impulse_damper_,
+                                  impulse_contact_);
 
     report.constraints_held =
         drift_and_book(model, dt, state.time_s, constraints_, conservative_, impulse_damper_,

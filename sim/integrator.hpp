@@ -1,24 +1,26 @@
 // One time step of the ring: the default integrator and its energy ledger.
 //
 // The scheme is RATTLE (velocity Verlet with exact edge constraints) for the conservative
-// forces -- bending springs, ground springs, gravity -- with the dissipative forces applied
-// implicitly as velocity stages between the first half kick and the drift:
+// forces -- bending springs and gravity -- with everything stiff or dissipative in one implicit
+// velocity stage between the first half kick and the drift:
 //
-//   1. half kick        v += dt/2m F(x_n)                 (bending + ground spring + gravity)
-//   2. bending damper   (M + dt b J^T J) v+ = M v         (backward Euler, one sparse solve)
-//   3. ground damper    v_y / (1 + dt b_g / m), clamped so the Voigt element never pulls
-//   4. friction         Coulomb, implicit: stick exactly or slide with mu_kinetic
-//   5. drift + SHAKE    x_n+1 = x_n + dt v, projected to exact edge lengths (v follows)
-//   6. half kick        v += dt/2m F(x_n+1), then v projected onto the constraint tangent
+//   1. half kick        v += dt/2m F(x_n)                 (bending springs + gravity)
+//   2. velocity stage   bending dampers, the ground's Voigt elements and Coulomb friction, and
+//                       the edge constraints, solved together (velocity_stage.hpp)
+//   3. drift + SHAKE    x_n+1 = x_n + dt v, projected to exact edge lengths (v follows)
+//   4. half kick        v += dt/2m F(x_n+1), then v projected onto the constraint tangent
 //
-// Why: the stiff parts of the model are all dissipative or local. The ground damper alone
-// (b/m = 1.4e7 1/s) would need a 1e-7 s explicit step, the bending damper about 1e-5 s; both
-// are implicit here and cost one per-particle formula and one banded solve. What remains
-// explicit is the bending spring (stable below about 5e-5 s at N = 64) and the overdamped ground
-// spring (stable below about 2 ms with its damper implicit). Stages 2-4 change only velocities,
-// so the kinetic energy they remove is exactly what each dissipated: the ledger is exact for
-// them, and the energy residual measures only the Verlet error of the conservative part.
-// The scheme is first order overall (the dissipative stages are backward Euler).
+// Why: the stiff parts of the model are dissipative or local. The ground damper alone
+// (b/m = 1.4e7 1/s) would need a 1e-7 s explicit step, the bending damper about 1e-5 s; both are
+// backward Euler here. The ground spring (omega dt = 1.2 at 1e-5 s) is backward Euler with its
+// damper, on the penetration after the drift, so an arriving particle meets the ground where it
+// arrives, not a step early. Solving the stage as one system matters most at impacts: applied
+// one after another, contact and constraints need several steps to settle an impact and the
+// apex came out first order with a large constant (0.6 % at 1e-5 s); together it is 0.1 % at
+// 2e-5 s. What remains explicit is the bending spring (stable below about 5e-5 s at N = 64).
+// The stage changes only velocities, so the ledger books exactly what each part dissipated,
+// and the energy residual measures only the Verlet error of the conservative part (second
+// order). The scheme is first order overall (the stage is backward Euler).
 #pragma once
 
 #include "bending.hpp"
@@ -26,6 +28,7 @@
 #include "ground.hpp"
 #include "model.hpp"
 #include "state.hpp"
+#include "velocity_stage.hpp"
 
 namespace ringjump {
 
@@ -55,13 +58,18 @@ double kinetic_energy(const Model& model, const Points& v);
 // Kinetic energy at whole steps, 1/2 m |v_n|^2, is the wrong measure for a stiff contact: a
 // particle resting on the ground is kicked down by gravity and bending and pushed back by the
 // ground every step, so v_n carries a velocity it never moves with, and the ground's stage seems
-// to dissipate it. The ledger uses the drift velocities u = (x_n+1 - x_n) / dt instead:
-//   E_n = 1/2 m u_n-1/2 . u_n+1/2 + U(x_n),
-// which leapfrog conserves exactly when the conservative forces are linear (the ground springs,
-// gravity) and to O(dt^2) otherwise (bending); an impulse P applied between the two drifts
-// then does the work P . (u_n-1/2 + u_n+1/2) / 2. The dissipated energies are those works for
-// the bending damper, the ground damper and friction, so E_n + dissipated - E_0 is what the
-// balance fails to account for.
+// to dissipate it. The ledger uses the drift velocities u = (x_n+1 - x_n) / dt instead. With
+// the conservative force F_n = F(x_n) and P_n every other impulse between the drifts,
+// m (u_n+1/2 - u_n-1/2) = dt F_n + P_n, and
+//   E_n = 1/2 m |u_n+1/2|^2 - dt/2 F_n . u_n+1/2 + U(x_n)
+// changes by E_n - E_n-1 = W_n + [U(x_n) - U(x_n-1) + (x_n - x_n-1) . (F_n + F_n-1) / 2],
+// with W_n = P_n . (u_n-1/2 + u_n+1/2) / 2 the work of the impulses: the bracket (the
+// trapezoidal rule's error on the potential) vanishes for linear forces (gravity) and is
+// O(dt^2) otherwise (bending). The dissipated energies are the works W_n of the bending
+// dampers, the ground and friction, so E_n + dissipated - E_0 is what the balance fails to
+// account for, step by step: an impact books its whole work at the step it happens. (The
+// plainer 1/2 m u_n-1/2 . u_n+1/2 books half of it a step late, a transient of several percent
+// of dU at a hard impact.)
 struct Ledger {
     double time_s = 0;         // t_n, one step behind the state
     double energy_J = 0;       // E_n
@@ -69,6 +77,9 @@ struct Ledger {
     // Work of the edge constraints' impulses in the same terms. Ideal constraints do none;
     // the discrete ones do a little, which is part of the residual (a diagnostic).
     double constraint_work_J = 0;
+    // Ground spring energy at t_n when the spring acts in the velocity stage: the Voigt element
+    // dissipated the stage's work minus what its spring stores.
+    double stage_spring_J = 0;
 };
 
 // Adds the ledger entry for t_n once the drift velocity out of x_n is known: E_n, and the work
@@ -79,7 +90,7 @@ struct Ledger {
 void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
                    double potential_J, const Points& drift_in, const Points& drift_out,
                    const Points& conservative_force, const Points& damper_impulse,
-                   const Points& contact_impulse);
+                   const Points& contact_impulse, double stage_spring_J);
 
 // The conservative side of a configuration: bending geometry, the force of the bending
 // springs, ground springs and gravity, and their potentials. Shared by both integrators.
@@ -87,6 +98,7 @@ struct ConservativeState {
     BendingGeometry geometry;
     Points force;
     StateEnergy potential;  // kinetic_J unused
+    bool with_ground_spring = true;
 
     void evaluate(const Model& model, const Points& x);
     // The energies of a state at these positions with velocities v.
@@ -128,10 +140,9 @@ public:
 private:
     ConservativeState conservative_;  // at the current positions
     DriftBuffers drift_;
-    Points before_stage_;
     Points impulse_damper_, impulse_contact_;  // m dv of the stages at this step
     Ledger ledger_;
-    BendingDamper damper_;
+    VelocityStage stage_;
     EdgeConstraints constraints_;
 };
 

@@ -106,11 +106,10 @@ double estimate_stable_step(const Model& model) {
     // displacements w_j, whose turning angles are (w_{j-1} - 2 w_j + w_{j+1}) / l, so its
     // stiffness is 16 k_bend / l^2 and leapfrog needs dt < 2 / omega = l sqrt(m / k_bend) / 2.
     const double bending = 0.5 * model.edge_length_m * std::sqrt(m / model.k_bend);
-    // Ground spring, explicit, followed by its damper, implicit: for one particle the step map
-    // is stable while dt^2 k / m < 4 + 2 dt b / m, i.e. dt < (b + sqrt(b^2 + 4 k m)) / k.
-    const double k = model.k_ground, b = model.b_ground;
-    const double ground = (b + std::sqrt(b * b + 4.0 * k * m)) / k;
-    return std::min(bending, ground);
+    // Everything else is implicit (velocity_stage.hpp). The bending dampers damp the zig-zag
+    // mode too, so a damped ring stays stable at several times this step; the estimate is for
+    // the undamped one.
+    return bending;
 }
 
 }  // namespace ringjump

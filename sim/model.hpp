@@ -66,9 +66,8 @@ struct Model {
 // Throws InputError when the constants are not physical or N is too small.
 Model make_model(const PhysicalConstants& constants, int particles);
 
-// Largest step at which the explicit parts of the default integrator stay stable, estimated
-// from the stiffest bending mode and the ground spring with its implicit damper (see
-// integrator.hpp for the derivation).
+// Largest step at which the explicit part of the default integrator, the bending spring, stays
+// stable without damping, from the ring's stiffest bending mode (model.cpp).
 double estimate_stable_step(const Model& model);
 
 }  // namespace ringjump

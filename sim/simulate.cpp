@@ -120,7 +120,14 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         outcome.message = out.str();
     };
 
-    while (state.time_s < options.max_time_s) {
+    // The explicit ground damper is unstable above 2 m / b_ground, but its clamp (it may not
+    // pull) bounds the blow-up, so such a run can end with a finite, wrong height and no energy
+    // gain to show for it. Its stable step is known exactly: refuse before running.
+    const bool explicit_too_large = options.integrator == IntegratorKind::explicit_ &&
+                                    dt > estimate_explicit_stable_step(model);
+    if (explicit_too_large) fail("the explicit scheme is unstable at this step");
+
+    while (!explicit_too_large && state.time_s < options.max_time_s) {
         const StepReport report = integrator.step(model, dt, state);
         ++outcome.steps;
         if (!report.constraints_held) {

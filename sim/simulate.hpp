@@ -27,9 +27,13 @@ enum class IntegratorKind {
 };
 const char* integrator_name(IntegratorKind kind);
 
+// The default integrator's default step: within 1e-3 of the converged apex on the paper's 12
+// scenes (results/work-precision.md).
+constexpr double kDefaultTimeStep_s = 1.5e-5;
+
 struct RunOptions {
     IntegratorKind integrator = IntegratorKind::implicit;
-    double dt_s = 1e-5;        // time step
+    double dt_s = kDefaultTimeStep_s;  // time step
     double max_time_s = 2.0;   // stop here at the latest
     // Energy appearing from nowhere beyond this fraction of the energy scale (the stored
     // energy, at least M g R / 100) is reported as an instability.

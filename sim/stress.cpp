@@ -47,7 +47,7 @@ StressCase random_stress_case(std::mt19937& random, int max_particles) {
     }
     c.shape.stored_energy_J = 0.005 + 0.195 * unit(random);
     const Model model = make_model(c.constants, c.particles);
-    c.options.dt_s = std::min(1e-5, 0.5 * estimate_stable_step(model));
+    c.options.dt_s = std::min(kDefaultTimeStep_s, 0.5 * estimate_stable_step(model));
     // Bounded work per case: at most 20000 steps or 50 ms of simulated time.
     c.options.max_time_s = std::min(0.05, 20000 * c.options.dt_s);
     return c;

@@ -71,8 +71,8 @@ expect 2 "must be finite and non-negative" simulate --shape oval --energy -1
 expect 2 "levels are 1, 2, 3" simulate --shape oval --level 4
 expect 2 "dt = .* must be positive" simulate --shape oval --dt 0
 expect 2 "nonsense" simulate --nonsense
-expect 3 "largest stable step .* try --dt" simulate --shape oval --dt 2e-4
-expect 0 "dish +1177\.4 " optimize --evals 40 --starts 1 --quiet  # the main job, short
+expect 3 "largest stable step .* try --dt" simulate --shape oval --dt 2e-4 --b-bend 0  # undamped: the bending spring alone
+expect 0 "dish +1169\.2 " optimize --evals 40 --starts 1 --quiet  # the main job, short
 for shape in cap cup peanut dish; do
     expect 0 '"apex_height_m"' simulate --shape $shape --level 1 --json
 done

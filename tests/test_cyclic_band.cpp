@@ -24,8 +24,8 @@ Eigen::MatrixXd random_cyclic_band(int n, int p, CyclicBandSolver& solver, unsig
 }
 
 TEST(CyclicBand, SolvesLikeADenseCholesky) {
-    for (int p : {1, 2})
-        for (int n : {8, 13, 64, 257}) {
+    for (int p : {1, 2, 3, 4})
+        for (int n : {2 * p + 2, 13, 64, 257}) {
             CyclicBandSolver solver;
             const Eigen::MatrixXd a = random_cyclic_band(n, p, solver, 7u * n + p);
             ASSERT_TRUE(solver.factorize());

@@ -65,16 +65,24 @@ TEST(Simulate, CircleAtRestOnTheGroundStaysAtRest) {
 }
 
 TEST(Simulate, EnergyBalanceClosesOnAJump) {
-    // The whole jump, release to apex, step by step. (The ledger's bending error oscillates
-    // at the 1e-6 level during the early flight; at the apex it is 3e-7.)
+    // The whole jump, release to apex, step by step. What the ledger cannot account for is the
+    // trapezoidal error of the bending springs: second order in the step.
     RunOptions full;
     full.full = true;
+    full.dt_s = 1e-5;
     const Outcome r = simulate(oval_scene(kLevel2_J), full);
+    RunOptions finer = full;
+    finer.dt_s = 5e-6;
+    const Outcome fine = simulate(oval_scene(kLevel2_J), finer);
     ASSERT_EQ(r.status, RunStatus::ok) << r.message;
+    ASSERT_EQ(fine.status, RunStatus::ok) << fine.message;
     ASSERT_TRUE(r.took_off);
     EXPECT_GT(r.apex_height_m, 0.5);
-    // Every joule stored is held, or was dissipated by a damper or friction, to 1e-6 of dU.
-    EXPECT_LT(std::abs(r.energy_residual), 1e-6);
+    // Every joule stored is held, or was dissipated by a damper or friction, to 5e-6 of dU
+    // (measured 3.1e-6), and a quarter of that at half the step.
+    EXPECT_LT(std::abs(r.energy_residual), 5e-6);
+    EXPECT_GT(std::abs(r.energy_residual) / std::abs(fine.energy_residual), 3.5);
+    EXPECT_LT(std::abs(r.max_energy_residual), 5e-6);
     // What the discrete edge constraints did is measured and small.
     EXPECT_LT(std::abs(r.energy_error), 1e-4);
     // Sanity of the parts: the dampers and friction all took something, and the energies held
@@ -125,8 +133,8 @@ TEST(Simulate, SymmetricShapeStaysSymmetric) {
 }
 
 TEST(Simulate, ApexConvergesAsTheStepIsHalved) {
-    // The apex converges at first order or better (contact events are first order; the
-    // smooth parts second). Errors against a run at 2.5e-6 s.
+    // The apex converges at first order or better (the implicit stage is backward Euler; on
+    // this scene the smooth parts dominate at fine steps). Errors against a run at 1.25e-6 s.
     auto apex = [](double dt) {
         RunOptions options;
         options.dt_s = dt;
@@ -134,14 +142,14 @@ TEST(Simulate, ApexConvergesAsTheStepIsHalved) {
         EXPECT_EQ(r.status, RunStatus::ok);
         return r.apex_height_m;
     };
-    const double reference = apex(2.5e-6);
-    const double e40 = std::abs(apex(4e-5) - reference), e20 = std::abs(apex(2e-5) - reference),
-                 e10 = std::abs(apex(1e-5) - reference);
-    EXPECT_GT(e40 / e20, 1.6);
+    const double reference = apex(1.25e-6);
+    const double e20 = std::abs(apex(2e-5) - reference), e10 = std::abs(apex(1e-5) - reference),
+                 e5 = std::abs(apex(5e-6) - reference);
     EXPECT_GT(e20 / e10, 1.6);
-    const double order = std::log2(e40 / e10) / 2;
+    EXPECT_GT(e10 / e5, 1.6);
+    const double order = std::log2(e20 / e5) / 2;
     EXPECT_GT(order, 0.8);
-    EXPECT_LT(e10 / reference, 1e-3);
+    EXPECT_LT(std::abs(apex(kDefaultTimeStep_s) - reference) / reference, 1e-3);
 }
 
 TEST(Simulate, ARingThatCannotJumpStopsWithoutTakingOff) {
@@ -153,9 +161,12 @@ TEST(Simulate, ARingThatCannotJumpStopsWithoutTakingOff) {
 }
 
 TEST(Simulate, AStepTooLargeIsReportedAsUnstableWithTheStableStep) {
+    // Without bending dampers (which also damp the zig-zag mode), the explicit bending spring
+    // is unstable above about 5.5e-5 s.
+    const Model model = testing::undamped_model(64);
     RunOptions options;
     options.dt_s = 2e-4;
-    const Outcome r = simulate(oval_scene(kLevel2_J), options);
+    const Outcome r = simulate(Scene{model, oval_shape(model, kLevel2_J)}, options);
     EXPECT_EQ(r.status, RunStatus::unstable);
     EXPECT_NE(r.message.find("largest stable step"), std::string::npos) << r.message;
     EXPECT_TRUE(std::isfinite(r.apex_height_m));

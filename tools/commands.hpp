@@ -15,7 +15,7 @@ struct ReproduceOptions {
     bool json = false;
     std::string results_dir = "results";  // where reproduction.md and .csv are written
     int threads = 0;                      // 0: OpenMP's default
-    double dt_s = 1e-5;
+    double dt_s = kDefaultTimeStep_s;
 };
 int reproduce(const ReproduceOptions& options);
 
@@ -76,7 +76,7 @@ struct CalibrateOptions {
     double relative_step = 0.05;
     int max_iterations = 40;
     int particles = 64;
-    double dt_s = 1e-5;
+    double dt_s = kDefaultTimeStep_s;
     int threads = 0;
     bool no_cv = false;
     bool json = false;
@@ -93,7 +93,7 @@ struct RenderOptions {
     SceneRequest scene;
     std::string out_dir = "render";
     std::string title;         // default: the shape's name
-    double dt_s = 1e-5;
+    double dt_s = kDefaultTimeStep_s;
     int record_every = 20;
     bool quiet = false;
 };

@@ -55,7 +55,7 @@ struct ConstantOptions {
 
 struct SimulateOptions {
     ringjump::SceneRequest scene;
-    std::optional<double> dt_s;  // default: 1e-5 s, or half the explicit scheme's stable step
+    std::optional<double> dt_s;  // default: kDefaultTimeStep_s, or half the explicit scheme's stable step
     std::string integrator = "implicit";
     double max_time_s = 2.0;
     std::string record_dir;
@@ -93,7 +93,7 @@ int run_simulate(const SimulateOptions& o) {
     if (o.integrator == "explicit") run.integrator = ringjump::IntegratorKind::explicit_;
     run.dt_s = o.dt_s.value_or(run.integrator == ringjump::IntegratorKind::explicit_
                                    ? 0.5 * ringjump::estimate_explicit_stable_step(scene.model)
-                                   : 1e-5);
+                                   : ringjump::kDefaultTimeStep_s);
     run.max_time_s = o.max_time_s;
     run.record_every = o.record_every;
     run.full = o.full;
@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
                          "the paper's energy level 1, 2 or 3 (default 3: 11.63e-2 J)");
     simulate->add_option("--particles", sim.scene.particles, "particle count N (default 64)");
     simulate->add_option("--dt", sim.dt_s,
-                         "time step [s] (default 1e-5; explicit: half its stable step)");
+                         "time step [s] (default 1.5e-5; explicit: half its stable step)");
     simulate->add_option("--integrator", sim.integrator,
                          "implicit (default: RATTLE, implicit dampers and contact) or explicit "
                          "(the paper-style baseline)")
