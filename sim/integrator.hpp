@@ -12,9 +12,9 @@
 //
 // Why: the stiff parts of the model are dissipative or local. The ground damper alone
 // (b/m = 1.4e7 1/s) would need a 1e-7 s explicit step, the bending damper about 1e-5 s; both are
-// backward Euler here. The ground spring (omega dt = 1.2 at 1e-5 s) is backward Euler with its
-// damper, on the penetration after the drift, so an arriving particle meets the ground where it
-// arrives, not a step early. Solving the stage as one system matters most at impacts: applied
+// backward Euler here, the ground damper on the penetration rate over the step, so an arriving
+// particle meets the ground where it arrives, not a step early. The ground spring acts at the
+// start of the step (symplectic Euler: an undamped ground keeps its energy while omega dt < 2). Solving the stage as one system matters most at impacts: applied
 // one after another, contact and constraints need several steps to settle an impact and the
 // apex came out first order with a large constant (0.6 % at 1e-5 s); together it is 0.1 % at
 // 2e-5 s. What remains explicit is the bending spring (stable below about 5e-5 s at N = 64).

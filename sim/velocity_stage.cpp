@@ -99,8 +99,13 @@ ContactStep VelocityStage::apply(const Model& model, const Points& x,
     const int n = static_cast<int>(x.cols());
     const double m = model.particle_mass_kg;
     const double k = model.k_ground, b = model.b_ground;
-    const double stiffness = k + b / dt;           // d(force)/d(d1) of the backward-Euler element
-    const double contact_mass = dt * dt * stiffness;  // the element as an added mass in y
+    // The Voigt element's impulse over the step, P_n = dt k d0 + b (d1 - d0), with d0 the
+    // penetration now and d1 = -(y + dt v+_y) after the drift: the spring at the start of the
+    // step (symplectic Euler, so an undamped ground keeps its energy while omega dt < 2), the
+    // damper on the penetration rate over the step (backward Euler, so an arriving particle
+    // meets the ground where it arrives, not a step early). As a function of v+_y:
+    // P_n = contact_mass (-y / dt - v+_y) + resting_impulse.
+    const double contact_mass = dt * b;
     const double mu_static = model.constants.mu_static, mu_kinetic = model.constants.mu_kinetic;
 
     v_minus_ = v;
@@ -114,13 +119,12 @@ ContactStep VelocityStage::apply(const Model& model, const Points& x,
     on_off_switches_.assign(n, 0);
     friction_switches_.assign(n, 0);
     slid_.assign(n, false);
-    target_.resize(n);
+    resting_impulse_.resize(n);
     for (int j = 0; j < n; ++j) {
         const double height = x(1, j);
         if (contact_[j] == Contact::none && height + dt * v(1, j) < 0) contact_[j] = Contact::stick;
         if (contact_[j] == Contact::slide) slid_[j] = true;
-        // P_n = contact_mass (target - v+_y): the velocity at which the element's force is zero.
-        target_(j) = -(height + b * penetration(height) / (dt * stiffness)) / dt;
+        resting_impulse_(j) = (dt * k - b) * penetration(height);
     }
 
     inverse_mass_.resize(2, n);
@@ -153,7 +157,8 @@ ContactStep VelocityStage::apply(const Model& model, const Points& x,
                 continue;
             }
             inverse_mass_(1, j) = 1.0 / (m + contact_mass);
-            v_hat_(1, j) = (m * vj.y() + contact_mass * target_(j)) / (m + contact_mass);
+            v_hat_(1, j) = (m * vj.y() - contact_mass * x(1, j) / dt + resting_impulse_(j)) /
+                           (m + contact_mass);
             if (contact_[j] == Contact::stick) {
                 // Held: the ground grips it as a tangential mass kGripMass times its own, so
                 // it creeps at 1e-4 of the velocity it would have. Not infinite: a row of held
@@ -181,7 +186,7 @@ ContactStep VelocityStage::apply(const Model& model, const Points& x,
             if (contact_[j] == Contact::none) {
                 const double depth_after = -(height + dt * v(1, j));
                 if (may_switch_contact &&
-                    dt * (stiffness * depth_after - b / dt * penetration(height)) > margin) {
+                    contact_mass * depth_after / dt + resting_impulse_(j) > margin) {
                     // It would press: in contact, sliding if it slid already in this step.
                     contact_[j] = slid_[j] ? Contact::slide : Contact::stick;
                     ++on_off_switches_[j];

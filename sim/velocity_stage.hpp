@@ -12,8 +12,9 @@
 //   M (v+ - v-) = G^T lambda_g + J^T lambda_d + contact impulses
 //   G v+ = 0                              edge lengths do not change (rows of G: edge rates)
 //   lambda_d = -dt b_bend J v+            bending dampers, backward Euler (rows of J: turning rates)
-//   P_n = dt (k d1 + b (d1 - d0) / dt)    ground, backward Euler in the penetration d1 after the
-//                                         drift, d1 = -(y + dt v+_y); the element never pulls
+//   P_n = dt k d0 + b (d1 - d0)           ground: the spring at the penetration d0 now, the
+//                                         damper on the rate to d1 = -(y + dt v+_y) after the
+//                                         drift (backward Euler); the element never pulls
 //   friction: stick (v+_x = 0) if that needs at most mu_static P_n, else mu_kinetic P_n against
 //   the sliding.
 // A contact in y acts as an added mass with a target velocity, a sticking particle as a
@@ -63,7 +64,7 @@ private:
     std::vector<int> on_off_switches_;    // in this step
     std::vector<int> friction_switches_;  // stick/slide, in this step
     std::vector<bool> slid_;              // slid at some round of this step
-    Eigen::VectorXd target_;          // contact: velocity the ground alone would leave
+    Eigen::VectorXd resting_impulse_; // dt k d0 - b d0 of each particle
     Eigen::VectorXd slide_impulse_;   // sliding: the friction impulse
     Eigen::Matrix2Xd inverse_mass_;   // effective, per particle and axis
     Points v_minus_;                  // v- on entry

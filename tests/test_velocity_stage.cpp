@@ -42,22 +42,21 @@ Eigen::MatrixXd turning_jacobian(const Points& x) {
 Eigen::VectorXd flat(const Points& p) { return Eigen::Map<const Eigen::VectorXd>(p.data(), p.size()); }
 
 // The stage's problem without friction, for a given set of touching particles, solved densely
-// (KKT): minimise 1/2 m |v - v-|^2 + 1/2 dt b |J v|^2 + sum 1/2 kc (target_j - v_jy)^2 subject
-// to G v = 0.
+// (KKT): the stationarity of 1/2 m |v - v-|^2 + 1/2 dt b |J v|^2 minus the ground's work on the
+// touching particles, subject to G v = 0.
 Eigen::VectorXd dense_stage(const Model& model, const Points& x, const Points& v_minus, double dt,
                             const std::vector<int>& touching) {
     const int n = static_cast<int>(x.cols());
     const double m = model.particle_mass_kg;
-    const double stiffness = model.k_ground + model.b_ground / dt;
-    const double kc = dt * dt * stiffness;
+    // The ground's impulse dt k d0 + b (d1 - d0), d1 = -(y + dt v_y): an added mass dt b.
+    const double kc = dt * model.b_ground;
     const Eigen::MatrixXd g = edge_jacobian(x), j = turning_jacobian(x);
     Eigen::MatrixXd h = m * Eigen::MatrixXd::Identity(2 * n, 2 * n) + dt * model.b_bend * j.transpose() * j;
     Eigen::VectorXd rhs = m * flat(v_minus);
     for (int p : touching) {
         const double height = x(1, p);
-        const double target = -(height + model.b_ground * penetration(height) / (dt * stiffness)) / dt;
         h(2 * p + 1, 2 * p + 1) += kc;
-        rhs(2 * p + 1) += kc * target;
+        rhs(2 * p + 1) += -kc * height / dt + (dt * model.k_ground - model.b_ground) * penetration(height);
     }
     Eigen::MatrixXd kkt = Eigen::MatrixXd::Zero(3 * n, 3 * n);
     kkt.topLeftCorner(2 * n, 2 * n) = h;
@@ -147,15 +146,17 @@ TEST(VelocityStage, AnImpactIsTheCoupledSolveAndItsContactsAreConsistent) {
     EXPECT_LT((flat(scene.v) - dense).cwiseAbs().maxCoeff(), 1e-8);
     // ... and the set is consistent: the touching press, no other particle ends in the ground
     // with the element pushing, frictionless contacts push only up.
-    const double stiffness = scene.model.k_ground + scene.model.b_ground / dt;
+    const Model& model = scene.model;
     for (int p = 0; p < 64; ++p) {
         if (contact(1, p) > 0) {
             EXPECT_LE(std::abs(contact(0, p)), 1e-12 * contact(1, p)) << p;  // no friction
             continue;
         }
+        const double depth_now = penetration(scene.x(1, p));
         const double depth_after = -(scene.x(1, p) + dt * scene.v(1, p));
-        EXPECT_LE(stiffness * depth_after - scene.model.b_ground / dt * penetration(scene.x(1, p)), 1e-9)
-            << p;
+        const double would_press =
+            dt * model.k_ground * depth_now + model.b_ground * (depth_after - depth_now);
+        EXPECT_LE(would_press, 1e-12) << p;
     }
     // The ground's impulses are all the momentum the ring lost.
     const Eigen::Vector2d lost = scene.model.particle_mass_kg * (scene.v - v_minus).rowwise().sum();

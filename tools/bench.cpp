@@ -129,10 +129,10 @@ std::vector<Setting> study_settings(bool quick, double default_dt) {
         s.push_back({IntegratorKind::implicit, 64, default_dt, false, true});
         return s;
     }
-    for (double dt : {4e-5, 2e-5, 1e-5, 5e-6, 2.5e-6})
+    for (double dt : {1e-4, 6e-5, 4e-5, 2e-5, default_dt, 1e-5, 5e-6, 2.5e-6})
         s.push_back({IntegratorKind::implicit, 64, dt, false, dt == default_dt});
     for (double dt : {4e-5, 2e-5, 1e-5, 5e-6}) s.push_back({IntegratorKind::implicit, 32, dt});
-    for (double dt : {1e-5, 5e-6, 2.5e-6}) s.push_back({IntegratorKind::implicit, 128, dt});
+    for (double dt : {2e-5, 1e-5, 5e-6, 2.5e-6}) s.push_back({IntegratorKind::implicit, 128, dt});
     for (double fraction : {0.85, 0.5, 0.25})
         s.push_back({IntegratorKind::explicit_, 64, fraction * explicit_stable});
     return s;
@@ -415,8 +415,8 @@ int stress_suite(const BenchOptions& options) {
        << runs << " cases: a random Fourier profile (modes 2-6) at 0.005-0.2 J (halved up to six "
           "times until the shape is valid), N from 16 to 512, k_ground 1e4-1e9 N/m, b_ground "
           "0-1e4 N s/m, mu_static 0-2 with mu_kinetic below it, b_bend 0-1e-3 N m s/rad (at N = "
-          "64), the default integrator at half its estimated stable step (at most 1e-5 s), run "
-          "for at most 50 ms or 20000 steps.\n\n"
+          "64), the default integrator at half its estimated stable step (at most "
+       << kDefaultTimeStep_s << " s), run for at most 50 ms or 20000 steps.\n\n"
        << "| N | finite outcome | finite, numerically lossy | instability reported | no valid shape | failed |\n| --- | --- | --- | --- | --- | --- |\n";
     for (const auto& [n, counts] : by_particles) {
         auto get = [&](StressVerdict v) { const auto it = counts.find(v); return it == counts.end() ? 0 : it->second; };

@@ -44,7 +44,7 @@ void step_kernel(benchmark::State& bench, double dt) {
     bench.SetItemsProcessed(bench.iterations());
 }
 
-void BM_StepImplicit(benchmark::State& bench) { step_kernel<Integrator>(bench, 1e-5); }
+void BM_StepImplicit(benchmark::State& bench) { step_kernel<Integrator>(bench, kDefaultTimeStep_s); }
 void BM_StepExplicit(benchmark::State& bench) { step_kernel<ExplicitIntegrator>(bench, 7e-8); }
 BENCHMARK(BM_StepImplicit)->Arg(32)->Arg(64)->Arg(128)->Arg(256);
 BENCHMARK(BM_StepExplicit)->Arg(64);
