@@ -106,10 +106,14 @@ double estimate_stable_step(const Model& model) {
     // displacements w_j, whose turning angles are (w_{j-1} - 2 w_j + w_{j+1}) / l, so its
     // stiffness is 16 k_bend / l^2 and leapfrog needs dt < 2 / omega = l sqrt(m / k_bend) / 2.
     const double bending = 0.5 * model.edge_length_m * std::sqrt(m / model.k_bend);
-    // Everything else is implicit (velocity_stage.hpp). The bending dampers damp the zig-zag
-    // mode too, so a damped ring stays stable at several times this step; the estimate is for
-    // the undamped one.
-    return bending;
+    // Ground spring, at the start of the step, with its damper backward Euler on the rate
+    // (velocity_stage.hpp): for one particle the step map is stable while
+    // dt^2 k / m < 4 + 2 dt b / m, i.e. dt < (b + sqrt(b^2 + 4 k m)) / k.
+    const double k = model.k_ground, b = model.b_ground;
+    const double ground = (b + std::sqrt(b * b + 4.0 * k * m)) / k;
+    // The bending dampers damp the zig-zag mode too, so a damped ring stays stable well beyond
+    // the bending limit; the estimate is for the undamped one.
+    return std::min(bending, ground);
 }
 
 }  // namespace ringjump

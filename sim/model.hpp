@@ -66,8 +66,9 @@ struct Model {
 // Throws InputError when the constants are not physical or N is too small.
 Model make_model(const PhysicalConstants& constants, int particles);
 
-// Largest step at which the explicit part of the default integrator, the bending spring, stays
-// stable without damping, from the ring's stiffest bending mode (model.cpp).
+// Largest step at which the explicit parts of the default integrator stay stable: the bending
+// spring without damping (the ring's stiffest mode) and the ground spring with its damper
+// (model.cpp).
 double estimate_stable_step(const Model& model);
 
 }  // namespace ringjump

@@ -448,11 +448,15 @@ int stress_suite(const BenchOptions& options) {
           "imbalance of the energy ledger, as a fraction of the total energy: " << drift.early
        << " in the first tenth of the run, " << drift.late << " in the last; whole-step energy "
        << drift.whole_step_early << " and " << drift.whole_step_late
-       << (drift.late <= 2 * drift.early ? ". Bounded, no drift.\n" : ". **It drifts.**\n")
-
-       << "At the default 1e-5 s the same undamped bounce is not resolved (omega dt = 1.2) and its "
-          "energy error grows from bounce to bounce; the paper's ground is overdamped, where that "
-          "step is fine.\n"       << "\nThe same ring vibrating in free flight for " << long_seconds << " s at 1e-5 s ("
+       << (drift.late <= 2 * drift.early && drift.late <= RunOptions{}.energy_growth_tolerance
+               ? ". Bounded, no drift.\n"
+               : ". **It drifts.**\n")
+       << "At the default " << kDefaultTimeStep_s
+       << " s the same undamped bounce is not resolved (omega dt = "
+       << kDefaultTimeStep_s * std::sqrt(make_model(PhysicalConstants{}, 32).k_ground /
+                                         make_model(PhysicalConstants{}, 32).particle_mass_kg)
+       << ") and its energy error grows from bounce to bounce; the paper's ground is overdamped, "
+          "where that step is fine.\n"       << "\nThe same ring vibrating in free flight for " << long_seconds << " s at 1e-5 s ("
        << flight.steps << " steps): ledger imbalance " << flight.early << " in the first tenth, "
        << flight.late << " in the last; whole-step energy " << flight.whole_step_early << " and "
        << flight.whole_step_late
