@@ -1,8 +1,9 @@
 // The plain explicit baseline, in the paper's style: every force evaluated at the start of the
 // step (bending springs and dampers, the Voigt ground, gravity), symplectic Euler, the same
-// exact edge constraints and Coulomb stick/slip rule as the default. It needs a step below
-// 2 m / b_ground (1.4e-7 s at the paper's constants) to be stable; it is the reference against
-// which the default's speed is measured, and a check of it.
+// exact edge constraints as the default, and Coulomb friction decided particle by particle each
+// step (stick if that takes at most mu_static times the normal impulse). It needs a step below
+// 2 m / b_ground (1.4e-7 s at the paper's constants) to be stable, and refuses a larger one; it
+// is the reference against which the default's speed is measured, and a check of it.
 #pragma once
 
 #include "bending.hpp"

@@ -39,7 +39,7 @@ void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
     ledger.energy_J = 0.5 * kinetic + potential_J;
     ledger.dissipated.bending_damper_J -= damper;
     ledger.dissipated.friction_J -= friction;
-    // A ground spring that acts in the contact stage did part of that stage's work; what it
+    // A ground spring that acts in the velocity stage did part of that stage's work; what it
     // stores is in E_n, so the Voigt element dissipated the rest.
     ledger.dissipated.ground_damper_J -= ground + (stage_spring_J - ledger.stage_spring_J);
     ledger.stage_spring_J = stage_spring_J;

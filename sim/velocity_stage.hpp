@@ -15,14 +15,14 @@
 //   P_n = dt k d0 + b (d1 - d0)           ground: the spring at the penetration d0 now, the
 //                                         damper on the rate to d1 = -(y + dt v+_y) after the
 //                                         drift (backward Euler); the element never pulls
-//   friction: stick (v+_x = 0) if that needs at most mu_static P_n, else mu_kinetic P_n against
-//   the sliding.
+//   friction: stick (held, v+_x ~ 0) if that needs at most mu_static P_n, else mu_kinetic P_n
+//   against the sliding; a sliding particle sticks once friction would reverse it.
 // A contact in y acts as an added mass with a target velocity, a sticking particle as a
 // tangential mass 1e4 times its own, so the multipliers of G and J alone remain: (K W K^T + D) lambda =
 // -K v^ with K = [G; J], W the effective inverse masses, D the dampers' compliance
 // 1 / (dt b_bend). Interleaving edge and turning rows makes it a
 // cyclic band matrix of half-bandwidth 4 (CyclicBandSolver). Which particles touch and which
-// stick is found by an active-set loop, usually one or two solves.
+// stick is found by an active-set loop: one solve in flight, a few in contact (apply()).
 #pragma once
 
 #include <Eigen/Core>

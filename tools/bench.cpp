@@ -387,6 +387,10 @@ int stress_suite(const BenchOptions& options) {
                                    std::to_string(factor) + " x the estimate: neither reported nor sound");
         }
     }
+    // The ground's omega dt at the default step, for the ring of the long runs.
+    const Model long_run_model = make_model(PhysicalConstants{}, 32);
+    const double default_omega_dt =
+        kDefaultTimeStep_s * std::sqrt(long_run_model.k_ground / long_run_model.particle_mass_kg);
     // Long undamped runs: no drift.
     const double long_seconds = options.quick ? 1.0 : 10.0;
     // The undamped ground is a stiff spring with nothing to damp it: its period is resolved
@@ -452,9 +456,7 @@ int stress_suite(const BenchOptions& options) {
                ? ". Bounded, no drift.\n"
                : ". **It drifts.**\n")
        << "At the default " << kDefaultTimeStep_s
-       << " s the same undamped bounce is not resolved (omega dt = "
-       << kDefaultTimeStep_s * std::sqrt(make_model(PhysicalConstants{}, 32).k_ground /
-                                         make_model(PhysicalConstants{}, 32).particle_mass_kg)
+       << " s the same undamped bounce is not resolved (omega dt = " << default_omega_dt
        << ") and its energy error grows from bounce to bounce; the paper's ground is overdamped, "
           "where that step is fine.\n"       << "\nThe same ring vibrating in free flight for " << long_seconds << " s at 1e-5 s ("
        << flight.steps << " steps): ledger imbalance " << flight.early << " in the first tenth, "
