@@ -63,6 +63,16 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new, doubl
     return false;
 }
 
+void EdgeConstraints::add_projection(const Model& model, double scale, Points& v) const {
+    const int n = static_cast<int>(v.cols());
+    const double factor = -scale / model.particle_mass_kg;
+    for (int k = 0; k < n; ++k) {
+        const Eigen::Vector2d shift = factor * lambda_(k) * reference_edges_.col(k);
+        v.col(k) += shift;
+        v.col(wrap(k + 1, n)) -= shift;
+    }
+}
+
 void EdgeConstraints::project_velocities(const Model& model, Points& v) {
     const int n = static_cast<int>(v.cols());
     const double inverse_mass = 1.0 / model.particle_mass_kg;

@@ -24,6 +24,12 @@ public:
     // (the step was far too large).
     bool project_positions(const Model& model, Points& x_new, double tolerance = 1e-13);
 
+    // Adds scale times the last successful projection's displacement to v: with scale 1 / dt,
+    // the velocity change of the position step. Summed from the multipliers rather than taken
+    // as a difference of positions, it carries no rounding of |x| / dt, and it is a sum of
+    // central impulses, so it keeps the momenta exactly.
+    void add_projection(const Model& model, double scale, Points& v) const;
+
     // Removes from v the component that would change edge lengths at x (the positions last
     // factorised): v -= M^-1 G^T mu with A mu = G v.
     void project_velocities(const Model& model, Points& v);

@@ -50,12 +50,10 @@ bool drift_and_book(const Model& model, double dt, double time_s, EdgeConstraint
                     const ConservativeState& conservative, const Points& damper_impulse,
                     const Points& contact_impulse, Points& x, Points& v, DriftBuffers& drift,
                     Ledger& ledger) {
-    drift.start = x;
-    drift.drifted = x + dt * v;
-    x = drift.drifted;
+    x += dt * v;
     const bool held = constraints.project_positions(model, x);
-    v += (x - drift.drifted) / dt;
-    drift.out = (x - drift.start) / dt;
+    if (held) constraints.add_projection(model, 1.0 / dt, v);
+    drift.out = v;  // (x - start) / dt, without the rounding of that difference
     update_ledger(ledger, model, dt, time_s, conservative.potential.potential(), drift.in,
                   drift.out, conservative.force, damper_impulse, contact_impulse,
                   conservative.with_ground_spring ? 0.0 : conservative.potential.ground_spring_J);

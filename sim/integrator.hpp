@@ -110,7 +110,7 @@ struct ConservativeState {
 // drift velocities in and out of x_n. Returns false when SHAKE did not converge.
 struct DriftBuffers {
     Points in;   // u_n-1/2, the drift velocity that brought the ring to x_n
-    Points out, start, drifted;
+    Points out;  // u_n+1/2, the drift velocity out of x_n
 };
 bool drift_and_book(const Model& model, double dt, double time_s, EdgeConstraints& constraints,
                     const ConservativeState& conservative, const Points& damper_impulse,

@@ -71,10 +71,12 @@ TEST(Integrator, FreeFlightConservesEnergyAndMomentaAndEdgeLengths) {
     // The whole-step energy oscillates with the Verlet error: bounded, of order (omega dt)^2.
     EXPECT_LT(coarse.worst_energy_error, 1e-3);
     EXPECT_LT(coarse.worst_strain, 1e-12);
-    // Momentum: horizontal kept, vertical changed by gravity alone, spin kept, to rounding.
-    EXPECT_LT(coarse.momentum_x_error, 1e-10);
-    EXPECT_LT(coarse.momentum_y_error, 1e-10);
-    EXPECT_LT(coarse.spin_error, 1e-10);
+    // Momentum: horizontal kept, vertical changed by gravity alone, spin kept, to the rounding
+    // of 10^4 steps (measured 5e-14 at most; 1e-10 for spin while the drift's velocity
+    // correction was a difference of positions divided by dt).
+    EXPECT_LT(coarse.momentum_x_error, 1e-12);
+    EXPECT_LT(coarse.momentum_y_error, 1e-12);
+    EXPECT_LT(coarse.spin_error, 1e-12);
 }
 
 // A fine ring high in the air: its edges are differences of coordinates of several metres, so
