@@ -57,9 +57,7 @@ void VelocityStage::assemble(const Model& model, double dt) {
         band[static_cast<std::size_t>(r) * kRowsPerParticle] += turning_compliance;
 
     if (solver_.size() != size) solver_.resize(size, kRowsPerParticle - 1);
-    for (int r = 0; r < size; ++r)
-        for (int k = 0; k < kRowsPerParticle; ++k)
-            solver_.set(r, wrap(r + k, size), band[static_cast<std::size_t>(r) * kRowsPerParticle + k]);
+    solver_.set_upper_band(band.data());
     solver_.factorize();  // K W K^T + D with W > 0 and independent rows: positive definite
 }
 
