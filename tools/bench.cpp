@@ -93,6 +93,7 @@ struct Measurement {
     double apex_m, reference_m, error, seconds;
     long steps;
     bool unstable = false;
+    double takeoff_s = 0;  // 0 when it did not take off
 };
 
 std::string machine_description() {
@@ -133,7 +134,7 @@ std::vector<Setting> study_settings(bool quick, double default_dt) {
         s.push_back({IntegratorKind::implicit, 64, dt, false, dt == default_dt});
     for (double dt : {4e-5, 2e-5, 1e-5, 5e-6}) s.push_back({IntegratorKind::implicit, 32, dt});
     for (double dt : {2e-5, 1e-5, 5e-6, 2.5e-6}) s.push_back({IntegratorKind::implicit, 128, dt});
-    for (double fraction : {0.85, 0.5, 0.25})
+    for (double fraction : {0.85, 0.75, 0.65, 0.5, 0.25})
         s.push_back({IntegratorKind::explicit_, 64, fraction * explicit_stable});
     return s;
 }
@@ -142,6 +143,61 @@ std::string format_dt(double dt) {
     std::ostringstream out;
     out << std::setprecision(3) << dt;
     return out.str();
+}
+
+// One setting over the scenes: the largest and median error, times, and the dish at level 3.
+struct Summary {
+    Setting setting;
+    double max_error = 0, median_error = 0, mean_seconds = 0, total_seconds = 0;
+    double dish_seconds = -1, dish_error = -1, dish_takeoff_s = 0;
+    long dish_steps = 0, mean_steps = 0;
+    int scenes = 0, unstable = 0;
+};
+
+// What the time targets would ask of a step, from this study's own measurements: the cost of
+// a step at the defaults, and how the error grows with the step (the order fitted to the
+// largest errors of the default integrator at N = 64).
+void time_targets(std::ostream& md, const std::vector<Summary>& summaries, const Summary& defaults) {
+    const double dt = defaults.setting.dt_s;
+    const double step_us = 1e6 * defaults.dish_seconds / defaults.dish_steps;
+    const long contact_steps = std::lround(defaults.dish_takeoff_s / dt);
+    const double simulated_s = defaults.dish_steps * dt;
+    // Order: least squares of log(largest error) on log(dt) over the implicit N = 64 settings
+    // from the default step up (finer ones approach the reference's own error).
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int count = 0;
+    for (const Summary& s : summaries)
+        if (s.setting.integrator == IntegratorKind::implicit && s.setting.particles == 64 &&
+            s.setting.dt_s >= dt && s.unstable == 0 && s.max_error > 0) {
+            const double x = std::log(s.setting.dt_s), y = std::log(s.max_error);
+            sx += x, sy += y, sxx += x * x, sxy += x * y, ++count;
+        }
+    md << "\n## What the time targets ask of a step\n\n"
+       << "- The dish at the defaults: " << defaults.dish_steps << " steps of " << format_dt(dt)
+       << " s, " << contact_steps << " of them to take-off (" << 1e3 * defaults.dish_takeoff_s
+       << " ms) and the rest in flight until no particle can reach the ground before the apex; "
+       << step_us << " us a step. A step solves the dampers, the ground, friction and the edge "
+          "constraints together: a cyclic band system of 2N unknowns, factorised about once and "
+          "solved one to three times a step.\n";
+    if (count < 2) return;
+    const double order = (count * sxy - sx * sy) / (count * sxx - sx * sx);
+    auto error_at = [&](double step) { return defaults.max_error * std::pow(step / dt, order); };
+    const double allowed_steps = 1e-3 / (step_us * 1e-6);
+    const double dish_dt = simulated_s / allowed_steps;
+    md << "- The largest error over the scenes grows as dt^" << order << " from the default step "
+          "up (least squares over " << count << " steps): the scheme is first order (backward "
+          "Euler in the dampers and the ground, contacts that start and end within a step).\n"
+       << "- 1 ms for the dish at " << step_us << " us a step allows " << std::lround(allowed_steps)
+       << " steps: a step of " << format_dt(dish_dt) << " s, where the largest error would be about "
+       << error_at(dish_dt) << ". At the default step it would take " << 1e3 / defaults.dish_steps
+       << " us a step, " << step_us * defaults.dish_steps / 1e3 << " times less than measured.\n";
+    if (defaults.scenes != 12) return;  // the 50 ms target is for the paper's 12
+    const double scenes_steps = static_cast<double>(defaults.mean_steps) * defaults.scenes;
+    const double scenes_step_us = 1e6 * defaults.total_seconds / scenes_steps;
+    const double scenes_dt = dt * scenes_steps / (50e-3 / (scenes_step_us * 1e-6));
+    md << "- 50 ms for the 12 scenes (" << std::lround(scenes_steps) << " steps at the default, "
+       << scenes_step_us << " us a step) allows a step of " << format_dt(scenes_dt)
+       << " s, where the largest error would be about " << error_at(scenes_dt) << ".\n";
 }
 
 int work_precision(const BenchOptions& options) {
@@ -182,18 +238,34 @@ int work_precision(const BenchOptions& options) {
             const bool unstable = t.outcome.status != RunStatus::ok;
             rows.push_back({setting, id, unstable ? 0.0 : t.outcome.apex_height_m, ref,
                             unstable ? 0.0 : std::abs(t.outcome.apex_height_m - ref) / ref,
-                            t.seconds, t.outcome.steps, unstable});
+                            t.seconds, t.outcome.steps, unstable,
+                            t.outcome.took_off ? t.outcome.takeoff_time_s : 0.0});
             if (unstable) std::cerr << "\n  " << id.label() << " at " << setting.dt_s << " s: " << t.outcome.message << "\n";
         }
         std::cerr << "." << std::flush;
     }
-    // The plain baseline: explicit, every step of the flight too, on the dish at level 3.
+    // The plain baseline: explicit, every step of the flight too, on the dish at level 3, at
+    // the same accuracy as the default settings there: its largest step whose error on the
+    // dish is no larger than theirs (the flight skip does not change the apex, so the runs
+    // above tell). Half its stable step when no setting tells.
     const SceneId dish{"dish", 3};
     const Scene dish_scene = make(dish, 64);
+    const double explicit_stable = estimate_explicit_stable_step(dish_scene.model);
     RunOptions baseline;
     baseline.integrator = IntegratorKind::explicit_;
-    baseline.dt_s = 0.5 * estimate_explicit_stable_step(dish_scene.model);
+    baseline.dt_s = 0.5 * explicit_stable;
     baseline.full = true;
+    double default_dish_error = -1;
+    for (const Measurement& m : rows)
+        if (m.setting.is_default && m.scene.label() == dish.label()) default_dish_error = m.error;
+    if (default_dish_error >= 0) {
+        double matched = 0;
+        for (const Measurement& m : rows)
+            if (m.setting.integrator == IntegratorKind::explicit_ && m.scene.label() == dish.label() &&
+                !m.unstable && m.error <= default_dish_error)
+                matched = std::max(matched, m.setting.dt_s);
+        if (matched > 0) baseline.dt_s = matched;
+    }
     double baseline_seconds = 0, baseline_error = 0;
     if (!options.quick) {
         std::cerr << "\nbench: the explicit full-flight baseline on the dish at level 3";
@@ -209,13 +281,6 @@ int work_precision(const BenchOptions& options) {
     std::cerr << "\n";
 
     // Per setting: the largest and median error over the scenes, the mean time.
-    struct Summary {
-        Setting setting;
-        double max_error = 0, median_error = 0, mean_seconds = 0, total_seconds = 0, dish_seconds = -1;
-        double dish_error = -1;
-        long mean_steps = 0;
-        int unstable = 0;
-    };
     std::vector<Summary> summaries;
     for (const Setting& setting : settings) {
         Summary s{setting};
@@ -234,8 +299,11 @@ int work_precision(const BenchOptions& options) {
                 if (m.scene.label() == "dish:3") {
                     s.dish_seconds = m.seconds;
                     s.dish_error = m.error;
+                    s.dish_steps = m.steps;
+                    s.dish_takeoff_s = m.takeoff_s;
                 }
             }
+        s.scenes = static_cast<int>(errors.size());
         if (errors.empty()) errors.push_back(0);
         std::sort(errors.begin(), errors.end());
         s.median_error = errors[errors.size() / 2];
@@ -318,9 +386,11 @@ int work_precision(const BenchOptions& options) {
     }
     if (!options.quick) {
         md << "\n## Speed-up over the plain baseline\n\n"
-           << "- Plain explicit baseline, full flight, dt = " << format_dt(baseline.dt_s)
-           << " s (half its stable step), dish at level 3: " << baseline_seconds << " s, error "
-           << baseline_error << ".\n";
+           << "- Plain explicit baseline, full flight, dish at level 3, at the same accuracy: "
+              "its largest step in this study whose error on the dish is no larger than the "
+              "default's, dt = " << format_dt(baseline.dt_s) << " s ("
+           << baseline.dt_s / explicit_stable << " of its stable step): " << baseline_seconds
+           << " s, error " << baseline_error << ".\n";
         if (defaults && defaults->dish_seconds > 0)
             md << "- Default settings on the same scene: " << 1e3 * defaults->dish_seconds << " ms, error "
                << defaults->dish_error << ": **" << std::setprecision(4)
@@ -339,6 +409,7 @@ int work_precision(const BenchOptions& options) {
                << (fast ? "" : "no implicit setting reaches it; ") << (slow ? "" : "no explicit setting reaches it")
                << "\n";
     }
+    if (defaults && defaults->dish_steps > 0 && !options.quick) time_targets(md, summaries, *defaults);
     md << "\n![work against precision](work-precision.png)\n";
     std::ofstream(options.results_dir + "/work-precision.md") << md.str();
     std::cout << md.str();
