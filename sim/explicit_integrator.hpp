@@ -21,12 +21,15 @@ public:
     void start(const Model& model, double dt, RingState& state);
     StepReport step(const Model& model, double dt, RingState& state);
     [[nodiscard]] const Ledger& ledger() const { return ledger_; }
+    // Above its stable step the clamped ground damper can return a finite, wrong height with
+    // no energy gain to show for it, and that step is known exactly: such a step is refused.
+    static double refused_above(const Model& model) { return estimate_explicit_stable_step(model); }
     [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const {
         return conservative_.energy(model, state.velocity);
     }
 
 private:
-    ConservativeState conservative_;  // at the current positions
+    ConservativeState conservative_{true};  // at the current positions, ground springs included
     DriftBuffers drift_;
     Points impulse_damper_, impulse_contact_;
     Eigen::VectorXd rates_;

@@ -80,7 +80,6 @@ StateEnergy ConservativeState::energy(const Model& model, const Points& v) const
 }
 
 void Integrator::start(const Model& model, double dt, RingState& state) {
-    conservative_.with_ground_spring = false;
     stage_.reset();
     conservative_.evaluate(model, state.position);
     constraints_.factorize(model, state.position);

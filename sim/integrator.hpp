@@ -23,6 +23,8 @@
 // order). The scheme is first order overall (the stage is backward Euler).
 #pragma once
 
+#include <limits>
+
 #include "bending.hpp"
 #include "constraints.hpp"
 #include "ground.hpp"
@@ -98,7 +100,11 @@ struct ConservativeState {
     BendingGeometry geometry;
     Points force;
     StateEnergy potential;  // kinetic_J unused
-    bool with_ground_spring = true;
+    // Whether `force` includes the ground springs: the explicit baseline's do; the default
+    // integrator's act in its velocity stage instead.
+    const bool with_ground_spring;
+
+    explicit ConservativeState(bool ground_springs) : with_ground_spring(ground_springs) {}
 
     void evaluate(const Model& model, const Points& x);
     // The energies of a state at these positions with velocities v.
@@ -131,6 +137,9 @@ public:
     void start(const Model& model, double dt, RingState& state);
     StepReport step(const Model& model, double dt, RingState& state);
     [[nodiscard]] const Ledger& ledger() const { return ledger_; }
+    // No step is refused in advance: the implicit stage is stable far beyond the bending
+    // spring's limit when damped, and a run that does go unstable is caught as it happens.
+    static double refused_above(const Model&) { return std::numeric_limits<double>::infinity(); }
     // Energies of `state`, which must be the state last stepped (or started): the potentials
     // are those already computed for the forces.
     [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const {
@@ -138,7 +147,7 @@ public:
     }
 
 private:
-    ConservativeState conservative_;  // at the current positions
+    ConservativeState conservative_{false};  // at the current positions; ground in the stage
     DriftBuffers drift_;
     Points impulse_damper_, impulse_contact_;  // m dv of the stages at this step
     Ledger ledger_;

@@ -120,14 +120,11 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         outcome.message = out.str();
     };
 
-    // The explicit ground damper is unstable above 2 m / b_ground, but its clamp (it may not
-    // pull) bounds the blow-up, so such a run can end with a finite, wrong height and no energy
-    // gain to show for it. Its stable step is known exactly: refuse before running.
-    const bool explicit_too_large = options.integrator == IntegratorKind::explicit_ &&
-                                    dt > estimate_explicit_stable_step(model);
-    if (explicit_too_large) fail("the explicit scheme is unstable at this step");
+    // A step the integrator knows in advance to be unstable is refused before running.
+    const bool refused = dt > Stepper::refused_above(model);
+    if (refused) fail(std::string("the ") + outcome.integrator + " scheme is unstable at this step");
 
-    while (!explicit_too_large && state.time_s < options.max_time_s) {
+    while (!refused && state.time_s < options.max_time_s) {
         const StepReport report = integrator.step(model, dt, state);
         ++outcome.steps;
         if (!report.constraints_held) {

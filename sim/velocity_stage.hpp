@@ -56,9 +56,21 @@ public:
 
 private:
     enum class Contact : unsigned char { none, stick, slide };
-    // The matrix for the current effective masses, factorised; then one solve for v^.
+    struct RoundChange {
+        bool contact_set = false;    // a particle switched on/off or stick/slide
+        bool slide_impulse = false;  // a sliding particle's friction impulse moved
+    };
+    // The step's contact set from the last step's and the particles arriving; v- and the
+    // ground's resting impulses.
+    void start_step(const Model& model, const Points& x, double dt, const Points& v);
+    // Effective inverse masses and v^ (the velocity with the ground's own impulses) for the
+    // current contact set.
+    void set_effective_masses(const Model& model, const Points& x, double dt);
+    // The matrix for the current effective masses, factorised; then one solve for v+.
     void assemble(const Model& model, double dt);
     void solve(const Points& v_hat, Points& v);
+    // Checks each particle against the solve's v+ and switches those that contradict it.
+    RoundChange judge_contacts(const Model& model, const Points& x, double dt, const Points& v);
 
     std::vector<Contact> contact_;
     std::vector<int> on_off_switches_;    // in this step
