@@ -142,6 +142,9 @@ void VelocityStage::start_step(const Model& model, const Points& x, double dt, c
 
 void VelocityStage::set_effective_masses(const Model& model, const Points& x, double dt) {
     const double m = model.particle_mass_kg;
+    // The Voigt element's impulse P_n = dt k d0 + b (d1 - d0), with d1 = -(y + dt v+_y), is
+    // contact_mass (-y / dt - v+_y) + resting_impulse as a function of v+_y: an added mass
+    // dt b in y, with the spring and the present penetration on the right side.
     const double contact_mass = dt * model.b_ground;
     for (int j = 0; j < static_cast<int>(x.cols()); ++j) {
         const Eigen::Vector2d vj = v_minus_.col(j);
