@@ -102,7 +102,7 @@ struct ConservativeState {
     StateEnergy potential;  // kinetic_J unused
     // Whether `force` includes the ground springs: the explicit baseline's do; the default
     // integrator's act in its velocity stage instead.
-    const bool with_ground_spring;
+    bool with_ground_spring;
 
     explicit ConservativeState(bool ground_springs) : with_ground_spring(ground_springs) {}
 

@@ -54,6 +54,30 @@ std::string describe_step(const Model& model, double dt, IntegratorKind kind) {
     return out.str();
 }
 
+// Flies a copy of the ring ahead at a coarser step, from the state just stepped, until its
+// centre of gravity is above clear_height. True when it got there before max_time with every
+// particle at least kLookAheadMargin_m above the ground and no sign of its own error (SHAKE
+// held, finite, no energy gained beyond `energy_limit`). The copy's buffers are reused.
+template <class Stepper>
+bool flight_stays_clear(const Model& model, const Stepper& integrator, const RingState& state,
+                        double dt, double clear_height, double max_time, double energy_limit,
+                        Stepper& copy, RingState& copy_state, long& steps) {
+    copy = integrator;
+    copy_state = state;
+    const double start_energy = copy.energy(model, copy_state).total();
+    while (true) {
+        const StepReport report = copy.step(model, dt, copy_state);
+        ++steps;
+        if (!report.constraints_held || report.contact.contacts > 0) return false;
+        if (!copy_state.position.allFinite() || !copy_state.velocity.allFinite()) return false;
+        if (copy_state.position.row(1).minCoeff() < kLookAheadMargin_m) return false;
+        if (copy.energy(model, copy_state).total() > start_energy + energy_limit) return false;
+        if (copy_state.velocity.row(1).mean() <= 0) return false;  // its apex comes first
+        if (centre_of_gravity(copy_state.position).y() > clear_height) return true;
+        if (copy_state.time_s >= max_time) return false;
+    }
+}
+
 template <class Stepper>
 Outcome run(const Scene& scene, const RunOptions& options, Recording* recording) {
     const auto clock_start = std::chrono::steady_clock::now();
@@ -87,6 +111,11 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
     const double gravity = model.constants.gravity_m_per_s2;
 
     double last_contact_time = -1;  // none yet
+    // The flight look-ahead: once per flight, on a copy of the integrator.
+    const bool may_look_ahead = options.look_ahead && !options.full && recording == nullptr;
+    bool looked_ahead = false;
+    Stepper look_ahead_copy;
+    RingState look_ahead_state;
     bool apex_in_flight = false;
     double impulse = 0;
     double worst_strain = 0;
@@ -111,6 +140,17 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
     if (recording) *recording = Recording{};
     const bool recording_on = recording != nullptr;
     if (recording_on) record(ContactStep{}, initial);
+
+    // In flight at `height`, rising at `rising`: the apex of the parabola.
+    auto take_ballistic_apex = [&](double height, double rising) {
+        const double apex = height + rising * rising / (2 * gravity);
+        if (apex <= outcome.apex_height_m) return;
+        outcome.apex_height_m = apex;
+        outcome.apex_time_s = state.time_s + rising / gravity;
+        apex_in_flight = true;
+        outcome.takeoff_time_s = last_contact_time;
+        outcome.ground_impulse_Ns = impulse;
+    };
 
     auto fail = [&](const std::string& why) {
         outcome.status = RunStatus::unstable;
@@ -182,19 +222,30 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
             // until then. Its path is a parabola whatever the ring's vibration does (the
             // internal forces sum to zero), so the apex is exact from here.
             if (!options.full && rising > 0) {
-                const double apex = height + rising * rising / (2 * gravity);
-                if (apex > outcome.apex_height_m) {
-                    outcome.apex_height_m = apex;
-                    outcome.apex_time_s = state.time_s + rising / gravity;
-                    apex_in_flight = true;
-                    outcome.takeoff_time_s = last_contact_time;
-                    outcome.ground_impulse_Ns = impulse;
-                }
+                take_ballistic_apex(height, rising);
                 outcome.stop_reason = "apex from the ballistic flight";
                 break;
             }
             if (rising <= 0) {
                 outcome.stop_reason = "apex reached in flight";
+                break;
+            }
+        }
+        if (in_contact) looked_ahead = false;  // a new flight gets a new look
+        if (may_look_ahead && !in_contact && !looked_ahead && rising > 0 &&
+            state.position.row(1).minCoeff() > kLookAheadMargin_m) {
+            // The same shortcut, known earlier: once the whole ring is clear of the ground by
+            // the margin, a copy flown ahead finds no landing up to the height where none is
+            // possible. Then the parabola from this state is the apex: the centre of
+            // gravity's path in flight is exact whatever the step.
+            looked_ahead = true;
+            if (flight_stays_clear(model, integrator, state, kLookAheadStepFactor * dt,
+                                   clear_height, options.max_time_s,
+                                   options.energy_growth_tolerance * energy_scale,
+                                   look_ahead_copy, look_ahead_state, outcome.look_ahead_steps)) {
+                take_ballistic_apex(height, rising);
+                outcome.stop_reason = "apex from the ballistic flight, a look-ahead having found "
+                                      "no landing";
                 break;
             }
         }
@@ -290,6 +341,7 @@ nlohmann::ordered_json outcome_json(const Outcome& r) {
     j["ground_impulse_Ns"] = r.ground_impulse_Ns;
     j["peak_ground_force_N"] = r.peak_ground_force_N;
     j["steps"] = r.steps;
+    j["look_ahead_steps"] = r.look_ahead_steps;
     j["dt_s"] = r.dt_s;
     j["integrator"] = r.integrator;
     j["particles"] = r.particles;

@@ -43,7 +43,16 @@ struct RunOptions {
     // Plain mode: simulate the flight step by step up to the apex instead of taking the apex
     // from the ballistic flight (the check on the shortcut).
     bool full = false;
+    // Flight look-ahead (no effect with `full` or when recording): once the ring in flight is
+    // kLookAheadMargin_m clear of the ground, a copy of it is flown ahead at kLookAheadStepFactor times the step; if no particle
+    // of the copy comes within kLookAheadMargin_m of the ground before its centre of gravity
+    // is too high for any particle to reach it, the apex is taken at once from the ballistic
+    // flight. Otherwise the run goes on step by step, as without it.
+    bool look_ahead = true;
 };
+
+inline constexpr double kLookAheadStepFactor = 4;
+inline constexpr double kLookAheadMargin_m = 2e-3;
 
 enum class RunStatus { ok, unstable };
 
@@ -81,6 +90,7 @@ struct Outcome {
     double peak_ground_force_N = 0; // largest total normal force (does not converge in dt)
 
     long steps = 0;
+    long look_ahead_steps = 0;    // steps of the flight look-ahead (RunOptions::look_ahead)
     double simulated_time_s = 0;
     double wall_time_s = 0;
     double dt_s = 0;

@@ -5,7 +5,9 @@
 #include "errors.hpp"
 #include "geometry.hpp"
 #include "helpers.hpp"
+#include "problem.hpp"
 #include "simulate.hpp"
+#include "stress.hpp"
 
 namespace ringjump {
 namespace {
@@ -104,7 +106,7 @@ TEST(Simulate, BallisticApexAgreesWithTheFullFlight) {
         const Outcome plain = simulate(oval_scene(energy), full);
         ASSERT_EQ(fast.status, RunStatus::ok);
         ASSERT_EQ(plain.status, RunStatus::ok);
-        EXPECT_EQ(fast.stop_reason, "apex from the ballistic flight");
+        EXPECT_EQ(fast.stop_reason.rfind("apex from the ballistic flight", 0), 0u) << fast.stop_reason;
         EXPECT_EQ(plain.stop_reason, "apex reached in flight");
         EXPECT_LT(fast.steps * 10, plain.steps);
         EXPECT_NEAR(fast.apex_height_m, plain.apex_height_m, 1e-9 * plain.apex_height_m);
@@ -112,6 +114,42 @@ TEST(Simulate, BallisticApexAgreesWithTheFullFlight) {
         EXPECT_EQ(fast.takeoff_time_s, plain.takeoff_time_s);
         EXPECT_EQ(fast.ground_impulse_Ns, plain.ground_impulse_Ns);
     }
+}
+
+// The flight look-ahead is a shortcut to the same answer: with it and without it, the apex,
+// take-off and impulse agree, on the paper's scenes (the dish at level 3 leaves the ground for a
+// moment at 4 ms and lands again: the look-ahead must see that) and on random shapes and
+// constants of the stress suite.
+TEST(Simulate, FlightLookAheadAgreesWithTheStepByStepFlight) {
+    auto expect_same = [](const Scene& scene, const RunOptions& options, const std::string& what) {
+        RunOptions plain = options;
+        plain.look_ahead = false;
+        const Outcome fast = simulate(scene, options), slow = simulate(scene, plain);
+        EXPECT_EQ(fast.status, slow.status) << what;
+        EXPECT_NEAR(fast.apex_height_m, slow.apex_height_m, 1e-12 * slow.apex_height_m) << what;
+        EXPECT_EQ(fast.took_off, slow.took_off) << what;
+        EXPECT_EQ(fast.takeoff_time_s, slow.takeoff_time_s) << what;
+        EXPECT_EQ(fast.ground_impulse_Ns, slow.ground_impulse_Ns) << what;
+        EXPECT_EQ(slow.look_ahead_steps, 0) << what;
+        return fast.stop_reason.find("look-ahead") != std::string::npos;
+    };
+    int taken = 0;
+    for (const char* shape : {"cap", "cup", "peanut", "dish"}) {
+        SceneRequest request;
+        request.shape = shape;
+        request.level = 3;
+        taken += expect_same(make_scene(request, PhysicalConstants{}), RunOptions{}, shape);
+    }
+    EXPECT_EQ(taken, 4);  // every paper scene at level 3 gets its apex from the look-ahead
+    std::mt19937 random(5);
+    for (int i = 0; i < 8; ++i) {
+        const StressCase c = random_stress_case(random, 32);
+        const Model model = make_model(c.constants, c.particles);
+        const ShapeResult shape = build_shape(model, c.shape);
+        if (!shape.validity.valid()) continue;
+        taken += expect_same({model, shape.position}, c.options, c.describe());
+    }
+    EXPECT_GE(taken, 6);
 }
 
 TEST(Simulate, SymmetricShapeStaysSymmetric) {
