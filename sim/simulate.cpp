@@ -57,7 +57,8 @@ std::string describe_step(const Model& model, double dt, IntegratorKind kind) {
 // Flies a copy of the ring ahead at a coarser step, from the state just stepped, until its
 // centre of gravity is above clear_height. True when it got there before max_time with every
 // particle at least kLookAheadMargin_m above the ground and no sign of its own error (SHAKE
-// held, finite, no energy gained beyond `energy_limit`). The copy's buffers are reused.
+// held, finite, no energy gained beyond `energy_limit`). The copy's buffers are allocated at
+// the first look-ahead of a run and reused after.
 template <class Stepper>
 bool flight_stays_clear(const Model& model, const Stepper& integrator, const RingState& state,
                         double dt, double clear_height, double max_time, double energy_limit,
