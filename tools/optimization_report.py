@@ -91,13 +91,14 @@ def main(results):
                                  "HEAD"], capture_output=True, text=True).stdout.strip()
     except OSError:
         commit = "?"
+    search_dt = load(os.path.join(raw, "height-level3.json"))["outcome"]["dt_s"]
     add("# Shape optimisation: shapes that beat the dish\n")
     add(f"Made by `tools/optimization-study` (commit {commit}, {machine}); every number below "
         "comes from the files in `results/optimization/`, which the study writes. The paper's "
         "model and constants; stored energy fixed at each of the paper's levels; the same "
         "validity rules as the presets (self-clearance 0.3 mm, surface strain below 6.8e-3, "
-        "turned to rest if it cannot stand). The search runs at N = 64, dt = 1e-5 s with the "
-        "fast path; every optimum is then confirmed by `ringjump simulate --full` at "
+        f"turned to rest if it cannot stand). The search runs at N = 64, dt = {search_dt:g} s "
+        "with the fast path; every optimum is then confirmed by `ringjump simulate --full` at "
         "dt = 2.5e-6 s, at N = 64 and resampled at N = 128.\n")
 
     # --- the optimum at each level, for each objective
@@ -255,8 +256,10 @@ def main(results):
     converged = [r["best_score"] for r, rows in comparison.values()
                  if reached(rows, best_value)[0]]
     converged += [sym["best_score"]] + [r["best_score"] for r in spaces.values()]
-    local_evals = [reached(rows, best_value)[0] for name, (r, rows) in comparison.items()
-                   if name.startswith("local-")]
+    local_reached = [reached(rows, best_value) for name, (r, rows) in comparison.items()
+                     if name.startswith("local-")]
+    local_evals = [e for e, _ in local_reached]
+    local_seconds = statistics.median([t for e, t in local_reached if e] or [float("nan")])
     start_gap_mm = abs(best3["outcome"]["start_height_m"] - conv3["outcome"]["start_height_m"]) * 1e3
     findings = [
         "## Findings\n",
@@ -285,13 +288,15 @@ def main(results):
         "shapes, in a model whose heights are 17-23 % off the measured ones at level 1 (see "
         "`results/reproduction.md`).",
         f"- **Cost.** From the oval a local method gets within 0.1 % in about "
-        f"{statistics.median([e for e in local_evals if e]):.0f} evaluations (about a second on "
-        "one core); CMA-ES (its first generation spread over 0.3 of the box about the oval) in a median of "
+        f"{statistics.median([e for e in local_evals if e]):.0f} evaluations ({local_seconds:.1f} s "
+        "of evaluations on one core); CMA-ES (its first generation spread over 0.3 of the box about the oval) in a median of "
         f"{statistics.median([e for e in medians.get('cmaes', []) if e]):.0f}, CRS2 in "
         f"{statistics.median([e for e in medians.get('crs2', []) if e]):.0f}; ISRES, ESCH and "
         "DIRECT-L had not got there after 1500. The landscape near the oval is one smooth hill; "
         "the global stage is insurance for problems whose start is not so well placed. The "
-        "main job (2 starts of 2000 evaluations) takes about a minute on 2 cores.\n",
+        f"main job (the level 3 height search above: {best3['evaluations']} evaluations over "
+        f"{len(best3['starts'])} starts) took {best3['wall_time_s']:.0f} s on {os.cpu_count()} "
+        "cores.\n",
     ]
     md[2:2] = findings  # after the title and the introduction
 
