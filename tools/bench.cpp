@@ -91,9 +91,10 @@ struct Measurement {
     Setting setting;
     SceneId scene;
     double apex_m, reference_m, error, seconds;
-    long steps;
+    long steps;  // the run's own and its flight look-ahead's: each costs a step
     bool unstable = false;
     double takeoff_s = 0;  // 0 when it did not take off
+    long look_ahead_steps = 0;
 };
 
 std::string machine_description() {
@@ -150,7 +151,7 @@ struct Summary {
     Setting setting;
     double max_error = 0, median_error = 0, mean_seconds = 0, total_seconds = 0;
     double dish_seconds = -1, dish_error = -1, dish_takeoff_s = 0;
-    long dish_steps = 0, mean_steps = 0;
+    long dish_steps = 0, dish_look_ahead_steps = 0, mean_steps = 0;
     int scenes = 0, unstable = 0;
 };
 
@@ -161,7 +162,7 @@ void time_targets(std::ostream& md, const std::vector<Summary>& summaries, const
     const double dt = defaults.setting.dt_s;
     const double step_us = 1e6 * defaults.dish_seconds / defaults.dish_steps;
     const long contact_steps = std::lround(defaults.dish_takeoff_s / dt);
-    const double simulated_s = defaults.dish_steps * dt;
+    const long look_ahead = defaults.dish_look_ahead_steps;
     // Order: least squares of log(largest error) on log(dt) over the implicit N = 64 settings
     // from the default step up (finer ones approach the reference's own error).
     double sx = 0, sy = 0, sxx = 0, sxy = 0;
@@ -173,17 +174,21 @@ void time_targets(std::ostream& md, const std::vector<Summary>& summaries, const
             sx += x, sy += y, sxx += x * x, sxy += x * y, ++count;
         }
     md << "\n## What the time targets ask of a step\n\n"
-       << "- The dish at the defaults: " << defaults.dish_steps << " steps of " << format_dt(dt)
-       << " s, " << contact_steps << " of them to take-off (" << 1e3 * defaults.dish_takeoff_s
-       << " ms) and the rest in flight until no particle can reach the ground before the apex; "
+       << "- The dish at the defaults: " << defaults.dish_steps << " steps: "
+       << contact_steps << " of " << format_dt(dt) << " s to take-off ("
+       << 1e3 * defaults.dish_takeoff_s << " ms), "
+       << defaults.dish_steps - look_ahead - contact_steps << " more in flight, and "
+       << look_ahead << " of the look-ahead at " << kLookAheadStepFactor
+       << " times the step (some of them in a look-ahead that found a landing); "
        << step_us << " us a step. A step solves the dampers, the ground, friction and the edge "
           "constraints together: a cyclic band system of 2N unknowns, factorised about once and "
           "solved one to three times a step.\n";
     if (count < 2) return;
     const double order = (count * sxy - sx * sy) / (count * sxx - sx * sx);
     auto error_at = [&](double step) { return defaults.max_error * std::pow(step / dt, order); };
+    // Fewer steps means a proportionally larger step, the look-ahead's too.
     const double allowed_steps = 1e-3 / (step_us * 1e-6);
-    const double dish_dt = simulated_s / allowed_steps;
+    const double dish_dt = dt * defaults.dish_steps / allowed_steps;
     md << "- The largest error over the scenes grows as dt^" << order << " from the default step "
           "up (least squares over " << count << " steps): the scheme is first order (backward "
           "Euler in the dampers and the ground, contacts that start and end within a step).\n"
@@ -238,8 +243,9 @@ int work_precision(const BenchOptions& options) {
             const bool unstable = t.outcome.status != RunStatus::ok;
             rows.push_back({setting, id, unstable ? 0.0 : t.outcome.apex_height_m, ref,
                             unstable ? 0.0 : std::abs(t.outcome.apex_height_m - ref) / ref,
-                            t.seconds, t.outcome.steps, unstable,
-                            t.outcome.took_off ? t.outcome.takeoff_time_s : 0.0});
+                            t.seconds, t.outcome.steps + t.outcome.look_ahead_steps, unstable,
+                            t.outcome.took_off ? t.outcome.takeoff_time_s : 0.0,
+                            t.outcome.look_ahead_steps});
             if (unstable) std::cerr << "\n  " << id.label() << " at " << setting.dt_s << " s: " << t.outcome.message << "\n";
         }
         std::cerr << "." << std::flush;
@@ -300,6 +306,7 @@ int work_precision(const BenchOptions& options) {
                     s.dish_seconds = m.seconds;
                     s.dish_error = m.error;
                     s.dish_steps = m.steps;
+                    s.dish_look_ahead_steps = m.look_ahead_steps;
                     s.dish_takeoff_s = m.takeoff_s;
                 }
             }
@@ -364,6 +371,7 @@ int work_precision(const BenchOptions& options) {
         md << " N = " << n << ": " << worst.first << " (" << worst.second << ");";
     md << " an error below the reference's own is not resolved by this study: read those "
           "entries as 'at most about that'.\n\n"
+       << "Steps count the flight look-ahead's (RunOptions::look_ahead) with the run's own.\n\n"
        << "| integrator | N | dt [s] | largest error | median error | mean time [ms] | mean steps | dish 3 [ms] | unstable |\n"
        << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     for (const Summary& s : summaries)
