@@ -365,6 +365,7 @@ Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     j["study"] = study.name;
     j["method"] = study.method;
     j["shape"] = study.shape;
+    j["dt_s"] = study.dt_s;  // the base step (a dt_s parameter varies it)
     j["parameters"] = Json::array();
     for (const StudyParameter& p : study.parameters) j["parameters"].push_back(p.name);
     std::vector<double> heights, forces;

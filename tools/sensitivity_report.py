@@ -23,6 +23,14 @@ def local_table(add, study, label):
     add("")
 
 
+def step_disagreement(study):
+    """Largest difference between the elasticities at the smallest and the middle step."""
+    steps = sorted(study["elasticities"], key=lambda s: s["relative_step"])
+    small, middle = steps[0], steps[len(steps) // 2]
+    return (small["relative_step"], middle["relative_step"],
+            max(abs(small["elasticity"][n] - middle["elasticity"][n]) for n in study["parameters"]))
+
+
 def sobol_table(add, study, label):
     add(f"**{label}**: mean apex {study['mean_apex_height_m'] * 1e3:.0f} mm, standard deviation "
         f"{study['std_apex_height_m'] * 1e3:.0f} mm over the ranges; {study['runs']} runs.\n")
@@ -53,23 +61,32 @@ def sweep_lines(add, study, label):
 def main(results):
     md = []
     add = md.append
+    dl, ol = load(results, "study-dish-local"), load(results, "study-optimum-local")
+    dt = dl["dt_s"]
     add("# Sensitivity of the jump\n")
     add("Made by `tools/sensitivity-study` (the studies `problems/study-*.json`, run by "
         "`ringjump sensitivity`; rows, analyses and figures in `results/sensitivity/`). The "
         "dish at level 3 and the optimiser's best shape (`results/optimal-level3.json`), "
-        "N = 64, dt = 1e-5 s, the fast path.\n")
-    dl, ol = load(results, "study-dish-local"), load(results, "study-optimum-local")
+        f"N = 64, dt = {dt:g} s, the fast path.\n")
     ds, os_ = load(results, "study-dish-sobol"), load(results, "study-optimum-sobol")
     dw, ow = load(results, "study-dish-sweep"), load(results, "study-optimum-sweep")
     add("## Which constants matter for the height\n")
     add("### Local elasticities\n")
     local_table(add, dl, "Dish")
     local_table(add, ol, "Best shape")
-    add("At h = 0.01 the differences are dominated by the simulator's own noise: the apex moves "
-        "in small jumps as contact events cross step boundaries, a few 1e-4 of the height at "
-        "dt = 1e-5 s, which a 1 % step turns into elasticities of order 0.5. At h = 0.05 and "
-        "0.1 they agree to within about 0.05: those are the numbers to read. (The same check "
-        "chose the calibration's step; `results/calibration.md`.)\n")
+    h_small, h_middle, dish_gap = step_disagreement(dl)
+    _, _, best_gap = step_disagreement(ol)
+    smooth = max(dish_gap, best_gap) < 0.05
+    add(f"The elasticities at h = {h_small:g} and h = {h_middle:g} differ by at most "
+        f"{dish_gap:.3f} (dish) and {best_gap:.3f} (best shape). "
+        + ("The apex is smooth enough in the parameters for a 1 % step at this dt: the "
+           "contact, the dampers and the constraints are solved together, so an impact does not "
+           "settle over a varying number of steps. (Applied one after another, as before, they "
+           "made the apex move in small jumps of a few 1e-4 as contact events crossed step "
+           "boundaries, and a 1 % step gave elasticities of order 0.5.)\n" if smooth else
+           "At the smaller step the differences are dominated by the simulator's own noise (the "
+           "apex moves in small jumps as contact events cross step boundaries): read the larger "
+           "steps.\n"))
     add("![dish, local](sensitivity/study-dish-local.png)\n")
     add("### Sobol indices over plausible ranges\n")
     add("k_bend 0.13-0.155 N m/rad, b_bend 1e-5-8e-5 N m s/rad (log), k_ground 3e5-3e6 N/m (log), "
@@ -97,8 +114,8 @@ def main(results):
     kh, kf = sweep(dw, "k_ground")
     th, tf = sweep(dw, "dt_s")
     oh, of = sweep(ow, "dt_s")
-    add(f"- Across 100 times in ground stiffness the dish's apex stays within {spread(kh):.1f} % "
-        f"and its peak force within {spread(kf):.0f} %: the ground's stiffness hardly matters to "
+    add(f"- Across 100 times in ground stiffness the dish's apex stays within {spread(kh):.2f} % "
+        f"and its peak force within {spread(kf):.1f} %: the ground's stiffness hardly matters to "
         "either.")
     add(f"- The time step alone moves the dish's peak force by a factor of "
         f"{max(tf) / min(tf):.1f} ({min(tf):.0f} to {max(tf):.0f} N) while its apex moves by "
@@ -107,11 +124,13 @@ def main(results):
     add(f"- Across shapes the relation fails outright: the best shape's peak force is "
         f"{min(of):.0f}-{max(of):.0f} N against the dish's {min(tf):.0f}-{max(tf):.0f} N, and it "
         "jumps 1.7 times as high. It pushes gently for 11 ms instead of striking.")
-    add(f"- Within one shape a correlation does appear across the Sobol runs "
-        f"({ds['peak_force_height_correlation']:+.2f} for the dish, "
-        f"{os_['peak_force_height_correlation']:+.2f} for the best shape), as the bending "
-        "damper, which dominates both, lowers both. So the paper's remark holds: the largest ground reaction force "
-        "does not govern the height.\n")
+    def correlation_words(r):
+        return "a correlation" if abs(r) >= 0.3 else "hardly a correlation"
+    dr, orr = ds["peak_force_height_correlation"], os_["peak_force_height_correlation"]
+    add(f"- Within one shape, across the Sobol runs, there is {correlation_words(dr)} for the "
+        f"dish ({dr:+.2f}) and {correlation_words(orr)} for the best shape ({orr:+.2f}); the "
+        "bending damper, which dominates the height of both, moves both force and height. So the "
+        "paper's remark holds: the largest ground reaction force does not govern the height.\n")
     add("![dish, sweeps](sensitivity/study-dish-sweep.png)\n")
     add("![best shape, sweeps](sensitivity/study-optimum-sweep.png)\n")
     ph, _ = sweep(ow, "particles")
@@ -126,8 +145,9 @@ def main(results):
         "almost all of it the bending damper (and, for the dish, its dent width); the ground's "
         "constants and friction contribute nothing measurable.")
     add("- So at the default step the numerics are an order of magnitude below the physics for "
-        "these questions, but not for every derivative: the dish's local elasticities at a 1 % "
-        "step are numerical noise (above).\n")
+        "these questions" + (", and the local elasticities hold down to a 1 % step (above).\n"
+                             if smooth else ", but not for every derivative: local elasticities "
+                             "at a 1 % step are numerical noise (above).\n"))
     with open(os.path.join(results, "sensitivity.md"), "w") as f:
         f.write("\n".join(md))
 
