@@ -22,11 +22,12 @@ void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
                    const Points& conservative_force, const Points& damper_impulse,
                    const Points& contact_impulse, double stage_spring_J) {
     const double m = model.particle_mass_kg;
-    double kinetic = 0, damper = 0, friction = 0, ground = 0, constraint = 0;
+    // twice_kinetic: sum of m |u+|^2 - dt F . u+, twice E_n's kinetic part.
+    double twice_kinetic = 0, damper = 0, friction = 0, ground = 0, constraint = 0;
     for (int j = 0; j < drift_in.cols(); ++j) {
         const Eigen::Vector2d mean_drift = 0.5 * (drift_in.col(j) + drift_out.col(j));
-        kinetic += m * drift_out.col(j).squaredNorm() -
-                   dt * conservative_force.col(j).dot(drift_out.col(j));
+        twice_kinetic += m * drift_out.col(j).squaredNorm() -
+                         dt * conservative_force.col(j).dot(drift_out.col(j));
         damper += damper_impulse.col(j).dot(mean_drift);
         friction += contact_impulse(0, j) * mean_drift.x();
         ground += contact_impulse(1, j) * mean_drift.y();
@@ -36,7 +37,7 @@ void update_ledger(Ledger& ledger, const Model& model, double dt, double time_s,
         constraint += constraint_impulse.dot(mean_drift);
     }
     ledger.time_s = time_s;
-    ledger.energy_J = 0.5 * kinetic + potential_J;
+    ledger.energy_J = 0.5 * twice_kinetic + potential_J;
     ledger.dissipated.bending_damper_J -= damper;
     ledger.dissipated.friction_J -= friction;
     // A ground spring that acts in the velocity stage did part of that stage's work; what it
@@ -86,7 +87,8 @@ void Integrator::start(const Model& model, double dt, RingState& state) {
     constraints_.project_velocities(model, state.velocity);
     // Leapfrog's drift velocity half a step before the start.
     drift_.in = state.velocity - (0.5 * dt / model.particle_mass_kg) * conservative_.force;
-    ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0, conservative_.potential.ground_spring_J};
+    ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0,
+                     conservative_.potential.ground_spring_J};
 }
 
 StepReport Integrator::step(const Model& model, double dt, RingState& state) {

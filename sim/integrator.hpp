@@ -14,10 +14,10 @@
 // (b/m = 1.4e7 1/s) would need a 1e-7 s explicit step, the bending damper about 1e-5 s; both are
 // backward Euler here, the ground damper on the penetration rate over the step, so an arriving
 // particle meets the ground where it arrives, not a step early. The ground spring acts at the
-// start of the step (symplectic Euler: an undamped ground keeps its energy while omega dt < 2). Solving the stage as one system matters most at impacts: applied
-// one after another, contact and constraints need several steps to settle an impact and the
-// apex came out first order with a large constant (0.6 % at 1e-5 s); together it is 0.1 % at
-// 2e-5 s. What remains explicit is the bending spring (stable below about 5e-5 s at N = 64).
+// start of the step (symplectic Euler: an undamped ground keeps its energy while omega dt < 2).
+// Solving the stage as one system matters most at impacts: applied one after another, contact
+// and constraints need several steps to settle an impact and the apex came out first order
+// with a large constant (0.6 % at 1e-5 s); together it is 0.1 % at 2e-5 s. What remains explicit is the bending spring (stable below about 5e-5 s at N = 64).
 // The stage changes only velocities, so the ledger books exactly what each part dissipated,
 // and the energy residual measures only the Verlet error of the conservative part (second
 // order). The scheme is first order overall (the stage is backward Euler).
