@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -25,6 +26,10 @@ std::vector<std::vector<std::string>> csv_rows(const std::string& name) {
 
 // The paper's numbers embedded in problems/paper.json are those of ../shared/paper.
 TEST(Problem, EmbeddedPaperTablesMatchTheSharedCsv) {
+    // The paper's CSV files sit beside the project (../shared), as in the workspace and in CI; a
+    // clone on its own has nothing to compare with, and says so rather than failing.
+    if (!std::filesystem::exists(std::string(RINGJUMP_SHARED_DIR) + "/paper/table1-heights.csv"))
+        GTEST_SKIP() << "no paper tables at " << RINGJUMP_SHARED_DIR << "/paper to compare with";
     const std::vector<PaperRow> rows = paper_table();
     ASSERT_EQ(rows.size(), 12u);
     int matched = 0;
