@@ -50,7 +50,9 @@ add_library(ringjump_sim
   sim/ground.cpp
   sim/constraints.cpp
   sim/integrator.cpp
+  sim/contact_law.cpp
   sim/velocity_stage.cpp
+  sim/ledger.cpp
   sim/explicit_integrator.cpp
   sim/profile.cpp
   sim/shapes.cpp
@@ -97,7 +99,7 @@ add_library(ringjump::optim ALIAS ringjump_optim)
 install(TARGETS ringjump_sim ringjump_optim ringjump_warnings EXPORT ringjumpTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES
-  sim/model.hpp sim/errors.hpp sim/state.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
+  sim/model.hpp sim/errors.hpp sim/points.hpp sim/state.hpp sim/ledger.hpp sim/contact_law.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
   sim/problem.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
   sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp
   optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp

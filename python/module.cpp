@@ -56,7 +56,8 @@ struct Job {
 
 // A scene from Python arguments: a name or file with a level or energy, or an (N, 2) array.
 Job make_job(const py::object& shape, std::optional<int> level, std::optional<double> energy,
-             std::optional<int> particles, double dt, bool full, bool record, const py::dict& constants) {
+             std::optional<int> particles, std::optional<double> dt, bool full, bool record,
+             const py::dict& constants) {
     Job job;
     const PhysicalConstants c = constants_from(constants);
     if (py::isinstance<py::str>(shape)) {
@@ -132,7 +133,8 @@ PYBIND11_MODULE(ringjump, m) {
 
     m.def("simulate",
           [](const py::object& shape, std::optional<int> level, std::optional<double> energy,
-             std::optional<int> particles, double dt, bool full, bool record, const py::kwargs& constants) {
+             std::optional<int> particles, std::optional<double> dt, bool full, bool record,
+             const py::kwargs& constants) {
               Job job = make_job(shape, level, energy, particles, dt, full, record, constants);
               {
                   py::gil_scoped_release release;
@@ -141,7 +143,7 @@ PYBIND11_MODULE(ringjump, m) {
               return result(job);
           },
           py::arg("shape"), py::kw_only(), py::arg("level") = py::none(), py::arg("energy") = py::none(),
-          py::arg("particles") = py::none(), py::arg("dt") = kDefaultTimeStep_s, py::arg("full") = false,
+          py::arg("particles") = py::none(), py::arg("dt") = py::none(), py::arg("full") = false,
           py::arg("record") = false,
           R"(Simulates one jump and returns its outcome as a dict (the keys of `ringjump simulate --json`,
 with apex_height_m, takeoff_time_s, conversion, ...). Needs numpy only for arrays in or out.
@@ -149,7 +151,8 @@ with apex_height_m, takeoff_time_s, conversion, ...). Needs numpy only for array
 shape: 'oval', a preset ('cap', 'cup', 'peanut', 'dish'), a shape file (.json or .csv), or an
     (N, 2) numpy array of particle coordinates in metres, counterclockwise.
 level / energy: the paper's level 1, 2, 3 or a stored energy in J (not for coordinates).
-particles: N for shapes built from a profile; dt: time step [s]; full: no shortcuts.
+particles: N for shapes built from a profile; dt: time step [s] (default: 1.5e-5 s, less for a
+    nearly undamped ring, as the command line); full: no shortcuts.
 record: also return 'series' (numpy arrays against time), 'frames_m' (frames x N x 2) and
     'initial_coordinates_m'; implies full.
 Further keywords override constants: k_bend, b_bend (at N = 64), k_ground, b_ground, mu_static, mu_kinetic.
@@ -163,7 +166,7 @@ Raises InputError (a ValueError) with the command line's message for bad input, 
                   py::dict constants;
                   std::optional<int> level, particles;
                   std::optional<double> energy;
-                  double dt = kDefaultTimeStep_s;
+                  std::optional<double> dt;
                   bool full = false;
                   py::object shape = py::str("oval");
                   for (const auto& [k, v] : d) {

@@ -1,14 +1,27 @@
 #include "bending.hpp"
 
+#include <cmath>
+
 namespace ringjump {
 
 void BendingGeometry::compute(const Model& model, const Points& x) {
     const int n = static_cast<int>(x.cols());
     theta.resize(n);
     gradient.resize(n);
+    // Each edge and the gradient of its direction once, shared by the two turnings it bounds
+    // (the same arithmetic as turning_angle and turning_gradient, so the same bits).
+    edges_.resize(2, n);
+    edge_gradients_.resize(2, n);
+    for (int k = 0; k < n; ++k) {
+        edges_.col(k) = edge(x, k);
+        edge_gradients_.col(k) = angle_gradient(edges_.col(k));
+    }
     for (int j = 0; j < n; ++j) {
-        theta(j) = turning_angle(x, j) - model.rest_turning_rad;
-        gradient[j] = turning_gradient(x, j);
+        const int previous = wrap(j - 1, n);
+        const Eigen::Vector2d a = edges_.col(previous), b = edges_.col(j);
+        theta(j) = std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)) - model.rest_turning_rad;
+        const Eigen::Vector2d ga = edge_gradients_.col(previous), gb = edge_gradients_.col(j);
+        gradient[j] = {ga, -ga - gb, gb};
     }
 }
 

@@ -21,6 +21,9 @@ struct BendingGeometry {
     void compute(const Model& model, const Points& x);
     // Stored bending energy above the circle: sum 1/2 k_bend theta_j^2 (NOTES item 2).
     [[nodiscard]] double energy(const Model& model) const;
+
+private:
+    Points edges_, edge_gradients_;  // scratch of compute()
 };
 
 // Adds the spring forces -dU/dx: torque k theta_j turned into the three forces of eq. (2),

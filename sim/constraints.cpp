@@ -12,32 +12,35 @@ void EdgeConstraints::factorize(const Model& model, const Points& x) {
     const double inverse_mass = 1.0 / model.particle_mass_kg;
     reference_edges_.resize(2, n);
     for (int k = 0; k < n; ++k) reference_edges_.col(k) = edge(x, k);
-    // grad g_k is -e_k on particle k and +e_k on particle k+1; rows k and k+1 share k+1.
-    solver_.resize(n, 1);
+    // grad g_k is -e_k on particle k and +e_k on particle k+1; rows k and k+1 share k+1. Every
+    // entry of the band is written: A(k, k) and A(k, k + 1).
+    if (solver_.size() != n) solver_.resize(n, 1);
+    double* band = solver_.upper_band();
     for (int k = 0; k < n; ++k) {
         const int next = wrap(k + 1, n);
-        solver_.set(k, k, 2.0 * reference_edges_.col(k).squaredNorm() * inverse_mass);
-        solver_.set(k, next, -reference_edges_.col(k).dot(reference_edges_.col(next)) * inverse_mass);
+        band[2 * k] = 2.0 * reference_edges_.col(k).squaredNorm() * inverse_mass;
+        band[2 * k + 1] = -reference_edges_.col(k).dot(reference_edges_.col(next)) * inverse_mass;
     }
     solver_.factorize();
 }
 
-bool EdgeConstraints::project_positions(const Model& model, Points& x_new, double tolerance) {
+bool EdgeConstraints::project_positions(const Model& model, Points& x_new,
+                                        Eigen::VectorXd& lambda, double tolerance) {
     const int n = static_cast<int>(x_new.cols());
     const double l2 = model.edge_length_m * model.edge_length_m;
     const double inverse_mass = 1.0 / model.particle_mass_kg;
     work_.resize(n);
-    auto shift = [&](const Eigen::VectorXd& lambda) {
+    auto shift = [&](const Eigen::VectorXd& correction) {
         for (int k = 0; k < n; ++k) {
-            const Eigen::Vector2d step = inverse_mass * lambda(k) * reference_edges_.col(k);
+            const Eigen::Vector2d step = inverse_mass * correction(k) * reference_edges_.col(k);
             x_new.col(k) += step;
             x_new.col(wrap(k + 1, n)) -= step;
         }
     };
-    // Start from the last step's multipliers: the tension changes little from step to step, so
-    // this saves an iteration or two.
-    if (lambda_.size() == n) shift(-lambda_);
-    else lambda_.setZero(n);
+    // Start from the last step's multipliers (sign: x += -M^-1 G^T lambda): the tension changes
+    // little from step to step, so this saves an iteration or two.
+    if (lambda.size() == n) shift(-lambda);
+    else lambda.setZero(n);
     // Quasi-Newton: the Jacobian G(x) M^-1 G(x_ref)^T is replaced by the factorised A(x_ref);
     // within one step x moves by far less than l, so each iteration gains several digits.
     // Far from the origin the edges themselves carry rounding error: an edge is the difference of
@@ -57,17 +60,18 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new, doubl
         if (!std::isfinite(worst) || worst > l2) return false;  // hopeless: far too large a step
         solver_.solve(work_);  // the correction to lambda
         shift(work_);
-        lambda_ -= work_;
+        lambda -= work_;
     }
-    lambda_.resize(0);  // no guess from a failed projection
+    lambda.resize(0);  // no guess from a failed projection
     return false;
 }
 
-void EdgeConstraints::add_projection(const Model& model, double scale, Points& v) const {
+void EdgeConstraints::add_projection(const Model& model, const Eigen::VectorXd& lambda,
+                                     double scale, Points& v) const {
     const int n = static_cast<int>(v.cols());
     const double factor = -scale / model.particle_mass_kg;
     for (int k = 0; k < n; ++k) {
-        const Eigen::Vector2d shift = factor * lambda_(k) * reference_edges_.col(k);
+        const Eigen::Vector2d shift = factor * lambda(k) * reference_edges_.col(k);
         v.col(k) += shift;
         v.col(wrap(k + 1, n)) -= shift;
     }

@@ -1,6 +1,6 @@
 #include "cyclic_band.hpp"
 
-#include <cmath>
+#include <algorithm>
 #include <stdexcept>
 
 namespace ringjump {
@@ -11,170 +11,161 @@ void CyclicBandSolver::resize(int n, int p) {
     n_ = n;
     p_ = p;
     m_ = n - p;
-    band_.assign(static_cast<std::size_t>(m_) * (p + 1), 0.0);
-    border_.setZero(m_, p);
-    corner_.setZero(p, p);
-    solved_border_.resize(m_, p);
-    schur_.resize(p, p);
-    work_.resize(n);
+    upper_.assign(static_cast<std::size_t>(n) * (p + 1), 0.0);
+    lower_.assign(static_cast<std::size_t>(m_) * p, 0.0);
+    border_.assign(static_cast<std::size_t>(m_) * p, 0.0);
+    inverse_pivot_.assign(n, 0.0);
+    schur_.assign(static_cast<std::size_t>(p) * p, 0.0);
+    border_work_.assign(static_cast<std::size_t>(m_) * p, 0.0);
 }
+
+void CyclicBandSolver::clear() { std::fill(upper_.begin(), upper_.end(), 0.0); }
 
 void CyclicBandSolver::set(int i, int j, double value) {
-    if (i < j) std::swap(i, j);  // i >= j
-    if (i >= m_ && j >= m_) {
-        corner_(i - m_, j - m_) = corner_(j - m_, i - m_) = value;
-    } else if (i >= m_) {
-        border_(j, i - m_) = value;
-    } else {
-        band_[static_cast<std::size_t>(i) * (p_ + 1) + (i - j)] = value;
-    }
+    const int w = p_ + 1;
+    const int ahead = ((j - i) % n_ + n_) % n_;  // j is ahead of i by this much
+    if (ahead <= p_) upper_[static_cast<std::size_t>(i) * w + ahead] = value;
+    else upper_[static_cast<std::size_t>(j) * w + (n_ - ahead)] = value;
 }
 
-namespace {
-
-// One row i of the band Cholesky of B in place, L(i, i-k) overwriting B(i, i-k), P the
-// half-bandwidth; the reciprocal of L(i, i) goes to d[i], so a row costs one square root and
-// one division. `Full`: i >= P, so every index is in range and the loops have fixed bounds.
-template <int P, bool Full>
-bool band_cholesky_row(double* b, double* d, int i) {
-    constexpr int w = P + 1;
-    for (int k = P; k >= 0; --k) {
-        const int j = i - k;
-        if (!Full && j < 0) continue;
-        double sum = b[i * w + k];
-        for (int q = 1; q + k <= P; ++q) {  // sum over L(i, j-q) L(j, j-q)
-            if (!Full && j - q < 0) break;
-            sum -= b[i * w + k + q] * b[j * w + q];
-        }
-        if (k > 0) {
-            b[i * w + k] = sum * d[j];
-        } else {
-            if (!(sum > 0)) return false;
-            b[i * w] = std::sqrt(sum);
-            d[i] = 1.0 / b[i * w];
-        }
-    }
-    return true;
-}
-
+// L D L^T without square roots: the pivots' reciprocals are the only divisions, one a row, on
+// the chain from one row to the next. Row i of the band part, with W(i, j) = L(i, j) D(j):
+//   W(i, i-q) = A(i, i-q) - sum_{r > q} W(i, i-r) L(i-q, i-r),   L(i, i-q) = W(i, i-q) / D(i-q)
+//   D(i) = A(i, i) - sum_q W(i, i-q) L(i, i-q)
+// and of the border, the last p rows, filled in along the way (their W is L^-1 C, column by
+// column; the rows are independent chains, so they ride along at little cost):
+//   W_c(i) = C(i, c) - sum_q L(i, i-q) W_c(i-q),   L(m+c, i) = W_c(i) / D(i)
+//   S = D_corner - sum_i L(m+c1, i) W_c2(i), factorised the same way once the band is done.
 template <int P>
-bool band_cholesky(std::vector<double>& band, std::vector<double>& inverse, int m) {
-    double* b = band.data();
-    double* d = inverse.data();
-    for (int i = 0; i < P && i < m; ++i)
-        if (!band_cholesky_row<P, false>(b, d, i)) return false;
-    for (int i = P; i < m; ++i)
-        if (!band_cholesky_row<P, true>(b, d, i)) return false;
-    return true;
-}
+bool CyclicBandSolver::factorize_fixed() {
+    constexpr int W = P + 1;
+    const int n = n_, m = m_;
+    // The arrays are distinct: tell the compiler, so that a store into one does not make it
+    // reload the others.
+    const double* __restrict a = upper_.data();
+    double* __restrict l = lower_.data();
+    double* __restrict b = border_.data();
+    double* __restrict wb = border_work_.data();
+    double* __restrict pivot = inverse_pivot_.data();
+    double schur[P][P];
+    for (int c1 = 0; c1 < P; ++c1)
+        for (int c2 = c1; c2 < P; ++c2) schur[c1][c2] = a[(m + c1) * W + (c2 - c1)];
 
-// L y = x in place for R right-hand sides at once (column c at x + c * stride), L being B's
-// band Cholesky factor. The R columns are independent chains, so they run side by side.
-template <int P, int R>
-void forward_substitute(const double* b, const double* d, int m, double* x, int stride) {
-    constexpr int w = P + 1;
-    for (int i = 0; i < m; ++i) {
-        const int reach = i < P ? i : P;
-        for (int c = 0; c < R; ++c) {
-            double* xc = x + c * stride;
-            double sum = xc[i];
-            if (reach == P) {
-                for (int k = 1; k <= P; ++k) sum -= b[i * w + k] * xc[i - k];
-            } else {
-                for (int k = 1; k <= reach; ++k) sum -= b[i * w + k] * xc[i - k];
+    // One row; `Full`: i >= P, so that every neighbour exists and the loops have fixed bounds.
+    // `Ends`: i within P of either end, where the border's entries of A are nonzero.
+    auto row = [&]<bool Full, bool Ends>(int i) {
+        const int reach = Full ? P : i;
+        double w[P + 1] = {};
+        for (int q = reach; q >= 1; --q) {
+            const int j = i - q;
+            double s = a[j * W + q];
+            for (int r = q + 1; r <= reach; ++r) s -= w[r] * l[j * P + (r - q - 1)];
+            w[q] = s;
+            l[i * P + (q - 1)] = s * pivot[j];
+        }
+        double d = a[i * W];
+        for (int q = 1; q <= reach; ++q) d -= w[q] * l[i * P + (q - 1)];
+        if (!(d > 0) || !(d < 1e300)) return false;  // not positive definite, or not finite
+        pivot[i] = 1.0 / d;
+        double wc[P] = {};
+        if constexpr (Ends) {
+            // A(i, m + c): in row i's upper band when m + c is at most P ahead of i, in row
+            // (m + c)'s when i is at most P ahead of it cyclically (the wrap).
+            for (int c = 0; c < P; ++c) {
+                const int ahead = m + c - i, wrapped = i + n - (m + c);
+                wc[c] = ahead <= P ? a[i * W + ahead] : wrapped <= P ? a[(m + c) * W + wrapped] : 0.0;
             }
-            xc[i] = sum * d[i];
         }
-    }
-}
-
-// L^T z = y in place, one right-hand side.
-template <int P>
-void back_substitute(const double* b, const double* d, int m, double* x) {
-    constexpr int w = P + 1;
-    for (int i = m - 1; i >= 0; --i) {
-        const int reach = m - 1 - i < P ? m - 1 - i : P;
-        double sum = x[i];
-        if (reach == P) {
-            for (int k = 1; k <= P; ++k) sum -= b[(i + k) * w + k] * x[i + k];
-        } else {
-            for (int k = 1; k <= reach; ++k) sum -= b[(i + k) * w + k] * x[i + k];
+        for (int q = reach; q >= 1; --q) {
+            const double lq = l[i * P + (q - 1)];
+            for (int c = 0; c < P; ++c) wc[c] -= lq * wb[(i - q) * P + c];
         }
-        x[i] = sum * d[i];
-    }
-}
+        for (int c = 0; c < P; ++c) {
+            wb[i * P + c] = wc[c];
+            b[i * P + c] = wc[c] * pivot[i];
+        }
+        for (int c1 = 0; c1 < P; ++c1)
+            for (int c2 = c1; c2 < P; ++c2) schur[c1][c2] -= b[i * P + c1] * wc[c2];
+        return true;
+    };
+    for (int i = 0; i < P; ++i)
+        if (!row.template operator()<false, true>(i)) return false;
+    for (int i = P; i < m - P; ++i)
+        if (!row.template operator()<true, false>(i)) return false;
+    for (int i = std::max(P, m - P); i < m; ++i)
+        if (!row.template operator()<true, true>(i)) return false;
 
-}  // namespace
+    // The Schur complement, L_S D_S L_S^T, in schur_ (row c, column c' < c) and the last pivots.
+    double* ls = schur_.data();
+    for (int c = 0; c < P; ++c) {
+        double w[P] = {};
+        for (int k = 0; k < c; ++k) {
+            double s = schur[k][c];
+            for (int r = 0; r < k; ++r) s -= w[r] * ls[k * P + r];
+            w[k] = s;
+            ls[c * P + k] = s * pivot[m + k];
+        }
+        double d = schur[c][c];
+        for (int k = 0; k < c; ++k) d -= w[k] * ls[c * P + k];
+        if (!(d > 0) || !(d < 1e300)) return false;
+        pivot[m + c] = 1.0 / d;
+    }
+    return true;
+}
 
 bool CyclicBandSolver::factorize() {
-    inverse_diagonal_.resize(m_);
-    bool ok = false;
     switch (p_) {
-        case 1: ok = band_cholesky<1>(band_, inverse_diagonal_, m_); break;
-        case 2: ok = band_cholesky<2>(band_, inverse_diagonal_, m_); break;
-        case 3: ok = band_cholesky<3>(band_, inverse_diagonal_, m_); break;
-        case 4: ok = band_cholesky<4>(band_, inverse_diagonal_, m_); break;
+        case 1: return factorize_fixed<1>();
+        case 2: return factorize_fixed<2>();
+        case 3: return factorize_fixed<3>();
+        case 4: return factorize_fixed<4>();
     }
-    if (!ok) return false;
-    // S = D - C^T B^-1 C = D - Y^T Y with Y = L^-1 C: one forward pass over all p columns.
-    solved_border_ = border_;
-    forward(solved_border_.data(), p_);
-    for (int c = 0; c < p_; ++c)  // p <= 4 columns of length m: plain dot products
-        for (int r = c; r < p_; ++r)
-            schur_(r, c) = schur_(c, r) =
-                corner_(r, c) - solved_border_.col(r).dot(solved_border_.col(c));
-    schur_factor_.compute(schur_);
-    return schur_factor_.info() == Eigen::Success;
+    return false;
 }
 
-void CyclicBandSolver::forward(double* x, int columns) const {
-    const double* b = band_.data();
-    const double* d = inverse_diagonal_.data();
-    if (columns == p_) {  // the border's columns, side by side
-        switch (p_) {
-            case 1: forward_substitute<1, 1>(b, d, m_, x, m_); return;
-            case 2: forward_substitute<2, 2>(b, d, m_, x, m_); return;
-            case 3: forward_substitute<3, 3>(b, d, m_, x, m_); return;
-            case 4: forward_substitute<4, 4>(b, d, m_, x, m_); return;
-        }
-    }
-    for (int c = 0; c < columns; ++c) {
-        double* column = x + static_cast<std::ptrdiff_t>(c) * m_;
-        switch (p_) {
-            case 1: forward_substitute<1, 1>(b, d, m_, column, m_); break;
-            case 2: forward_substitute<2, 1>(b, d, m_, column, m_); break;
-            case 3: forward_substitute<3, 1>(b, d, m_, column, m_); break;
-            case 4: forward_substitute<4, 1>(b, d, m_, column, m_); break;
-        }
-    }
+// L y = r (y left in z), then D^-1, then L^T z = y. The border's P sums ride along the forward
+// pass; in each band row the newest unknown is subtracted last, so that the chain from one row
+// to the next is one multiply-add.
+template <int P>
+void CyclicBandSolver::solve_fixed(double* __restrict z) const {
+    const int m = m_;
+    const double* __restrict l = lower_.data();
+    const double* __restrict b = border_.data();
+    const double* __restrict pivot = inverse_pivot_.data();
+    const double* __restrict ls = schur_.data();
+    double tail[P];
+    for (int c = 0; c < P; ++c) tail[c] = z[m + c];
+    auto forward_row = [&](int i, int reach) {
+        double s = z[i];
+        for (int q = reach; q >= 1; --q) s -= l[i * P + (q - 1)] * z[i - q];
+        z[i] = s;
+        for (int c = 0; c < P; ++c) tail[c] -= b[i * P + c] * s;
+    };
+    for (int i = 0; i < P; ++i) forward_row(i, i);
+    for (int i = P; i < m; ++i) forward_row(i, P);
+    for (int c = 0; c < P; ++c)
+        for (int k = 0; k < c; ++k) tail[c] -= ls[c * P + k] * tail[k];
+    for (int c = 0; c < P; ++c) tail[c] *= pivot[m + c];
+    for (int c = P - 1; c >= 0; --c)
+        for (int k = c + 1; k < P; ++k) tail[c] -= ls[k * P + c] * tail[k];
+    for (int c = 0; c < P; ++c) z[m + c] = tail[c];
+    auto backward_row = [&](int i, int reach) {
+        double s = z[i] * pivot[i];
+        for (int c = 0; c < P; ++c) s -= b[i * P + c] * tail[c];
+        for (int q = reach; q >= 1; --q) s -= l[(i + q) * P + (q - 1)] * z[i + q];
+        z[i] = s;
+    };
+    for (int i = m - 1; i >= m - P; --i) backward_row(i, m - 1 - i);
+    for (int i = m - P - 1; i >= 0; --i) backward_row(i, P);
 }
 
 void CyclicBandSolver::solve(Eigen::Ref<Eigen::VectorXd> rhs) const {
-    // With y1 = L^-1 r1: z2 = S^-1 (r2 - Y^T y1), then z1 = L^-T (y1 - Y z2).
-    forward(rhs.data(), 1);
-    auto z2 = work_.head(p_);
-    for (int c = 0; c < p_; ++c) z2(c) = rhs(m_ + c) - solved_border_.col(c).dot(rhs.head(m_));
-    schur_factor_.solveInPlace(z2);
-    for (int c = 0; c < p_; ++c) rhs.head(m_) -= z2(c) * solved_border_.col(c);
-    rhs.tail(p_) = z2;
-    const double* b = band_.data();
-    const double* d = inverse_diagonal_.data();
     switch (p_) {
-        case 1: back_substitute<1>(b, d, m_, rhs.data()); break;
-        case 2: back_substitute<2>(b, d, m_, rhs.data()); break;
-        case 3: back_substitute<3>(b, d, m_, rhs.data()); break;
-        case 4: back_substitute<4>(b, d, m_, rhs.data()); break;
+        case 1: solve_fixed<1>(rhs.data()); break;
+        case 2: solve_fixed<2>(rhs.data()); break;
+        case 3: solve_fixed<3>(rhs.data()); break;
+        case 4: solve_fixed<4>(rhs.data()); break;
     }
-}
-
-void CyclicBandSolver::set_upper_band(const double* upper) {
-    const int w = p_ + 1;
-    for (int r = 0; r < n_; ++r)
-        for (int k = 0; k <= p_; ++k) {
-            const double value = upper[static_cast<std::size_t>(r) * w + k];
-            if (r + k < m_) band_[static_cast<std::size_t>(r + k) * w + k] = value;  // in B
-            else set(r, (r + k) % n_, value);  // border or corner
-        }
 }
 
 }  // namespace ringjump

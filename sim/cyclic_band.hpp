@@ -1,11 +1,10 @@
 // Direct solver for symmetric positive definite cyclic band matrices: nonzero only where the
 // cyclic distance |i - j| mod N is at most p. Such are the matrices of a closed ring's
 // constraints (p = 1), bending damper (p = 2) and of both coupled with the contacts (p = 4,
-// velocity_stage.hpp). O(N p^2) to factorise, O(N p) to solve, no
-// allocation after the first use at a given size.
+// velocity_stage.hpp). O(N p^2) to factorise, O(N p) to solve, no allocation after the first
+// use at a given size.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <vector>
 
@@ -16,29 +15,36 @@ public:
     // Starts a matrix of size n and half-bandwidth p (1 to 4; n > 2 p + 1), all zero.
     void resize(int n, int p);
     [[nodiscard]] int size() const { return n_; }
+    [[nodiscard]] int bandwidth() const { return p_; }
+    // The matrix by its upper band, to be filled in place: upper_band()[r (p + 1) + k] is
+    // A(r, (r + k) mod n), k = 0..p. clear() zeroes it.
+    [[nodiscard]] double* upper_band() { return upper_.data(); }
+    void clear();
     // Sets A(i, j) = A(j, i) = value for cyclic distance of i, j at most p.
     void set(int i, int j, double value);
-    // Sets the whole matrix from its upper band: upper[r (p + 1) + k] = A(r, (r + k) mod n).
-    void set_upper_band(const double* upper);
-    // Cholesky factorisation; false if the matrix is not positive definite.
+    // L D L^T factorisation of the matrix as set; false if it is not positive definite (or
+    // not finite). The band itself is kept, so it may be refactorised after a change.
     bool factorize();
-    // Solves A z = rhs in place.
+    // Solves A z = rhs in place with the last factorisation.
     void solve(Eigen::Ref<Eigen::VectorXd> rhs) const;
 
 private:
-    // The matrix as [[B, C], [C^T, D]] with B = L L^T the first m = n - p rows (banded, no
-    // wrap), D the last p: z2 = S^-1 (r2 - C^T B^-1 r1) with S = D - C^T B^-1 C, and
-    // z1 = B^-1 (r1 - C z2). L^-1 in place on `columns` vectors of length m, one after another.
-    void forward(double* x, int columns) const;
+    // Natural order: the first m = n - p rows are banded, the last p rows (the wrap) fill in.
+    // L is unit lower triangular: its band rows in lower_ (lower_[i p + q - 1] = L(i, i - q)),
+    // its last p rows in border_ (border_[j p + c] = L(m + c, j)), and the factor of the
+    // p x p Schur complement that remains in schur_ (unit lower, row-major) and its pivots.
+    template <int P>
+    bool factorize_fixed();
+    template <int P>
+    void solve_fixed(double* __restrict z) const;
+
     int n_ = 0, p_ = 0, m_ = 0;
-    std::vector<double> band_;   // B: band_[i * (p + 1) + k] = B(i, i - k); then its Cholesky L
-    std::vector<double> inverse_diagonal_;  // 1 / L(i, i)
-    Eigen::MatrixXd border_;     // C, m x p
-    Eigen::MatrixXd corner_;     // D, p x p
-    Eigen::MatrixXd solved_border_;  // Y = L^-1 C
-    Eigen::MatrixXd schur_;          // S
-    Eigen::LLT<Eigen::MatrixXd> schur_factor_;
-    mutable Eigen::VectorXd work_;
+    std::vector<double> upper_;      // A's upper band, n x (p + 1)
+    std::vector<double> lower_;      // L's band, m x p
+    std::vector<double> inverse_pivot_;  // 1 / D(i), n (the last p: the Schur complement's)
+    std::vector<double> border_;     // L's last p rows, m x p
+    std::vector<double> schur_;      // p x p
+    std::vector<double> border_work_;  // L D's last p rows while factorising, m x p
 };
 
 }  // namespace ringjump

@@ -17,13 +17,16 @@ double estimate_explicit_stable_step(const Model& model) {
     return step;
 }
 
-void ExplicitIntegrator::start(const Model& model, double dt, RingState& state) {
+void ExplicitIntegrator::prepare(const Model& model, const RingState& state) {
     conservative_.evaluate(model, state.position);
     constraints_.factorize(model, state.position);
+}
+
+void ExplicitIntegrator::start(const Model& model, double dt, RingState& state) {
+    prepare(model, state);
     constraints_.project_velocities(model, state.velocity);
-    drift_.in = state.velocity;  // symplectic Euler drifts with the velocity after each kick
-    ledger_ = Ledger{state.time_s, 0.0, Dissipation{}, 0.0};
-    (void)dt;
+    reset_memory(step_context(model, dt), conservative_, state);
+    state.drift_velocity = state.velocity;  // symplectic Euler drifts with the velocity after each kick
 }
 
 StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& state) {
@@ -67,12 +70,10 @@ StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& st
     }
     v += (dt / m) * conservative_.force + (impulse_damper_ + impulse_contact_) / m;
 
-    report.constraints_held =
-        drift_and_book(model, dt, state.time_s, constraints_, conservative_, impulse_damper_,
-                       impulse_contact_, x, v, drift_, ledger_);
-
-    conservative_.evaluate(model, x);
-    constraints_.factorize(model, x);
+    const StepContext context = step_context(model, dt);
+    report.constraints_held = drift(model, context, constraints_, state);
+    book_step(model, context, conservative_, impulse_damper_, impulse_contact_, state);
+    prepare(model, state);
     constraints_.project_velocities(model, v);
     state.time_s += dt;
     return report;

@@ -19,8 +19,8 @@ double estimate_explicit_stable_step(const Model& model);
 class ExplicitIntegrator {
 public:
     void start(const Model& model, double dt, RingState& state);
+    void prepare(const Model& model, const RingState& state);
     StepReport step(const Model& model, double dt, RingState& state);
-    [[nodiscard]] const Ledger& ledger() const { return ledger_; }
     // Above its stable step the clamped ground damper can return a finite, wrong height with
     // no energy gain to show for it, and that step is known exactly: such a step is refused.
     static double refused_above(const Model& model) { return estimate_explicit_stable_step(model); }
@@ -30,10 +30,8 @@ public:
 
 private:
     ConservativeState conservative_{true};  // at the current positions, ground springs included
-    DriftBuffers drift_;
     Points impulse_damper_, impulse_contact_;
     Eigen::VectorXd rates_;
-    Ledger ledger_;
     EdgeConstraints constraints_;
 };
 

@@ -133,7 +133,8 @@ Points prepare_traced_shape(const Model& model, const Points& raw, const std::st
     Points x = raw;
     EdgeConstraints constraints;
     constraints.factorize(model, raw);
-    if (!constraints.project_positions(model, x, 1e-14))
+    Eigen::VectorXd multipliers;
+    if (!constraints.project_positions(model, x, multipliers, 1e-14))
         throw InputError(source + ": cannot be brought to equal edge lengths");
     place_on_ground(x);
     return x;

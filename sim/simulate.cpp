@@ -21,8 +21,8 @@ namespace {
 
 void validate(const Scene& scene, const RunOptions& options) {
     const Model& model = scene.model;
-    if (!(options.dt_s > 0) || !std::isfinite(options.dt_s))
-        throw InputError("dt = " + std::to_string(options.dt_s) + " s must be positive");
+    if (options.dt_s && (!(*options.dt_s > 0) || !std::isfinite(*options.dt_s)))
+        throw InputError("dt = " + std::to_string(*options.dt_s) + " s must be positive");
     if (!(options.max_time_s > 0) || !std::isfinite(options.max_time_s))
         throw InputError("max_time = " + std::to_string(options.max_time_s) +
                          " s must be positive");
@@ -54,28 +54,81 @@ std::string describe_step(const Model& model, double dt, IntegratorKind kind) {
     return out.str();
 }
 
-// Flies a copy of the ring ahead at a coarser step, from the state just stepped, until its
-// centre of gravity is above clear_height. True when it got there before max_time with every
-// particle at least kLookAheadMargin_m above the ground and no sign of its own error (SHAKE
-// held, finite, no energy gained beyond `energy_limit`). The copy's buffers are allocated at
-// the first look-ahead of a run and reused after.
+// The run's fixed numbers: the scale energies are measured on, and the height above which no
+// particle can touch the ground.
+struct RunContext {
+    const Model& model;
+    const RunOptions& options;
+    double energy_scale;   // J: the stored energy, at least M g R / 100
+    double clear_height;   // m
+    double gravity;        // m/s^2
+};
+
+RunContext run_context(const Model& model, const RunOptions& options, double stored_energy_J) {
+    const double ring_radius = model.circumference_m / (2 * kPi);
+    // Residuals are fractions of dU; a ring storing next to nothing is measured against a
+    // hundredth of M g R instead (22 uJ for the paper's ring), so rounding is not an instability.
+    const double energy_scale = std::max(stored_energy_J, 0.01 * model.weight_N() * ring_radius);
+    // Every point of a closed loop of length L lies no higher above its lowest point than its
+    // arc distance s from it, nor than L - s; the mean of min(s, L - s) is L/4, so the centre of
+    // gravity is at most L/4 above the lowest point (NOTES item 9 gives L/2, the distance bound
+    // in any direction; vertically below the centre it is half that). For the paper's ring,
+    // 78.5 mm.
+    return {model, options, energy_scale, 0.25 * model.circumference_m,
+            model.constants.gravity_m_per_s2};
+}
+
+// The stop rules and checks of the run loop, each a question about the state just stepped.
+
+// Why the step cannot be trusted, or empty.
+std::string step_failure(const StepReport& report, const RingState& state) {
+    if (!report.constraints_held) return "the edge-length constraints could not be restored";
+    if (!state.position.allFinite() || !state.velocity.allFinite()) return "the state became non-finite";
+    return {};
+}
+
+// In flight with the centre of gravity above the height any particle can reach the ground
+// from: nothing touches the ground before the apex.
+bool clear_for_good(const RunContext& run, bool in_contact, double cog_height_m) {
+    return !in_contact && cog_height_m > run.clear_height;
+}
+
+// Whatever happens next, the centre of gravity can rise no higher than all the mechanical
+// energy allows: the apex so far is the apex.
+bool energy_spent(const RunContext& run, const StateEnergy& energy, double apex_m) {
+    return energy.total() / run.model.weight_N() <= apex_m;
+}
+
+// The whole ring in flight, rising, and clear of the ground by the look-ahead's margin: worth a
+// look ahead (once a flight).
+bool worth_a_look_ahead(bool in_contact, const RingState& state) {
+    return !in_contact && state.velocity.row(1).mean() > 0 &&
+           state.position.row(1).minCoeff() > kLookAheadMargin_m;
+}
+
+// The flight look-ahead: a copy of the state flown ahead at a coarser step until its centre of
+// gravity stops rising or passes the height no particle can reach the ground from. True when
+// it got there before max_time with every particle at least kLookAheadMargin_m above the ground
+// and no sign of its own error (SHAKE held, finite, no energy gained beyond the tolerance):
+// then no landing comes before the apex, and the parabola from `state` gives it exactly.
 template <class Stepper>
-bool flight_stays_clear(const Model& model, const Stepper& integrator, const RingState& state,
-                        double dt, double clear_height, double max_time, double energy_limit,
-                        Stepper& copy, RingState& copy_state, long& steps) {
-    copy = integrator;
+bool no_landing_before_the_apex(const RunContext& run, const RingState& state, Stepper& copy,
+                                RingState& copy_state, long& steps) {
+    const Model& model = run.model;
+    const double dt = kLookAheadStepFactor * *run.options.dt_s;
     copy_state = state;
-    const double start_energy = copy.energy(model, copy_state).total();
+    copy.prepare(model, copy_state);
+    const double energy_limit =
+        copy.energy(model, copy_state).total() + run.options.energy_growth_tolerance * run.energy_scale;
     while (true) {
         const StepReport report = copy.step(model, dt, copy_state);
         ++steps;
-        if (!report.constraints_held || report.contact.contacts > 0) return false;
-        if (!copy_state.position.allFinite() || !copy_state.velocity.allFinite()) return false;
+        if (!step_failure(report, copy_state).empty() || report.contact.contacts > 0) return false;
         if (copy_state.position.row(1).minCoeff() < kLookAheadMargin_m) return false;
-        if (copy.energy(model, copy_state).total() > start_energy + energy_limit) return false;
-        if (copy_state.velocity.row(1).mean() <= 0) return false;  // its apex comes first
-        if (centre_of_gravity(copy_state.position).y() > clear_height) return true;
-        if (copy_state.time_s >= max_time) return false;
+        if (copy.energy(model, copy_state).total() > energy_limit) return false;
+        if (copy_state.velocity.row(1).mean() <= 0) return true;  // its apex, clear of the ground
+        if (centre_of_gravity(copy_state.position).y() > run.clear_height) return true;
+        if (copy_state.time_s >= run.options.max_time_s) return false;
     }
 }
 
@@ -83,7 +136,7 @@ template <class Stepper>
 Outcome run(const Scene& scene, const RunOptions& options, Recording* recording) {
     const auto clock_start = std::chrono::steady_clock::now();
     const Model& model = scene.model;
-    const double dt = options.dt_s;
+    const double dt = *options.dt_s;
 
     RingState state{scene.initial_position, Points::Zero(2, model.particles), 0.0};
     Stepper integrator;
@@ -91,6 +144,7 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
     double ledger_start = 0;  // E_0 in the ledger's terms, known after the first step
 
     const StateEnergy initial = state_energy(model, state);
+    const RunContext context = run_context(model, options, initial.bending_J);
     Outcome outcome;
     outcome.dt_s = dt;
     outcome.integrator = integrator_name(options.integrator);
@@ -98,24 +152,12 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
     outcome.stored_energy_J = initial.bending_J;
     outcome.start_height_m = centre_of_gravity(state.position).y();
     outcome.apex_height_m = outcome.start_height_m;
-    const double ring_radius = model.circumference_m / (2 * kPi);
-    // Residuals are fractions of dU; a ring storing next to nothing is measured against a
-    // hundredth of M g R instead (22 uJ for the paper's ring), so rounding is not an instability.
-    const double energy_scale = std::max(initial.bending_J, 0.01 * model.weight_N() * ring_radius);
-    // Height of the centre of gravity above which no particle can touch the ground. Every
-    // point of a closed loop of length L lies no higher above its lowest point than its arc
-    // distance s from it, nor than L - s; the mean of min(s, L - s) is L/4, so the centre of
-    // gravity is at most L/4 above the lowest point (NOTES item 9 gives L/2, the distance bound
-    // in any direction; vertically below the centre it is half that). For the paper's ring,
-    // 78.5 mm.
-    const double clear_height = 0.25 * model.circumference_m;
-    const double gravity = model.constants.gravity_m_per_s2;
 
     double last_contact_time = -1;  // none yet
-    // The flight look-ahead: once per flight, on a copy of the integrator.
+    // The flight look-ahead: once per flight, on a copy of the state.
     const bool may_look_ahead = options.look_ahead && !options.full && recording == nullptr;
     bool looked_ahead = false;
-    Stepper look_ahead_copy;
+    Stepper look_ahead_stepper;
     RingState look_ahead_state;
     bool apex_in_flight = false;
     double impulse = 0;
@@ -132,7 +174,7 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         row.impulse_Ns = impulse;
         row.contacts = contact.contacts;
         row.energy = energy;
-        row.dissipated = integrator.ledger().dissipated;
+        row.dissipated = state.ledger.dissipated;
         row.energy_residual = residual;
         recording->series.push_back(row);
         recording->frame_times_s.push_back(state.time_s);
@@ -144,10 +186,10 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
 
     // In flight at `height`, rising at `rising`: the apex of the parabola.
     auto take_ballistic_apex = [&](double height, double rising) {
-        const double apex = height + rising * rising / (2 * gravity);
+        const double apex = height + rising * rising / (2 * context.gravity);
         if (apex <= outcome.apex_height_m) return;
         outcome.apex_height_m = apex;
-        outcome.apex_time_s = state.time_s + rising / gravity;
+        outcome.apex_time_s = state.time_s + rising / context.gravity;
         apex_in_flight = true;
         outcome.takeoff_time_s = last_contact_time;
         outcome.ground_impulse_Ns = impulse;
@@ -168,12 +210,9 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
     while (!refused && state.time_s < options.max_time_s) {
         const StepReport report = integrator.step(model, dt, state);
         ++outcome.steps;
-        if (!report.constraints_held) {
-            fail("the edge-length constraints could not be restored");
-            break;
-        }
-        if (!state.position.allFinite() || !state.velocity.allFinite()) {
-            fail("the state became non-finite");
+        outcome.solver.add(report.solver);
+        if (const std::string why = step_failure(report, state); !why.empty()) {
+            fail(why);
             break;
         }
         if (outcome.steps % 16 == 0) {
@@ -190,17 +229,18 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
             std::max(outcome.peak_ground_force_N, report.contact.normal_impulse_Ns / dt);
 
         const StateEnergy energy = integrator.energy(model, state);
-        const Ledger& ledger = integrator.ledger();
+        const Ledger& ledger = state.ledger;
         if (outcome.steps == 1) ledger_start = ledger.energy_J;
         residual = (ledger.energy_J + ledger.dissipated.total() - ledger.constraint_work_J -
                     ledger_start) /
-                   energy_scale;
+                   context.energy_scale;
         outcome.max_energy_residual = std::max(outcome.max_energy_residual, std::abs(residual));
         outcome.max_energy_gain = std::max(outcome.max_energy_gain, residual);
         if (residual > options.energy_growth_tolerance) {
             std::ostringstream why;
             why << "the energy grew by " << residual * 100 << " % of the "
-                << (energy_scale == initial.bending_J ? "stored energy" : "energy scale M g R / 100")
+                << (context.energy_scale == initial.bending_J ? "stored energy"
+                                                               : "energy scale M g R / 100")
                 << " with no source";
             fail(why.str());
             break;
@@ -218,10 +258,9 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
             }
         }
         const double rising = state.velocity.row(1).mean();
-        if (!in_contact && height > clear_height) {
-            // In flight, and certain to stay so up to the apex: the centre of gravity only rises
-            // until then. Its path is a parabola whatever the ring's vibration does (the
-            // internal forces sum to zero), so the apex is exact from here.
+        if (clear_for_good(context, in_contact, height)) {
+            // The centre of gravity only rises until the apex, on a parabola whatever the ring's
+            // vibration does (the internal forces sum to zero): the apex is exact from here.
             if (!options.full && rising > 0) {
                 take_ballistic_apex(height, rising);
                 outcome.stop_reason = "apex from the ballistic flight";
@@ -233,26 +272,17 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
             }
         }
         if (in_contact) looked_ahead = false;  // a new flight gets a new look
-        if (may_look_ahead && !in_contact && !looked_ahead && rising > 0 &&
-            state.position.row(1).minCoeff() > kLookAheadMargin_m) {
-            // The same shortcut, known earlier: once the whole ring is clear of the ground by
-            // the margin, a copy flown ahead finds no landing up to the height where none is
-            // possible. Then the parabola from this state is the apex: the centre of
-            // gravity's path in flight is exact whatever the step.
+        if (may_look_ahead && !looked_ahead && worth_a_look_ahead(in_contact, state)) {
             looked_ahead = true;
-            if (flight_stays_clear(model, integrator, state, kLookAheadStepFactor * dt,
-                                   clear_height, options.max_time_s,
-                                   options.energy_growth_tolerance * energy_scale,
-                                   look_ahead_copy, look_ahead_state, outcome.look_ahead_steps)) {
+            if (no_landing_before_the_apex(context, state, look_ahead_stepper, look_ahead_state,
+                                           outcome.look_ahead_steps)) {
                 take_ballistic_apex(height, rising);
                 outcome.stop_reason = "apex from the ballistic flight, a look-ahead having found "
                                       "no landing";
                 break;
             }
         }
-        // Whatever happens next, the centre of gravity can rise no higher than all the
-        // mechanical energy allows.
-        if (energy.total() / model.weight_N() <= outcome.apex_height_m) {
+        if (energy_spent(context, energy, outcome.apex_height_m)) {
             outcome.stop_reason = "the remaining energy cannot lift the ring higher";
             break;
         }
@@ -266,12 +296,12 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         outcome.ground_impulse_Ns = impulse;
     }
     outcome.final_energy = state_energy(model, state);
-    const Ledger& ledger = integrator.ledger();
+    const Ledger& ledger = state.ledger;
     outcome.dissipated = ledger.dissipated;
     outcome.constraint_work_J = ledger.constraint_work_J;
     outcome.energy_error =
-        (ledger.energy_J + ledger.dissipated.total() - ledger_start) / energy_scale;
-    outcome.energy_residual = outcome.energy_error - ledger.constraint_work_J / energy_scale;
+        (ledger.energy_J + ledger.dissipated.total() - ledger_start) / context.energy_scale;
+    outcome.energy_residual = outcome.energy_error - ledger.constraint_work_J / context.energy_scale;
     outcome.max_edge_strain = std::max(worst_strain, max_edge_strain(model, state.position));
     outcome.simulated_time_s = state.time_s;
     if (initial.bending_J > 0) {
@@ -294,11 +324,30 @@ const char* integrator_name(IntegratorKind kind) {
     return kind == IntegratorKind::explicit_ ? "explicit" : "implicit";
 }
 
+double default_time_step(const Model& model) {
+    // The fastest bending mode, the zig-zag of normal displacements, has stiffness
+    // 16 k_bend / l^2 per particle (model.cpp) and, the damper having the spring's form, damping
+    // ratio omega_max b_bend / (2 k_bend).
+    const double omega_max =
+        4.0 * std::sqrt(model.k_bend / model.particle_mass_kg) / model.edge_length_m;
+    const double bending_ratio = 0.5 * omega_max * model.b_bend / model.k_bend;
+    // A particle on the ground's Voigt element: omega = sqrt(k / m), damping ratio
+    // b / (2 sqrt(k m)); undamped, its bounce is elastic and must be resolved.
+    const double omega_ground = std::sqrt(model.k_ground / model.particle_mass_kg);
+    const double ground_ratio = 0.5 * model.b_ground / std::sqrt(model.k_ground * model.particle_mass_kg);
+    double dt = kDefaultTimeStep_s;
+    if (bending_ratio < kUndampedRatio) dt = std::min(dt, kResolvedPhase / omega_max);
+    if (ground_ratio < kUndampedRatio) dt = std::min(dt, kResolvedPhase / omega_ground);
+    return dt;
+}
+
 Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recording) {
-    validate(scene, options);
-    if (options.integrator == IntegratorKind::explicit_)
-        return run<ExplicitIntegrator>(scene, options, recording);
-    return run<Integrator>(scene, options, recording);
+    RunOptions resolved = options;
+    if (!resolved.dt_s) resolved.dt_s = default_time_step(scene.model);
+    validate(scene, resolved);
+    if (resolved.integrator == IntegratorKind::explicit_)
+        return run<ExplicitIntegrator>(scene, resolved, recording);
+    return run<Integrator>(scene, resolved, recording);
 }
 
 void write_recording(const std::string& directory, const Recording& recording) {
@@ -354,6 +403,11 @@ nlohmann::ordered_json outcome_json(const Outcome& r) {
     j["max_edge_strain"] = r.max_edge_strain;
     j["constraint_work_J"] = r.constraint_work_J;
     j["stop_reason"] = r.stop_reason;
+    j["solver"] = {{"rounds", r.solver.rounds},
+                   {"factorisations", r.solver.factorisations},
+                   {"capped_switches", r.solver.capped},
+                   {"contacts_left_pulling", r.solver.left_pulling},
+                   {"steps_at_round_limit", r.solver.round_limit}};
     j["dissipated_J"] = {{"bending_damper", r.dissipated.bending_damper_J},
                          {"ground_damper", r.dissipated.ground_damper_J},
                          {"friction", r.dissipated.friction_J}};

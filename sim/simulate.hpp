@@ -3,6 +3,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,13 +28,23 @@ enum class IntegratorKind {
 };
 const char* integrator_name(IntegratorKind kind);
 
-// The default integrator's default step: within 1e-3 of the converged apex on the paper's 12
-// scenes (results/work-precision.md).
+// The default integrator's step at the paper's constants: within 1e-3 of the converged apex on
+// the paper's 12 scenes (results/work-precision.md).
 constexpr double kDefaultTimeStep_s = 1.5e-5;
+
+// The default integrator's step for a model: kDefaultTimeStep_s, or less where a vibration of
+// the model is too lightly damped for it. A nearly undamped bending spring (damping ratio of the
+// ring's fastest mode below kUndampedRatio) leaves that mode ringing: it is then resolved, at
+// omega_max dt = kResolvedPhase (5e-6 s at N = 64); so is a nearly undamped ground, whose
+// bounce is elastic (1.5e-6 s at N = 64). The damping table of results/work-precision.md
+// measures where this is needed.
+inline constexpr double kUndampedRatio = 0.05;
+inline constexpr double kResolvedPhase = 0.18;
+double default_time_step(const Model& model);
 
 struct RunOptions {
     IntegratorKind integrator = IntegratorKind::implicit;
-    double dt_s = kDefaultTimeStep_s;  // time step
+    std::optional<double> dt_s;  // time step, s; none: default_time_step(model)
     double max_time_s = 2.0;   // stop here at the latest
     // Energy appearing from nowhere beyond this fraction of the energy scale (the stored
     // energy, at least M g R / 100) is reported as an instability.
@@ -44,11 +55,11 @@ struct RunOptions {
     // from the ballistic flight (the check on the shortcut).
     bool full = false;
     // Flight look-ahead (no effect with `full` or when recording): once the ring in flight is
-    // kLookAheadMargin_m clear of the ground, a copy of it is flown ahead at
+    // kLookAheadMargin_m clear of the ground, a copy of its state is flown ahead at
     // kLookAheadStepFactor times the step; if no particle of the copy comes within
-    // kLookAheadMargin_m of the ground before its centre of gravity is too high for any
-    // particle to reach it, the apex is taken at once from the ballistic flight. Otherwise the
-    // run goes on step by step, as without it.
+    // kLookAheadMargin_m of the ground before its centre of gravity stops rising, or is too
+    // high for any particle to reach the ground, the apex is taken at once from the ballistic
+    // flight. Otherwise the run goes on step by step, as without it.
     bool look_ahead = true;
 };
 
@@ -110,6 +121,7 @@ struct Outcome {
     double max_edge_strain = 0;
     double constraint_work_J = 0;  // what the discrete edge constraints did (ideal: none)
     std::string stop_reason;
+    SolverCounters solver;  // of the velocity stage, summed over the steps (velocity_stage.hpp)
 
     StateEnergy final_energy;
     Dissipation dissipated;

@@ -15,7 +15,7 @@ std::string StressCase::describe() const {
         << ", b_ground = " << constants.ground_damping_Ns_per_m << ", mu = "
         << constants.mu_static << "/" << constants.mu_kinetic << ", b_bend(64) = "
         << constants.bend_damping_Nm2s / (kPi * constants.diameter_m / 64)
-        << ", dU = " << shape.stored_energy_J << " J, dt = " << options.dt_s << " s";
+        << ", dU = " << shape.stored_energy_J << " J, dt = " << options.dt_s.value_or(0) << " s";
     return out.str();
 }
 
@@ -49,7 +49,7 @@ StressCase random_stress_case(std::mt19937& random, int max_particles) {
     const Model model = make_model(c.constants, c.particles);
     c.options.dt_s = std::min(kDefaultTimeStep_s, 0.5 * estimate_stable_step(model));
     // Bounded work per case: at most 20000 steps or 50 ms of simulated time.
-    c.options.max_time_s = std::min(0.05, 20000 * c.options.dt_s);
+    c.options.max_time_s = std::min(0.05, 20000 * *c.options.dt_s);
     return c;
 }
 
@@ -135,7 +135,7 @@ LongRunDrift undamped_long_run(int particles, double seconds, double dt, bool bo
     const double whole_start = total;
     for (long n = 1; n <= steps; ++n) {
         integrator.step(model, dt, state);
-        const Ledger& ledger = integrator.ledger();
+        const Ledger& ledger = state.ledger;
         if (n == 1) start = ledger.energy_J;
         const double imbalance = std::abs(ledger.energy_J - ledger.constraint_work_J - start) / total;
         const double whole = std::abs(integrator.energy(model, state).total() - whole_start) / total;

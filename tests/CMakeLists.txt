@@ -3,6 +3,8 @@ add_executable(ringjump_tests
   test_geometry.cpp
   test_cyclic_band.cpp
   test_bending.cpp
+  test_ground.cpp
+  test_contact_law.cpp
   test_velocity_stage.cpp
   test_integrator.cpp
   test_simulate.cpp

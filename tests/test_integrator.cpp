@@ -39,7 +39,7 @@ FreeFlight fly(double dt) {
     const int steps = static_cast<int>(std::lround(0.1 / dt));
     for (int n = 1; n <= steps; ++n) {
         integrator.step(model, dt, state);
-        const Ledger& ledger = integrator.ledger();
+        const Ledger& ledger = state.ledger;
         if (n == 1) ledger_start = ledger.energy_J;
         result.worst_ledger_error =
             std::max(result.worst_ledger_error,
@@ -55,7 +55,7 @@ FreeFlight fly(double dt) {
     result.momentum_y_error = std::abs(now.y() - expected_y) / std::abs(momentum.y());
     result.spin_error = std::abs(angular_momentum(model, state) - spin) / std::abs(spin);
     result.lowest_m = state.position.row(1).minCoeff();
-    result.dissipated_J = integrator.ledger().dissipated.total();
+    result.dissipated_J = state.ledger.dissipated.total();
     return result;
 }
 

@@ -45,7 +45,7 @@ TEST(Simulate, CircleAtRestOnTheGroundStaysAtRest) {
     double early_kinetic = 0, late_kinetic = 0;
     for (int n = 1; n <= 100000; ++n) {
         integrator.step(model, dt, state);
-        const Ledger& ledger = integrator.ledger();
+        const Ledger& ledger = state.ledger;
         if (n == 1) ledger_start = ledger.energy_J;
         worst_ledger = std::max(worst_ledger, std::abs(ledger.energy_J + ledger.dissipated.total() -
                                                        ledger.constraint_work_J - ledger_start));
@@ -141,6 +141,22 @@ TEST(Simulate, FlightLookAheadAgreesWithTheStepByStepFlight) {
         taken += expect_same(make_scene(request, PhysicalConstants{}), RunOptions{}, shape);
     }
     EXPECT_EQ(taken, 4);  // every paper scene at level 3 gets its apex from the look-ahead
+    // Low jumps, whose centre of gravity never rises above L/4: the look-ahead takes the apex
+    // from the parabola when the copy's centre of gravity stops rising clear of the ground; step
+    // by step the highest whole-step height samples that parabola, up to g dt^2 / 8 below it.
+    for (const double energy : {1e-3, 1.5e-3}) {
+        const Scene low = oval_scene(energy);
+        RunOptions plain;
+        plain.look_ahead = false;
+        const Outcome fast = simulate(low, RunOptions{}), slow = simulate(low, plain);
+        const std::string what = "the oval at " + std::to_string(energy) + " J";
+        ASSERT_LT(slow.apex_height_m, 0.25 * low.model.circumference_m) << what;
+        EXPECT_NE(fast.stop_reason.find("look-ahead"), std::string::npos) << what;
+        EXPECT_GE(fast.apex_height_m, slow.apex_height_m - 1e-12) << what;
+        EXPECT_LE(fast.apex_height_m - slow.apex_height_m, 9.81 * slow.dt_s * slow.dt_s / 8 + 1e-12) << what;
+        EXPECT_EQ(fast.takeoff_time_s, slow.takeoff_time_s) << what;
+        EXPECT_LT(fast.steps + fast.look_ahead_steps, slow.steps / 2) << what;
+    }
     std::mt19937 random(5);
     for (int i = 0; i < 8; ++i) {
         const StressCase c = random_stress_case(random, 32);

@@ -21,7 +21,9 @@ TEST(Stress, RandomCasesEndFiniteOrReportTheirInstability) {
         ++verdicts[r.verdict];
         EXPECT_NE(r.verdict, StressVerdict::failed) << c.describe() << ": " << r.message;
     }
-    EXPECT_GE(verdicts[StressVerdict::finite] + verdicts[StressVerdict::finite_lossy], 20);
+    // At half its estimated stable step every case must run to a finite outcome: no case is
+    // unstable there, and the generator redraws a shape until it is valid.
+    EXPECT_EQ(verdicts[StressVerdict::finite] + verdicts[StressVerdict::finite_lossy], 30);
 }
 
 TEST(Stress, AnUndampedRingVibratesForTwoSecondsWithoutEnergyDrift) {

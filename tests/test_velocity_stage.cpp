@@ -67,6 +67,16 @@ Eigen::VectorXd dense_stage(const Model& model, const Points& x, const Points& v
     return kkt.fullPivLu().solve(full).head(2 * n);
 }
 
+// One application of the stage at positions x to velocities v (v- in, v+ out), from no contacts.
+ContactStep apply_stage(VelocityStage& stage, const Model& model, const Points& x,
+                        const BendingGeometry& geometry, double dt, Points& v, Points& damper,
+                        Points& contact) {
+    RingState state{x, v, 0.0};
+    const StageReport report = stage.apply(model, ground_law(model, dt), geometry, state, damper, contact);
+    v = state.velocity;
+    return report.contact;
+}
+
 // A deformed ring just above the ground, falling with random velocities, so that part of it
 // strikes the ground within the step while the rest moves on.
 struct Impact {
@@ -101,7 +111,7 @@ TEST(VelocityStage, InFlightKeepsMomentaAndEdgeLengthsAndDampsTheBending) {
     VelocityStage stage;
     Points damper, contact;
     const double dt = 2e-5;
-    const ContactStep step = stage.apply(model, flying.position, geometry, dt, v, damper, contact);
+    const ContactStep step = apply_stage(stage, model, flying.position, geometry, dt, v, damper, contact);
     EXPECT_EQ(step.contacts, 0);
     EXPECT_EQ(contact.cwiseAbs().maxCoeff(), 0.0);
     // Internal impulses: no net force, no net torque.
@@ -135,7 +145,7 @@ TEST(VelocityStage, AnImpactIsTheCoupledSolveAndItsContactsAreConsistent) {
     VelocityStage stage;
     Points damper, contact;
     const double dt = 1e-5;
-    const ContactStep step = stage.apply(scene.model, scene.x, geometry, dt, scene.v, damper, contact);
+    const ContactStep step = apply_stage(stage, scene.model, scene.x, geometry, dt, scene.v, damper, contact);
     ASSERT_GE(step.contacts, 2);
     std::vector<int> touching;
     for (int p = 0; p < 64; ++p)
@@ -174,7 +184,7 @@ TEST(VelocityStage, FrictionHoldsWithinTheConeAndSlidesOnItsEdge) {
         geometry.compute(scene.model, scene.x);
         VelocityStage stage;
         Points damper, contact;
-        const ContactStep step = stage.apply(scene.model, scene.x, geometry, 1e-5, scene.v, damper, contact);
+        const ContactStep step = apply_stage(stage, scene.model, scene.x, geometry, 1e-5, scene.v, damper, contact);
         ASSERT_GE(step.contacts, 1);
         int held = 0;
         const double speed = v_minus.cwiseAbs().maxCoeff();

@@ -149,7 +149,7 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
     paper_errors(paper_rms, paper_max);
     md << "# Calibration against measured heights\n\n"
        << "Made by `ringjump calibrate --results " << dir << "` on " << data_name << " (N = "
-       << setup.particles << ", dt = " << setup.run.dt_s << " s; parameters "
+       << setup.particles << ", dt = " << setup.run.dt_s.value_or(0) << " s; parameters "
        << json["parameters"].dump() << ", loss " << settings.loss << ", central differences in "
        << "ln p with relative step " << settings.relative_step << "; sigma "
        << kDefaultRelativeSigma * 100 << " % of each height where the data give none).\n\n"

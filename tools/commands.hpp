@@ -37,6 +37,8 @@ struct BenchOptions {
     int stress_runs = 300;
     unsigned seed = 1;
     bool json = false;
+    // A ringjump program of an earlier commit, timed on the same scenes in the same run.
+    std::string baseline;
 };
 int bench(const BenchOptions& options);
 

@@ -89,6 +89,9 @@ struct Checks {
     bool order_level3 = false, order_level2 = false, order_level1 = false;
     double dish_over_cap_level3 = 0;
     int within_15_percent = 0;
+    // The level-3 rows whose preset was fitted to the paper's simulation (dish, peanut): how far
+    // from it the worse of them is, relative.
+    double fitted_level3_error = 0;
     int takeoff_within_factor = 0;  // level 3 scenes whose take-off is within 1.5x of observed
 };
 
@@ -101,6 +104,9 @@ Checks check(const std::vector<Row>& rows) {
     c.dish_over_cap_level3 = h("dish", 3) / h("cap", 3);
     for (const Row& r : rows) {
         if (std::abs(relative(r.outcome.apex_height_m, r.paper.paper_simulation_m)) <= 0.15) ++c.within_15_percent;
+        if (r.paper.level == 3 && (r.paper.shape == "dish" || r.paper.shape == "peanut"))
+            c.fitted_level3_error = std::max(
+                c.fitted_level3_error, std::abs(relative(r.outcome.apex_height_m, r.paper.paper_simulation_m)));
         if (r.paper.level == 3) {
             const double ratio = r.outcome.takeoff_time_s / observed_takeoff_s(r.paper.shape);
             if (r.outcome.took_off && ratio <= 1.5 && ratio >= 1 / 1.5) ++c.takeoff_within_factor;
@@ -226,6 +232,7 @@ int reproduce(const ReproduceOptions& options) {
                          {"order_level1", c.order_level1},
                          {"dish_over_cap_level3", c.dish_over_cap_level3},
                          {"within_15_percent_of_paper_simulation", c.within_15_percent},
+                         {"fitted_level3_relative_error", c.fitted_level3_error},
                          {"takeoff_within_factor_1_5_level3", c.takeoff_within_factor}};
         std::cout << out.dump(2) << "\n";
     } else {

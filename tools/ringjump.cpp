@@ -91,9 +91,9 @@ int run_simulate(const SimulateOptions& o) {
     const ringjump::Scene scene = ringjump::make_scene(o.scene, o.constants.resolve());
     ringjump::RunOptions run;
     if (o.integrator == "explicit") run.integrator = ringjump::IntegratorKind::explicit_;
-    run.dt_s = o.dt_s.value_or(run.integrator == ringjump::IntegratorKind::explicit_
-                                   ? 0.5 * ringjump::estimate_explicit_stable_step(scene.model)
-                                   : ringjump::kDefaultTimeStep_s);
+    if (o.dt_s) run.dt_s = *o.dt_s;
+    else if (run.integrator == ringjump::IntegratorKind::explicit_)
+        run.dt_s = 0.5 * ringjump::estimate_explicit_stable_step(scene.model);
     run.max_time_s = o.max_time_s;
     run.record_every = o.record_every;
     run.full = o.full;
@@ -135,7 +135,8 @@ int main(int argc, char** argv) {
                          "the paper's energy level 1, 2 or 3 (default 3: 11.63e-2 J)");
     simulate->add_option("--particles", sim.scene.particles, "particle count N (default 64)");
     simulate->add_option("--dt", sim.dt_s,
-                         "time step [s] (default 1.5e-5; explicit: half its stable step)");
+                         "time step [s] (default 1.5e-5, less for a nearly undamped ring; explicit: "
+                         "half its stable step)");
     simulate->add_option("--integrator", sim.integrator,
                          "implicit (default: RATTLE, implicit dampers and contact) or explicit "
                          "(the paper-style baseline)")
@@ -179,6 +180,8 @@ int main(int argc, char** argv) {
     bench_cmd->add_option("--runs", bench.stress_runs, "random cases of the stress suite")
         ->capture_default_str();
     bench_cmd->add_option("--seed", bench.seed, "seed of the stress suite")->capture_default_str();
+    bench_cmd->add_option("--baseline", bench.baseline,
+                          "a ringjump program of an earlier commit, timed on the same scenes");
 
     ringjump::commands::OptimizeOptions opt;
     CLI::App* optimize_cmd = app.add_subcommand(
