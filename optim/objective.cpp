@@ -96,6 +96,12 @@ ShapeSpec ShapeObjective::spec_at(const Eigen::VectorXd& x) const {
     return spec;
 }
 
+ShapeObjective ShapeObjective::exploring() const {
+    ShapeObjective coarse = *this;
+    if (explore_dt_s) coarse.run.dt_s = *explore_dt_s;
+    return coarse;
+}
+
 void validate(const ShapeObjective& objective) {
     if (objective.variables.empty()) throw InputError("no variables to search");
     for (std::size_t i = 0; i < objective.variables.size(); ++i) {
@@ -108,6 +114,8 @@ void validate(const ShapeObjective& objective) {
     }
     if (const std::string problem = objective.base.profile.validate(); !problem.empty())
         throw InputError("the base shape: " + problem);
+    if (objective.explore_dt_s && !(*objective.explore_dt_s > 0 && std::isfinite(*objective.explore_dt_s)))
+        throw InputError("explore_dt_s must be a positive step");
     (void)objective.start();  // names exist, start inside the bounds
 }
 

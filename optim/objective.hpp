@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,11 @@ struct ShapeObjective {
     std::vector<Variable> variables;
     Goal goal = Goal::height;
     RunOptions run;
+    // The global stage's step, when it explores at a coarser step than the polish (run.dt_s):
+    // the landscape is smooth and the coarse step's error systematic, so the coarse optimum
+    // is near the fine one, which the local polish then finds at the fine step. A global stage
+    // with no polish after it searches at run.dt_s.
+    std::optional<double> explore_dt_s;
 
     [[nodiscard]] int dimension() const { return static_cast<int>(variables.size()); }
     [[nodiscard]] Eigen::VectorXd lower() const;
@@ -46,6 +52,8 @@ struct ShapeObjective {
     [[nodiscard]] Eigen::VectorXd start() const;
     // The base spec with the variables set to x.
     [[nodiscard]] ShapeSpec spec_at(const Eigen::VectorXd& x) const;
+    // The same objective at the exploration step (itself when there is none).
+    [[nodiscard]] ShapeObjective exploring() const;
 };
 
 // Checks names, bounds and the base shape; InputError saying what is wrong.

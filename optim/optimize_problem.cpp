@@ -122,10 +122,13 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
         const Json& sim = document.at("simulation");
         for (const auto& [key, value] : sim.items()) {
             if (key == "dt_s") objective.run.dt_s = read.number(value, "simulation.dt_s");
+            else if (key == "explore_dt_s")
+                objective.explore_dt_s = read.number(value, "simulation.explore_dt_s");
             else if (key == "max_time_s") objective.run.max_time_s = read.number(value, "simulation.max_time_s");
             else read.fail("simulation." + key, "unknown key");
         }
-        if (!(objective.run.dt_s > 0)) read.fail("simulation.dt_s", "must be positive");
+        if (objective.run.dt_s && !(*objective.run.dt_s > 0))
+            read.fail("simulation.dt_s", "must be positive");
         if (!(objective.run.max_time_s > 0)) read.fail("simulation.max_time_s", "must be positive");
     }
     try {

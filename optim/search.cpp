@@ -59,6 +59,7 @@ Json record_json(const Record& r) {
             {"constraints", r.constraints},
             {"valid", r.valid},
             {"unstable", r.unstable},
+            {"explored", r.explored},
             {"wall_s", r.wall_s}};
 }
 
@@ -70,6 +71,7 @@ Record record_from_json(const Json& j) {
     r.constraints = j.at("constraints").get<Constraints>();
     r.valid = j.at("valid").get<bool>();
     r.unstable = j.at("unstable").get<bool>();
+    r.explored = j.value("explored", false);
     r.wall_s = j.at("wall_s").get<double>();
     return r;
 }
@@ -183,7 +185,8 @@ class StartRun {
 public:
     StartRun(const ShapeObjective& objective, Shared& shared, int index,
              std::vector<Record> replay)
-        : objective_(objective), shared_(shared), replay_(std::move(replay)) {
+        : objective_(objective), explore_(objective.exploring()), shared_(shared),
+          replay_(std::move(replay)) {
         result_.start = index;
         result_.seed = start_seed(shared.settings().seed, index);
     }
@@ -196,7 +199,11 @@ public:
                                 : std::lround(s.local_share * static_cast<double>(s.evaluations));
         Eigen::VectorXd x = first_point();
         if (s.global != "none") {
+            // The global stage explores at the coarse step when there is one and a polish
+            // follows at the fine step; alone, it searches at the fine step.
+            exploring_ = objective_.explore_dt_s.has_value() && s.local != "none" && local_budget > 0;
             run_stage(s.global, x, s.evaluations - local_budget);
+            exploring_ = false;
             if (result_.best_x.size() > 0) x = result_.best_x;
         }
         // The polish has what the global stage left, at least its share.
@@ -285,17 +292,22 @@ private:
 
     Record simulate_record(const Eigen::VectorXd& x) const {
         const auto t0 = Clock::now();
-        const Evaluation e = optim::evaluate(objective_, x);
-        return {x, e.score, e.constraints, e.valid, e.unstable, seconds_since(t0)};
+        const Evaluation e = optim::evaluate(exploring_ ? explore_ : objective_, x);
+        return {x, e.score, e.constraints, e.valid, e.unstable, exploring_, seconds_since(t0)};
     }
 
+    // The best point: among those at the fine step once there is one, the coarse step's error
+    // being systematic (a coarse score is not compared with a fine one).
     void keep(const Record& r, bool fresh) {
         result_.records.push_back(r);
         last_ = r;
-        if (result_.best_x.size() == 0 || r.score > result_.best_score) {
+        const bool first_fine = !r.explored && !best_is_fine_;
+        const bool same_step = r.explored != best_is_fine_;
+        if (result_.best_x.size() == 0 || first_fine || (same_step && r.score > result_.best_score)) {
             result_.best_x = r.x;
             result_.best_score = r.score;
             result_.found_by = stage_;
+            best_is_fine_ = !r.explored;
         }
         shared_.add(result_.start, r, fresh);
     }
@@ -376,6 +388,9 @@ private:
     }
 
     const ShapeObjective& objective_;
+    const ShapeObjective explore_;  // at the exploration step (the objective itself without one)
+    bool exploring_ = false;        // the stage running now evaluates at the exploration step
+    bool best_is_fine_ = false;
     Shared& shared_;
     std::vector<Record> replay_;
     StartResult result_;

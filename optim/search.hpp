@@ -54,6 +54,7 @@ struct Record {
     double score = 0;
     Constraints constraints{};
     bool valid = false, unstable = false;
+    bool explored = false;  // evaluated at the exploration step (ShapeObjective::explore_dt_s)
     double wall_s = 0;  // time the evaluation took (reporting only)
 };
 
@@ -61,7 +62,7 @@ struct StartResult {
     int start = 0;
     std::uint64_t seed = 0;
     Eigen::VectorXd best_x;
-    double best_score = 0;
+    double best_score = 0;    // at the fine step once the polish has evaluated any point
     long evaluations = 0;
     std::string found_by;     // the stage that found the best point
     std::string stop_reason;  // of the last stage run

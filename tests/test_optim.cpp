@@ -119,7 +119,8 @@ void expect_same(const SearchResult& a, const SearchResult& b) {
 }
 
 // Each (global, local) pair on 1 and on 2 threads: the same path, bitwise; and the answer is a
-// valid shape at least as good as the start.
+// valid shape well above the start (the oval; the shapes the search finds jump far higher, so a
+// search that lost its best point or never moved fails).
 TEST(Search, SameSeedSameAnswerOnOneAndTwoThreads) {
     for (const auto& [global, local, starts] :
          std::vector<std::tuple<std::string, std::string, int>>{
@@ -137,9 +138,45 @@ TEST(Search, SameSeedSameAnswerOnOneAndTwoThreads) {
         expect_same(one, two);
         EXPECT_TRUE(one.best.valid);
         EXPECT_TRUE(build_shape(p.objective.model, p.objective.spec_at(one.best_x)).validity.valid());
-        EXPECT_GE(one.best.score, evaluate(p.objective, p.objective.start()).score);
+        EXPECT_GT(one.best.score, 1.02 * evaluate(p.objective, p.objective.start()).score);
         EXPECT_LE(one.starts[0].evaluations, p.search.evaluations);
     }
+}
+
+// A coarse-step exploration: the global stage's evaluations are at the coarse step, the
+// polish's at the fine one; the answer is a fine evaluation (the search's best is its fine
+// score, not a coarse one), the same on 1 and 2 threads.
+TEST(Search, ExploresAtTheCoarseStepAndPolishesAtTheFineOne) {
+    OptimizeProblem p = parse(small_problem());
+    p.objective.explore_dt_s = 8e-5;
+    p.search.evaluations = 80;
+    p.search.threads = 1;
+    const SearchResult one = search(p.objective, p.search);
+    p.search.threads = 2;
+    expect_same(one, search(p.objective, p.search));
+    const long local_budget = std::lround(p.search.local_share * p.search.evaluations);
+    for (const StartResult& start : one.starts) {
+        long coarse = 0;
+        bool polishing = false;
+        for (const Record& r : start.records) {
+            // The global stage first, all coarse; then the polish, all fine.
+            polishing |= !r.explored;
+            EXPECT_EQ(r.explored, !polishing);
+            coarse += r.explored;
+            if (!r.explored) {
+                EXPECT_LE(r.score, start.best_score);
+            }
+        }
+        EXPECT_GE(coarse, p.search.evaluations - local_budget - 1);
+        EXPECT_LT(coarse, start.evaluations);
+    }
+    // The best is what the fine step gives at the best point, re-simulated.
+    ShapeObjective fine = p.objective;
+    fine.explore_dt_s.reset();
+    EXPECT_EQ(one.best.score, evaluate(fine, one.best_x).score);
+    EXPECT_EQ(one.best.score, one.starts[one.best_start].best_score);
+    // A coarse evaluation of the same point differs: the coarse step's error is systematic.
+    EXPECT_NE(evaluate(p.objective.exploring(), one.best_x).score, one.best.score);
 }
 
 TEST(Search, EveryAlgorithmRunsWithinItsBudget) {

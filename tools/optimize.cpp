@@ -99,15 +99,15 @@ Json shape_file(const OptimizeProblem& problem, const SearchResult& result, cons
 void write_trace(const std::string& path, const SearchResult& result) {
     std::ofstream out(path);
     if (!out) throw InputError("cannot write trace '" + path + "'");
-    out << "start,evaluation,score,best_score,valid,unstable,wall_s\n";
+    out << "start,evaluation,score,best_score,valid,unstable,wall_s,explored\n";
     for (const StartResult& s : result.starts) {
         double best = -std::numeric_limits<double>::infinity();
         for (std::size_t i = 0; i < s.records.size(); ++i) {
             const Record& r = s.records[i];
             best = std::max(best, r.score);
             char line[200];
-            std::snprintf(line, sizeof line, "%d,%zu,%.9g,%.9g,%d,%d,%.6f\n", s.start, i + 1,
-                          r.score, best, r.valid, r.unstable, r.wall_s);
+            std::snprintf(line, sizeof line, "%d,%zu,%.9g,%.9g,%d,%d,%.6f,%d\n", s.start, i + 1,
+                          r.score, best, r.valid, r.unstable, r.wall_s, r.explored);
             out << line;
         }
     }
@@ -120,10 +120,14 @@ void print_summary(const OptimizeProblem& problem, const SearchResult& result, c
     std::printf("problem      %s: %s\n", problem.name.c_str(), problem.description.c_str());
     std::printf("objective    %s at %.4g J stored, N = %d, dt = %.3g s; %d variables\n",
                 goal_name(objective.goal), objective.base.stored_energy_J,
-                objective.model.particles, objective.run.dt_s, objective.dimension());
+                objective.model.particles,
+                objective.run.dt_s.value_or(default_time_step(objective.model)), objective.dimension());
     std::printf("search       %s then %s, %ld evaluations per start, %d starts, seed %lu\n",
                 s.global.c_str(), s.local.c_str(), s.evaluations, s.starts,
                 static_cast<unsigned long>(s.seed));
+    if (objective.explore_dt_s)
+        std::printf("             %s explores at dt = %.3g s, %s polishes at the step above\n",
+                    s.global.c_str(), *objective.explore_dt_s, s.local.c_str());
     std::printf("\n              apex [mm]  take-off [ms]  conversion  paper conv.\n");
     auto row = [](const char* label, const Outcome& o) {
         std::printf("  %-10s %9.1f  %13.2f  %8.1f %%  %9.1f %%\n", label, o.apex_height_m * 1e3,
@@ -132,8 +136,9 @@ void print_summary(const OptimizeProblem& problem, const SearchResult& result, c
     };
     row("best", best);
     row("dish", dish);
-    std::printf("\nbest         %.1f %% above the dish; found by %s in start %d\n",
-                (best.apex_height_m / dish.apex_height_m - 1) * 100,
+    const double over_dish = best.apex_height_m / dish.apex_height_m - 1;
+    std::printf("\nbest         %.1f %% %s the dish; found by %s in start %d\n",
+                std::abs(over_dish) * 100, over_dish >= 0 ? "above" : "below",
                 result.starts[result.best_start].found_by.c_str(), result.best_start);
     std::printf("parameters  ");
     for (int i = 0; i < objective.dimension(); ++i)
