@@ -72,7 +72,19 @@ expect 2 "levels are 1, 2, 3" simulate --shape oval --level 4
 expect 2 "dt = .* must be positive" simulate --shape oval --dt 0
 expect 2 "nonsense" simulate --nonsense
 expect 3 "largest stable step .* try --dt" simulate --shape oval --dt 2e-4 --b-bend 0  # undamped: the bending spring alone
-expect 0 "dish +1169\.2 " optimize --evals 40 --starts 1 --quiet  # the main job, short
+# The main job, short. It prints the dish preset at the same energy, which the preset's fit puts
+# within 0.3 % of the paper's simulated 1171 mm (the default step's error, and the integrator's
+# change since the fit); and it says whether the best is above or below the dish, as it is.
+if out=$("$ringjump" optimize --evals 40 --starts 1 --quiet 2>&1) && python3 - "$out" <<'PY'
+import re, sys
+text = sys.argv[1]
+dish = float(re.search(r"^\s+dish\s+([\d.]+)", text, re.M).group(1))
+best = float(re.search(r"^\s+best\s+([\d.]+)", text, re.M).group(1))
+assert abs(dish - 1171) < 0.003 * 1171, dish
+word = "above" if best >= dish else "below"
+assert f"% {word} the dish" in text, (best, dish, text)
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: the main job's dish or its comparison"; fi
 for shape in cap cup peanut dish; do
     expect 0 '"apex_height_m"' simulate --shape $shape --level 1 --json
 done
@@ -100,7 +112,8 @@ for r in a["rows"]:
 c = a["checks"]
 assert c["order_level3"] and c["order_level2"] and c["order_level1"], c
 assert c["dish_over_cap_level3"] >= 2, c
-assert c["within_15_percent_of_paper_simulation"] >= 8, c
+# The presets fitted to the paper's simulation (dish, peanut at level 3) stay within 0.3 % of it.
+assert c["fitted_level3_relative_error"] < 3e-3, c
 assert c["takeoff_within_factor_1_5_level3"] == 4, c
 PY
 then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: reproduce"; fi
@@ -131,6 +144,17 @@ json.dump({"objective": "height", "level": 1, "particles": 32,
            "simulation": {"dt_s": 2e-5}}, open(sys.argv[1], "w"))
 PY
 expect 0 "above the dish" optimize --problem "$small" --quiet --out "$work/opt/best.json"
+# Confined to a hair's breadth about the cap (which jumps lower than the dish), the best is
+# below the dish, and says so.
+python3 - "$small" "$work/near-cap.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["shape"] = {"basis": "bumps", "bumps": [{"at": 0, "width": 0.046, "height": -1}]}
+d["variables"] = [{"name": "bumps[0].width", "lower": 0.0459, "upper": 0.0461}]
+d["search"]["evaluations"] = 12
+json.dump(d, open(sys.argv[2], "w"))
+PY
+expect 0 "below the dish" optimize --problem "$work/near-cap.json" --quiet
 if "$ringjump" optimize --problem "$small" --quiet --json > "$work/opt.json" &&
    "$ringjump" simulate --shape "$work/opt/best.json" --dt 2e-5 --json > "$work/resim.json" &&
    python3 - "$work/opt.json" "$work/resim.json" "$work/opt/best.json" <<'PY'

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include "simulate.hpp"
+
 #include <cmath>
 #include <random>
 
@@ -187,6 +189,30 @@ TEST(Shapes, ThePresetsMatchThePapersWords) {
         ASSERT_EQ(runs.size(), 1u) << "dish" << at;
         EXPECT_GE(runs[0].size(), 5u) << "dish" << at;
         EXPECT_LT(turning_at(x, 0.5), 0) << "dish" << at;
+    }
+}
+
+// Each preset file states the height its shape jumps at level 3 at dt = 2.5e-6 s (to 0.1 mm,
+// written by fit-presets and refreshed when the integrator changed): the code must give it.
+// Beside it, the independent check: the presets fitted to the paper's simulation (dish 1171 mm,
+// peanut 980 mm) are within 0.2 % of it, and the two that cannot reach theirs (cap 457 mm, cup
+// 669 mm: the narrowest dent the strip takes) jump above it.
+TEST(Shapes, PresetsStoreTheHeightTheCodeGives) {
+    const std::vector<PaperRow> table = paper_table();
+    for (const std::string& name : paper_shapes()) {
+        const ShapeProblem preset = preset_problem(name);
+        SceneRequest request;
+        request.shape = name;
+        request.level = 3;
+        RunOptions fine;
+        fine.dt_s = 2.5e-6;
+        const double apex_mm = 1e3 * simulate(make_scene(request, PhysicalConstants{}), fine).apex_height_m;
+        EXPECT_NEAR(apex_mm, preset.preset.at("level3_apex_mm").get<double>(), 0.05) << name;
+        double paper_mm = 0;
+        for (const PaperRow& row : table)
+            if (row.shape == name && row.level == 3) paper_mm = 1e3 * row.paper_simulation_m;
+        if (name == "dish" || name == "peanut") EXPECT_NEAR(apex_mm, paper_mm, 2e-3 * paper_mm) << name;
+        else EXPECT_GT(apex_mm, paper_mm) << name;
     }
 }
 
