@@ -187,27 +187,158 @@ void time_targets(std::ostream& md, const std::vector<Summary>& summaries, const
     const double order = (count * sxy - sx * sy) / (count * sxx - sx * sx);
     auto error_at = [&](double step) { return defaults.max_error * std::pow(step / dt, order); };
     // Fewer steps means a proportionally larger step, the look-ahead's too.
-    const double allowed_steps = 1e-3 / (step_us * 1e-6);
+    const double allowed_steps = 2e-3 / (step_us * 1e-6);
     const double dish_dt = dt * defaults.dish_steps / allowed_steps;
     md << "- The largest error over the scenes grows as dt^" << order << " from the default step "
           "up (least squares over " << count << " steps): the scheme is first order (backward "
           "Euler in the dampers and the ground, contacts that start and end within a step).\n"
-       << "- 1 ms for the dish at " << step_us << " us a step allows " << std::lround(allowed_steps)
+       << "- 2 ms for the dish at " << step_us << " us a step allows " << std::lround(allowed_steps)
        << " steps: a step of " << format_dt(dish_dt) << " s, where the largest error would be about "
-       << error_at(dish_dt) << ". At the default step it would take " << 1e3 / defaults.dish_steps
-       << " us a step, " << step_us * defaults.dish_steps / 1e3 << " times less than measured.\n";
-    if (defaults.scenes != 12) return;  // the 50 ms target is for the paper's 12
+       << error_at(dish_dt) << ". At the default step it would take " << 2e3 / defaults.dish_steps
+       << " us a step, " << step_us * defaults.dish_steps / 2e3 << " times less than measured.\n";
+    if (defaults.scenes != 12) return;  // the 25 ms target is for the paper's 12
     const double scenes_steps = static_cast<double>(defaults.mean_steps) * defaults.scenes;
     const double scenes_step_us = 1e6 * defaults.total_seconds / scenes_steps;
-    const double scenes_dt = dt * scenes_steps / (50e-3 / (scenes_step_us * 1e-6));
-    md << "- 50 ms for the 12 scenes (" << std::lround(scenes_steps) << " steps at the default, "
+    const double scenes_dt = dt * scenes_steps / (25e-3 / (scenes_step_us * 1e-6));
+    md << "- 25 ms for the 12 scenes (" << std::lround(scenes_steps) << " steps at the default, "
        << scenes_step_us << " us a step) allows a step of " << format_dt(scenes_dt)
        << " s, where the largest error would be about " << error_at(scenes_dt) << ".\n";
 }
 
+// The damping table: the default settings' error with the bending and ground dampers far from
+// the paper's, each scene against its own converged reference (the default step over 8,
+// checked against over 4: first order, so their difference estimates the coarser one's error).
+// An undamped ground takes a hundred times the steps (its bounce is resolved, and the ring
+// chatters on it before it leaves), so that row is measured on the first scene only.
+struct DampingRow {
+    std::string constant;
+    double value = 0, dt_s = 0;
+    double worst_error = 0, worst_reference_error = 0;
+    std::string worst_scene;
+    double mean_ms = 0;
+};
+
+std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes) {
+    const std::vector<std::pair<std::string, std::vector<double>>> sweeps = {
+        {"b_bend", {0, 2e-7, 2e-6, 2e-5, 1e-4, 1e-3}}, {"b_ground", {0, 10, 100, 1e3, 1e4}}};
+    std::vector<DampingRow> rows;
+    for (const auto& [constant, values] : sweeps)
+        for (const double value : values) {
+            PhysicalConstants c;
+            set_constant(c, constant, value);
+            DampingRow row;
+            row.constant = constant;
+            row.value = value;
+            const bool costly = constant == "b_ground" && value == 0;
+            const std::vector<SceneId> measured =
+                costly ? std::vector<SceneId>{scenes.front()} : scenes;
+            for (const SceneId& id : measured) {
+                SceneRequest request;
+                request.shape = id.shape;
+                request.level = id.level;
+                const Scene scene = make_scene(request, c);
+                const double dt = default_time_step(scene.model);
+                row.dt_s = dt;
+                const Timed t = timed_run(scene, RunOptions{}, 3);
+                RunOptions fine, finer;
+                fine.dt_s = dt / 4;
+                finer.dt_s = dt / 8;
+                const double h4 = simulate(scene, fine).apex_height_m;
+                const double h8 = simulate(scene, finer).apex_height_m;
+                const double error = std::abs(t.outcome.apex_height_m - h8) / h8;
+                if (error >= row.worst_error) row.worst_scene = id.label();
+                row.worst_error = std::max(row.worst_error, error);
+                row.worst_reference_error = std::max(row.worst_reference_error, std::abs(h4 - h8) / h8);
+                row.mean_ms += 1e3 * t.seconds / static_cast<double>(measured.size());
+            }
+            rows.push_back(row);
+            std::cerr << "." << std::flush;
+        }
+    return rows;
+}
+
+void write_damping_table(std::ostream& md, const std::vector<DampingRow>& rows,
+                         const std::vector<SceneId>& scenes) {
+    md << "\n## Every damping at the defaults\n\n"
+       << "The default settings (implicit, N = 64, the default step for the model: "
+       << kDefaultTimeStep_s << " s, or " << kResolvedPhase << " / omega_max where the ring's "
+          "fastest bending mode has a damping ratio below " << kUndampedRatio
+       << ") with one damper far from the paper's, the other at the paper's value, on ";
+    for (const SceneId& id : scenes) md << id.label() << " ";
+    md << "against each scene's own reference at the step over 8 (its own error estimated "
+          "from the step over 4; an undamped ground, b_ground = 0, on the first scene only: its "
+          "runs take a hundred times the steps).\n\n"
+       << "| constant | value | step [s] | largest error | on | reference's own error | mean time [ms] |\n"
+       << "| --- | --- | --- | --- | --- | --- | --- |\n";
+    for (const DampingRow& r : rows)
+        md << "| " << r.constant << " | " << r.value << " | " << format_dt(r.dt_s) << " | "
+           << r.worst_error << " | " << r.worst_scene << " | " << r.worst_reference_error << " | "
+           << r.mean_ms << " |\n";
+    md << "\nAn entry whose reference's own error is not well below 1e-3 is not resolved by "
+          "this table: there the apex itself does not converge at the finest steps tried.\n";
+}
+
+// The same scenes run by a ringjump program of an earlier commit (--baseline), each the fastest
+// of three as it measures itself, beside this build's.
+struct BaselineRow {
+    SceneId scene;
+    double old_ms = 0, new_ms = 0, old_apex_m = 0, new_apex_m = 0;
+};
+
+std::vector<BaselineRow> baseline_comparison(const std::string& program,
+                                             const std::vector<SceneId>& scenes) {
+    std::vector<BaselineRow> rows;
+    for (const SceneId& id : scenes) {
+        BaselineRow row{id};
+        row.old_ms = 1e300;
+        for (int repeat = 0; repeat < 3; ++repeat) {
+            const std::string command = "'" + program + "' simulate --shape " + id.shape +
+                                        " --level " + std::to_string(id.level) + " --json";
+            FILE* pipe = popen(command.c_str(), "r");
+            if (!pipe) throw InputError("--baseline: cannot run '" + program + "'");
+            std::string text;
+            char buffer[4096];
+            while (std::size_t got = std::fread(buffer, 1, sizeof buffer, pipe)) text.append(buffer, got);
+            if (pclose(pipe) != 0) throw InputError("--baseline: '" + command + "' failed");
+            nlohmann::json outcome;
+            try {
+                outcome = nlohmann::json::parse(text);
+                row.old_ms = std::min(row.old_ms, 1e3 * outcome.at("wall_time_s").get<double>());
+                row.old_apex_m = outcome.at("apex_height_m").get<double>();
+            } catch (const nlohmann::json::exception&) {
+                throw InputError("--baseline: '" + command + "' did not print an outcome");
+            }
+        }
+        const Timed t = timed_run(make(id, 64), RunOptions{}, 3);
+        row.new_ms = 1e3 * t.seconds;
+        row.new_apex_m = t.outcome.apex_height_m;
+        rows.push_back(row);
+    }
+    return rows;
+}
+
+void write_baseline(std::ostream& md, const std::string& program, const std::vector<BaselineRow>& rows) {
+    double old_total = 0, new_total = 0, worst_change = 0;
+    for (const BaselineRow& r : rows) {
+        old_total += r.old_ms;
+        new_total += r.new_ms;
+        worst_change = std::max(worst_change, std::abs(r.new_apex_m - r.old_apex_m) / r.old_apex_m);
+    }
+    md << "\n## The old default beside the new, same machine, same run\n\n"
+       << "`" << program << "` (an earlier build) and this one, each scene at the default "
+          "settings, the fastest of three runs as each program times itself.\n\n"
+       << "| scene | old [ms] | new [ms] | speed-up |\n| --- | --- | --- | --- |\n";
+    for (const BaselineRow& r : rows)
+        md << "| " << r.scene.label() << " | " << r.old_ms << " | " << r.new_ms << " | "
+           << r.old_ms / r.new_ms << " |\n";
+    md << "| all | " << old_total << " | " << new_total << " | " << old_total / new_total << " |\n"
+       << "\nThe apexes of the two agree to " << worst_change << " (relative, the largest "
+          "difference over the scenes).\n";
+}
+
 int work_precision(const BenchOptions& options) {
     const std::vector<SceneId> scenes = parse_scenes(options.scenes);
-    const double default_dt = RunOptions{}.dt_s;
+    const double default_dt = default_time_step(make_model(PhysicalConstants{}, 64));
     const std::vector<Setting> settings = study_settings(options.quick, default_dt);
     const double reference_dt = options.quick ? 2.5e-6 : 1.25e-6;
 
@@ -281,7 +412,7 @@ int work_precision(const BenchOptions& options) {
         const double ref = simulate(dish_scene, fine).apex_height_m;
         baseline_seconds = t.seconds;
         baseline_error = std::abs(t.outcome.apex_height_m - ref) / ref;
-        rows.push_back({{IntegratorKind::explicit_, 64, baseline.dt_s, true}, dish,
+        rows.push_back({{IntegratorKind::explicit_, 64, *baseline.dt_s, true}, dish,
                         t.outcome.apex_height_m, ref, baseline_error, t.seconds, t.outcome.steps});
     }
     std::cerr << "\n";
@@ -387,17 +518,17 @@ int work_precision(const BenchOptions& options) {
            << " s): largest relative apex error over the scenes **" << defaults->max_error
            << "** (target 1e-3), median " << defaults->median_error << ".\n"
            << "- All " << scenes.size() << " scenes together: **" << 1e3 * defaults->total_seconds
-           << " ms** on one core (target for the 12: 50 ms).\n";
+           << " ms** on one core (target for the 12: 25 ms).\n";
         if (defaults->dish_seconds >= 0)
-            md << "- The dish at level 3: **" << 1e3 * defaults->dish_seconds << " ms** (target 1 ms), error "
+            md << "- The dish at level 3: **" << 1e3 * defaults->dish_seconds << " ms** (target 2 ms), error "
                << defaults->dish_error << ".\n";
     }
     if (!options.quick) {
         md << "\n## Speed-up over the plain baseline\n\n"
            << "- Plain explicit baseline, full flight, dish at level 3, at the same accuracy: "
               "its largest step in this study whose error on the dish is no larger than the "
-              "default's, dt = " << format_dt(baseline.dt_s) << " s ("
-           << baseline.dt_s / explicit_stable << " of its stable step): " << baseline_seconds
+              "default's, dt = " << format_dt(*baseline.dt_s) << " s ("
+           << *baseline.dt_s / explicit_stable << " of its stable step): " << baseline_seconds
            << " s, error " << baseline_error << ".\n";
         if (defaults && defaults->dish_seconds > 0)
             md << "- Default settings on the same scene: " << 1e3 * defaults->dish_seconds << " ms, error "
@@ -418,6 +549,20 @@ int work_precision(const BenchOptions& options) {
                << "\n";
     }
     if (defaults && defaults->dish_steps > 0 && !options.quick) time_targets(md, summaries, *defaults);
+    if (!options.baseline.empty()) {
+        std::cerr << "bench: the baseline program\n";
+        write_baseline(md, options.baseline, baseline_comparison(options.baseline, scenes));
+    }
+    {
+        std::cerr << "bench: the damping table";
+        std::vector<SceneId> damping_scenes;
+        if (options.quick) damping_scenes = {scenes.front()};
+        else
+            for (const std::string& s : paper_shapes()) damping_scenes.push_back({s, 3});
+        const std::vector<DampingRow> damping = damping_table(damping_scenes);
+        std::cerr << "\n";
+        write_damping_table(md, damping, damping_scenes);
+    }
     md << "\n![work against precision](work-precision.png)\n";
     std::ofstream(options.results_dir + "/work-precision.md") << md.str();
     std::cout << md.str();

@@ -4,6 +4,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "cyclic_band.hpp"
 #include "explicit_integrator.hpp"
 #include "integrator.hpp"
 #include "problem.hpp"
@@ -48,6 +49,33 @@ void BM_StepImplicit(benchmark::State& bench) { step_kernel<Integrator>(bench, k
 void BM_StepExplicit(benchmark::State& bench) { step_kernel<ExplicitIntegrator>(bench, 7e-8); }
 BENCHMARK(BM_StepImplicit)->Arg(32)->Arg(64)->Arg(128)->Arg(256);
 BENCHMARK(BM_StepExplicit)->Arg(64);
+
+// The velocity stage's band kernel alone: a cyclic band matrix of 2N = 128 unknowns and
+// half-bandwidth 4 (diagonally dominant, as the stage's is not quite, but the work is the same).
+CyclicBandSolver band_matrix(int n) {
+    CyclicBandSolver solver;
+    solver.resize(n, 4);
+    for (int i = 0; i < n; ++i) {
+        solver.set(i, i, 10.0 + 0.01 * i);
+        for (int k = 1; k <= 4; ++k) solver.set(i, (i + k) % n, 1.0 / (k + 1) + 1e-3 * i);
+    }
+    return solver;
+}
+void BM_BandFactorize(benchmark::State& bench) {
+    CyclicBandSolver solver = band_matrix(128);
+    for (auto _ : bench) benchmark::DoNotOptimize(solver.factorize());
+}
+void BM_BandSolve(benchmark::State& bench) {
+    CyclicBandSolver solver = band_matrix(128);
+    solver.factorize();
+    Eigen::VectorXd rhs = Eigen::VectorXd::LinSpaced(128, -1.0, 1.0);
+    for (auto _ : bench) {
+        solver.solve(rhs);
+        benchmark::DoNotOptimize(rhs.data());
+    }
+}
+BENCHMARK(BM_BandFactorize);
+BENCHMARK(BM_BandSolve);
 
 // Building the dish at level 3 (closure and energy solve, validity, placement).
 void BM_BuildShape(benchmark::State& bench) {
