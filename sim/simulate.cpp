@@ -332,12 +332,14 @@ double default_time_step(const Model& model) {
         4.0 * std::sqrt(model.k_bend / model.particle_mass_kg) / model.edge_length_m;
     const double bending_ratio = 0.5 * omega_max * model.b_bend / model.k_bend;
     // A particle on the ground's Voigt element: omega = sqrt(k / m), damping ratio
-    // b / (2 sqrt(k m)); undamped, its bounce is elastic and must be resolved.
+    // zeta = b / (2 sqrt(k m)). Underdamped, a particle bounces within a contact; backward Euler
+    // adds a numerical damping ratio of about omega dt / 2, kept below half the physical one by
+    // omega dt <= zeta, and the bounce of a nearly undamped ground resolved at kResolvedPhase.
     const double omega_ground = std::sqrt(model.k_ground / model.particle_mass_kg);
     const double ground_ratio = 0.5 * model.b_ground / std::sqrt(model.k_ground * model.particle_mass_kg);
     double dt = kDefaultTimeStep_s;
     if (bending_ratio < kUndampedRatio) dt = std::min(dt, kResolvedPhase / omega_max);
-    if (ground_ratio < kUndampedRatio) dt = std::min(dt, kResolvedPhase / omega_ground);
+    dt = std::min(dt, std::max(ground_ratio, kResolvedPhase) / omega_ground);
     return dt;
 }
 

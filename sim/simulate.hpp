@@ -35,9 +35,10 @@ constexpr double kDefaultTimeStep_s = 1.5e-5;
 // The default integrator's step for a model: kDefaultTimeStep_s, or less where a vibration of
 // the model is too lightly damped for it. A nearly undamped bending spring (damping ratio of the
 // ring's fastest mode below kUndampedRatio) leaves that mode ringing: it is then resolved, at
-// omega_max dt = kResolvedPhase (5e-6 s at N = 64); so is a nearly undamped ground, whose
-// bounce is elastic (1.5e-6 s at N = 64). The damping table of results/work-precision.md
-// measures where this is needed.
+// omega_max dt = kResolvedPhase (5e-6 s at N = 64). An underdamped ground (damping ratio zeta
+// of a particle on its Voigt element below 1.8 at the default step) is resolved at
+// omega dt = max(zeta, kResolvedPhase): 5e-6 s at b_ground = 10, 1.5e-6 s when it is about zero.
+// The damping table of results/work-precision.md measures where this is needed.
 inline constexpr double kUndampedRatio = 0.05;
 inline constexpr double kResolvedPhase = 0.18;
 double default_time_step(const Model& model);

@@ -206,6 +206,44 @@ TEST(Simulate, ApexConvergesAsTheStepIsHalved) {
     EXPECT_LT(std::abs(apex(kDefaultTimeStep_s) - reference) / reference, 1e-3);
 }
 
+TEST(Simulate, DefaultStepFollowsTheDampingOfTheFastestModes) {
+    // At the paper's constants both fast modes are well damped: the default step.
+    EXPECT_EQ(default_time_step(paper_model()), kDefaultTimeStep_s);
+    // A particle on the ground: omega = sqrt(k / m), zeta = b / (2 sqrt(k m)), by hand.
+    PhysicalConstants light;
+    light.ground_damping_Ns_per_m = 10;
+    const Model ground = make_model(light, 64);
+    const double omega = std::sqrt(ground.k_ground / ground.particle_mass_kg);
+    const double zeta = 0.5 * ground.b_ground / std::sqrt(ground.k_ground * ground.particle_mass_kg);
+    ASSERT_GT(zeta, kResolvedPhase);
+    ASSERT_LT(zeta / omega, kDefaultTimeStep_s);
+    EXPECT_DOUBLE_EQ(default_time_step(ground), zeta / omega);
+    light.ground_damping_Ns_per_m = 0;
+    EXPECT_DOUBLE_EQ(default_time_step(make_model(light, 64)), kResolvedPhase / omega);
+    // Bending: the zig-zag mode, omega_max = 4 sqrt(k_bend / m) / l.
+    const Model bending = testing::undamped_model();
+    const double omega_max =
+        4 * std::sqrt(bending.k_bend / bending.particle_mass_kg) / bending.edge_length_m;
+    EXPECT_DOUBLE_EQ(default_time_step(bending), kResolvedPhase / omega_max);
+}
+
+TEST(Simulate, DefaultStepIsAccurateOnALightlyDampedGround) {
+    // An underdamped ground (b_ground = 10, zeta about 0.6): at the plain default step the
+    // cup at level 3 was 1.9e-3 off; at the step the rule gives, within 1e-3 of a run at a
+    // tenth of it.
+    PhysicalConstants light;
+    light.ground_damping_Ns_per_m = 10;
+    const Scene scene = make_scene(SceneRequest{"cup", std::nullopt, 3, std::nullopt}, light);
+    const Outcome at_default = simulate(scene, RunOptions{});
+    RunOptions fine;
+    fine.dt_s = default_time_step(scene.model) / 10;
+    const Outcome reference = simulate(scene, fine);
+    ASSERT_EQ(at_default.status, RunStatus::ok);
+    ASSERT_EQ(reference.status, RunStatus::ok);
+    EXPECT_LT(std::abs(at_default.apex_height_m - reference.apex_height_m) /
+                  reference.apex_height_m, 1e-3);
+}
+
 TEST(Simulate, ARingThatCannotJumpStopsWithoutTakingOff) {
     // The circle released on a vertex rocks and stays: nothing to jump with.
     const Outcome r = simulate(oval_scene(0.0), RunOptions{});
