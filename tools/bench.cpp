@@ -263,7 +263,8 @@ void write_damping_table(std::ostream& md, const std::vector<DampingRow>& rows,
        << "The default settings (implicit, N = 64, the default step for the model: "
        << kDefaultTimeStep_s << " s, or " << kResolvedPhase << " / omega_max where the ring's "
           "fastest bending mode has a damping ratio below " << kUndampedRatio
-       << ") with one damper far from the paper's, the other at the paper's value, on ";
+       << ", and at most max(zeta, " << kResolvedPhase << ") / omega for a particle on an "
+          "underdamped ground, zeta its damping ratio: `default_time_step`) with one damper far from the paper's, the other at the paper's value, on ";
     for (const SceneId& id : scenes) md << id.label() << " ";
     md << "against each scene's own reference at the step over 8 (its own error estimated "
           "from the step over 4; an undamped ground, b_ground = 0, on the first scene only: its "
