@@ -11,7 +11,9 @@
 #include <set>
 #include <sstream>
 
+#include "csv.hpp"
 #include "errors.hpp"
+#include "limits.hpp"
 #include "shapes.hpp"
 
 namespace ringjump::optim {
@@ -197,17 +199,15 @@ std::vector<int> all_rows(std::size_t n) {
 }  // namespace
 
 std::vector<Measurement> read_measurements(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw InputError("cannot open data file '" + path + "'");
-    std::string line;
-    int number = 0;
+    const std::vector<CsvRow> rows = read_csv_file(path, kMaxMeasurements, "the limit of measurements");
     std::vector<std::string> header;
     std::vector<Measurement> data;
     auto where = [&](int line_number) { return path + ":" + std::to_string(line_number); };
-    while (std::getline(in, line)) {
-        ++number;
-        if (trim(line).empty() || trim(line)[0] == '#') continue;
-        const std::vector<std::string> fields = split(line);
+    for (const CsvRow& row : rows) {
+        if (row.comment) continue;
+        std::vector<std::string> fields;
+        for (const std::string& f : row.fields) fields.push_back(trim_blanks(f));
+        const int number = row.line;
         if (header.empty()) {
             header = fields;
             auto has = [&](const char* c) {
@@ -220,12 +220,20 @@ std::vector<Measurement> read_measurements(const std::string& path) {
                 throw InputError(where(number) + ": the header has no column 'height_mm' (or height_m)");
             if (!has("level") && !has("stored_energy_J"))
                 throw InputError(where(number) + ": the header has no column 'level' or 'stored_energy_J'");
-            for (const std::string& h : header)
+            for (std::size_t c = 0; c < header.size(); ++c) {
+                const std::string& h = header[c];
                 if (h != "shape" && h != "level" && h != "stored_energy_J" && h != "height_mm" &&
                     h != "height_m" && h != "sigma_mm" && h != "sigma_m")
                     throw InputError(where(number) + ": unknown column '" + h +
                                      "' (shape, level, stored_energy_J, height_mm, height_m, "
                                      "sigma_mm, sigma_m)");
+                for (std::size_t d = 0; d < c; ++d)
+                    if (header[d] == h) throw InputError(where(number) + ": column '" + h + "' twice");
+            }
+            if (has("height_mm") && has("height_m"))
+                throw InputError(where(number) + ": both height_mm and height_m; give one");
+            if (has("sigma_mm") && has("sigma_m"))
+                throw InputError(where(number) + ": both sigma_mm and sigma_m; give one");
             continue;
         }
         if (fields.size() != header.size())
@@ -242,20 +250,15 @@ std::vector<Measurement> read_measurements(const std::string& path) {
                 continue;
             }
             if (value.empty()) continue;
-            double number_value = 0;
-            try {
-                std::size_t used = 0;
-                number_value = std::stod(value, &used);
-                if (used != value.size() || !std::isfinite(number_value)) throw std::invalid_argument("");
-            } catch (const std::exception&) {
-                throw InputError(m.where + ": column " + column + ": '" + value + "' is not a number");
-            }
-            if (column == "level") level = number_value;
-            else if (column == "stored_energy_J") energy = number_value;
-            else if (column == "height_mm") height = number_value * 1e-3;
-            else if (column == "height_m") height = number_value;
-            else if (column == "sigma_mm") sigma = number_value * 1e-3;
-            else if (column == "sigma_m") sigma = number_value;
+            const std::optional<double> number_value = parse_finite_number(value);
+            if (!number_value)
+                throw InputError(m.where + ": column " + column + ": '" + value + "' is not a finite number");
+            if (column == "level") level = *number_value;
+            else if (column == "stored_energy_J") energy = *number_value;
+            else if (column == "height_mm") height = *number_value * 1e-3;
+            else if (column == "height_m") height = *number_value;
+            else if (column == "sigma_mm") sigma = *number_value * 1e-3;
+            else if (column == "sigma_m") sigma = *number_value;
         }
         if (m.shape.empty()) throw InputError(m.where + ": no shape");
         if (!is_preset(m.shape) && !(m.shape.size() > 5 && m.shape.substr(m.shape.size() - 5) == ".json"))
@@ -264,21 +267,28 @@ std::vector<Measurement> read_measurements(const std::string& path) {
         if (level.has_value() == energy.has_value())
             throw InputError(m.where + ": give a level or a stored_energy_J (one of them)");
         if (level) {
-            if (*level != std::round(*level)) throw InputError(m.where + ": level must be 1, 2 or 3");
+            if (*level != 1 && *level != 2 && *level != 3)
+                throw InputError(m.where + ": column level: the paper's levels are 1, 2, 3");
             m.level = static_cast<int>(*level);
-            try {
-                m.stored_energy_J = level_energy(m.level);
-            } catch (const InputError& e) {
-                throw InputError(m.where + ": " + e.what());
-            }
+            m.stored_energy_J = level_energy(m.level);
         } else {
-            if (!(*energy > 0)) throw InputError(m.where + ": stored_energy_J must be positive");
+            if (!(*energy >= kMinStoredEnergy_J && *energy <= 100))
+                throw InputError(m.where + ": column stored_energy_J: must be from " +
+                                 std::to_string(kMinStoredEnergy_J) + " to 100 J");
             m.stored_energy_J = *energy;
         }
         if (!height) throw InputError(m.where + ": no measured height");
+        // A jump of the ring is millimetres to metres: outside 0.1 mm to 100 m a unit is wrong.
         if (!(*height > 0)) throw InputError(m.where + ": the measured height must be positive");
+        if (!(*height >= 1e-4 && *height <= 100))
+            throw InputError(m.where + ": the measured height must be from 0.1 mm to 100 m (a unit wrong?)");
         m.height_m = *height;
         if (sigma && !(*sigma > 0)) throw InputError(m.where + ": sigma must be positive");
+        // No jump is measured to better than a micrometre, nor to worse than its own height
+        // ten times over: beyond those a sigma makes the cost infinite or meaningless.
+        if (sigma && !(*sigma >= kMinSigma_m && *sigma <= 10 * m.height_m))
+            throw InputError(m.where + ": sigma " + std::to_string(*sigma * 1e3) +
+                             " mm must be from 1 um to ten times the height");
         m.sigma_m = sigma.value_or(kDefaultRelativeSigma * m.height_m);
         data.push_back(m);
     }
@@ -418,7 +428,7 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
     if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable())
-        throw std::runtime_error("the fit failed: " + summary.message +
+        throw UnstableError("the fit failed: " + summary.message +
                                  " (no parameter set near the start simulates every row)");
     fit.initial_cost = summary.initial_cost;
     fit.final_cost = summary.final_cost;
@@ -479,7 +489,7 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
 
     const auto heights = simulate_heights(apply(start, fit), data);
     for (std::size_t r = 0; r < data.size(); ++r) {
-        if (!heights[r]) throw std::runtime_error(data[r].where + ": cannot be simulated at the fitted values");
+        if (!heights[r]) throw UnstableError(data[r].where + ": cannot be simulated at the fitted values");
         fit.simulated_m.push_back(*heights[r]);
     }
     errors_over(data, fit.simulated_m, fitted_rows, fit.rms_relative_error, fit.max_relative_error);
@@ -542,7 +552,7 @@ std::vector<StepScanRow> step_scan(const ModelSetup& setup, const std::vector<Me
                 const auto slope = log_slope(heights[0][r], heights[k][r], heights[k + 1][r],
                                              std::log1p(step));
                 if (!heights[0][r] || !slope)
-                    throw std::runtime_error(data[r].where + ": cannot be simulated in the step scan");
+                    throw UnstableError(data[r].where + ": cannot be simulated in the step scan");
                 const double residual = (*heights[0][r] - data[r].height_m) / data[r].sigma_m;
                 gradient += residual * *slope / data[r].sigma_m;
             }

@@ -27,6 +27,10 @@ struct Measurement {
 // Without a sigma, a measurement is taken as good to 5 % of its height: the spread the paper
 // reports between repeated jumps is of that order, and it weighs every row by relative error.
 constexpr double kDefaultRelativeSigma = 0.05;
+// Least sigma a data file may give (1 um): below it the cost overflows.
+constexpr double kMinSigma_m = 1e-6;
+// Most measurements a data file may hold: each is simulated 2 p + 1 times per iteration.
+constexpr std::size_t kMaxMeasurements = 10000;
 
 // Reads a data file: CSV with a header naming the columns shape, level or stored_energy_J (one
 // of them filled in each row), height_mm or height_m, and optionally sigma_mm or sigma_m; '#'

@@ -20,8 +20,10 @@ namespace {
 
 // The number a variable name points at, or InputError naming what the profile lacks.
 double& parameter_slot(CurvatureProfile& profile, const std::string& name) {
-    static const std::regex indexed(R"(^(cosines|sines|nodes)\[(\d+)\]$)");
-    static const std::regex bump(R"(^bumps\[(\d+)\]\.(at|width|height)$)");
+    // At most 6 digits: no profile holds a million numbers, and stoul is never asked to
+    // convert beyond its range.
+    static const std::regex indexed(R"(^(cosines|sines|nodes)\[(\d{1,6})\]$)");
+    static const std::regex bump(R"(^bumps\[(\d{1,6})\]\.(at|width|height)$)");
     std::smatch m;
     auto out_of_range = [&](std::size_t size) {
         return InputError("variable '" + name + "': the " + basis_name(profile.basis) +

@@ -5,6 +5,7 @@
 
 #include "errors.hpp"
 #include "json_reader.hpp"
+#include "limits.hpp"
 #include "problem.hpp"
 
 namespace ringjump::optim {
@@ -21,7 +22,7 @@ std::vector<Variable> parse_variables(const Json& list, const Reader& read) {
     for (std::size_t i = 0; i < list.size(); ++i) {
         const std::string path = "variables[" + std::to_string(i) + "]";
         const Json& entry = list[i];
-        if (!entry.is_object()) read.fail(path, "expected an object");
+        read.only_keys(entry, path, {"name", "names", "lower", "upper"});
         if (!entry.contains("lower") || !entry.contains("upper"))
             read.fail(path, "needs lower and upper bounds");
         const double lower = read.number(entry.at("lower"), path + ".lower");
@@ -30,10 +31,12 @@ std::vector<Variable> parse_variables(const Json& list, const Reader& read) {
         std::vector<std::string> names;
         if (entry.contains("name")) names.push_back(read.text(entry.at("name"), path + ".name"));
         if (entry.contains("names")) {
-            if (!entry.at("names").is_array()) read.fail(path + ".names", "expected an array");
-            for (const Json& n : entry.at("names")) names.push_back(read.text(n, path + ".names"));
+            const Json& list_of_names = read.array(entry.at("names"), path + ".names");
+            for (std::size_t k = 0; k < list_of_names.size(); ++k)
+                names.push_back(read.text(list_of_names[k], path + ".names[" + std::to_string(k) + "]"));
         }
         if (names.empty()) read.fail(path, "needs a name or names");
+        if (variables.size() + names.size() > 1000) read.fail(path, "more than 1000 variables");
         for (const std::string& n : names) variables.push_back({n, lower, upper});
     }
     return variables;
@@ -41,19 +44,19 @@ std::vector<Variable> parse_variables(const Json& list, const Reader& read) {
 
 SearchSettings parse_search(const Json& search, const Reader& read) {
     SearchSettings s;
-    if (!search.is_object()) read.fail("search", "expected an object");
+    read.object(search, "search");
     for (const auto& [key, value] : search.items()) {
         const std::string path = "search." + key;
         if (key == "global") s.global = read.text(value, path);
         else if (key == "local") s.local = read.text(value, path);
-        else if (key == "evaluations") s.evaluations = read.whole(value, path);
+        else if (key == "evaluations") s.evaluations = read.whole_in(value, path, 10, kMaxEvaluations);
         else if (key == "local_share") s.local_share = read.number(value, path);
-        else if (key == "starts") s.starts = static_cast<int>(read.whole(value, path));
+        else if (key == "starts") s.starts = static_cast<int>(read.whole_in(value, path, 1, kMaxStarts));
         else if (key == "seed") {
             const long seed = read.whole(value, path);
             if (seed < 0) read.fail(path, "must be non-negative");
             s.seed = static_cast<std::uint64_t>(seed);
-        } else if (key == "threads") s.threads = static_cast<int>(read.whole(value, path));
+        } else if (key == "threads") s.threads = static_cast<int>(read.whole_in(value, path, 0, 1000000));
         else if (key == "time_limit_s") {
             if (!value.is_null()) s.time_limit_s = read.number(value, path);
         } else if (key == "target") {
@@ -85,7 +88,9 @@ Json constants_json(const PhysicalConstants& c) {
 OptimizeProblem parse_optimize_problem(const Json& document, const std::string& where,
                                        const PhysicalConstants& constants) {
     const Reader read{where};
-    if (!document.is_object()) read.fail("(top)", "expected an object");
+    read.only_keys(document, "(top)",
+                   {"description", "objective", "level", "stored_energy_J", "particles", "shape",
+                    "validity", "variables", "search", "simulation"});
     for (const char* key : {"shape", "variables", "objective"})
         if (!document.contains(key)) read.fail("(top)", std::string("missing key '") + key + "'");
     OptimizeProblem problem;
@@ -94,7 +99,7 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
     if (document.contains("description"))
         problem.description = read.text(document.at("description"), "description");
 
-    const ShapeProblem shape = parse_shape_problem(document, where);
+    const ShapeProblem shape = parse_shape_part(document, where);
     ShapeObjective& objective = problem.objective;
     objective.model = make_model(constants, shape.particles);
     objective.base = shape.spec;
@@ -102,15 +107,14 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
     if (has_level == document.contains("stored_energy_J"))
         read.fail("(top)", "give a level or a stored_energy_J (one of them)");
     if (has_level) {
-        problem.level = static_cast<int>(read.whole(document.at("level"), "level"));
+        problem.level = static_cast<int>(read.whole_in(document.at("level"), "level", 1, 3));
         try {
             objective.base.stored_energy_J = level_energy(*problem.level);
         } catch (const InputError& e) {
             read.fail("level", e.what());
         }
     } else {
-        objective.base.stored_energy_J = read.number(document.at("stored_energy_J"), "stored_energy_J");
-        if (!(objective.base.stored_energy_J > 0)) read.fail("stored_energy_J", "must be positive");
+        objective.base.stored_energy_J = *shape.stored_energy_J;  // checked by parse_shape_part
     }
     try {
         objective.goal = parse_goal(read.text(document.at("objective"), "objective"));
@@ -119,7 +123,7 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
     }
     objective.variables = parse_variables(document.at("variables"), read);
     if (document.contains("simulation")) {
-        const Json& sim = document.at("simulation");
+        const Json& sim = read.object(document.at("simulation"), "simulation");
         for (const auto& [key, value] : sim.items()) {
             if (key == "dt_s") objective.run.dt_s = read.number(value, "simulation.dt_s");
             else if (key == "explore_dt_s")
@@ -129,7 +133,15 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
         }
         if (objective.run.dt_s && !(*objective.run.dt_s > 0))
             read.fail("simulation.dt_s", "must be positive");
+        if (objective.explore_dt_s && !(*objective.explore_dt_s > 0))
+            read.fail("simulation.explore_dt_s", "must be positive");
         if (!(objective.run.max_time_s > 0)) read.fail("simulation.max_time_s", "must be positive");
+        for (const auto& [key, dt] : {std::pair{"dt_s", objective.run.dt_s},
+                                      std::pair{"explore_dt_s", objective.explore_dt_s}})
+            if (dt && objective.run.max_time_s / *dt > kMaxSteps)
+                read.fail(std::string("simulation.") + key,
+                          "max_time_s / " + std::string(key) + " = " + Reader::readable(objective.run.max_time_s / *dt) +
+                              " steps, above the limit of " + Reader::readable(kMaxSteps) + " steps");
     }
     try {
         validate(objective);
@@ -145,7 +157,7 @@ Json read_optimize_document(const std::string& name_or_path) {
     if (!std::filesystem::exists(name_or_path)) {
         if (const char* text = embedded_problem_text(name_or_path);
             text && name_or_path.rfind("optimize-", 0) == 0)
-            return Json::parse(text);
+            return parse_json_strict(text, "problems/" + name_or_path + ".json");
         throw InputError("problem '" + name_or_path + "': no such file or embedded problem "
                          "(embedded: optimize-level1, optimize-level2, optimize-level3)");
     }

@@ -15,6 +15,9 @@
 
 #include "cmaes.hpp"
 #include "errors.hpp"
+#include "json_reader.hpp"
+#include "limits.hpp"
+#include "output.hpp"
 
 namespace ringjump::optim {
 
@@ -63,24 +66,50 @@ Json record_json(const Record& r) {
             {"wall_s", r.wall_s}};
 }
 
-Record record_from_json(const Json& j) {
+// A record of a checkpoint, strictly: the keys record_json writes, x of the problem's
+// dimension, every number finite. `reader` names the file and `path` the record.
+Record record_from_json(const Json& j, const JsonReader& read, const std::string& path, int dimension) {
+    read.only_keys(j, path, {"x", "score", "constraints", "valid", "unstable", "explored", "wall_s"});
     Record r;
-    const std::vector<double> x = j.at("x").get<std::vector<double>>();
+    const std::vector<double> x = read.numbers(read.member(j, path, "x"), path + ".x");
+    if (static_cast<int>(x.size()) != dimension)
+        read.fail(path + ".x", std::to_string(x.size()) + " numbers, but the problem has " +
+                                   std::to_string(dimension) + " variables");
     r.x = Eigen::Map<const Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
-    r.score = j.at("score").get<double>();
-    r.constraints = j.at("constraints").get<Constraints>();
-    r.valid = j.at("valid").get<bool>();
-    r.unstable = j.at("unstable").get<bool>();
-    r.explored = j.value("explored", false);
-    r.wall_s = j.at("wall_s").get<double>();
+    r.score = read.number(read.member(j, path, "score"), path + ".score");
+    const std::vector<double> c = read.numbers(read.member(j, path, "constraints"), path + ".constraints");
+    if (c.size() != r.constraints.size())
+        read.fail(path + ".constraints", "expected " + std::to_string(r.constraints.size()) + " numbers");
+    for (std::size_t i = 0; i < c.size(); ++i) r.constraints[i] = c[i];
+    r.valid = read.flag(read.member(j, path, "valid"), path + ".valid");
+    r.unstable = read.flag(read.member(j, path, "unstable"), path + ".unstable");
+    if (j.contains("explored")) r.explored = read.flag(j.at("explored"), path + ".explored");
+    r.wall_s = read.number(read.member(j, path, "wall_s"), path + ".wall_s");
     return r;
 }
+
+}  // namespace
+
+// FNV-1a over the records as written: a checkpoint edited by hand (or cut by a copy) is
+// refused rather than replayed into another search.
+std::string checkpoint_checksum(const Json& starts) {
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (const char c : starts.dump()) {
+        h ^= static_cast<unsigned char>(c);
+        h *= 0x100000001b3ULL;
+    }
+    char text[20];
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
+    return text;
+}
+
+namespace {
 
 // What every start shares: the clock, the progress bar, the checkpoint.
 class Shared {
 public:
-    Shared(const SearchSettings& settings, int starts)
-        : settings_(settings), logs_(starts), started_(Clock::now()),
+    Shared(const SearchSettings& settings, int starts, std::vector<std::vector<Record>> replay)
+        : settings_(settings), logs_(starts), replay_(std::move(replay)), started_(Clock::now()),
           tty_(isatty(fileno(stderr))) {}
 
     const SearchSettings& settings() const { return settings_; }
@@ -103,14 +132,19 @@ public:
             if (settings_.interrupt_after >= 0 && fresh_ >= settings_.interrupt_after)
                 stop_requested() = true;
         }
-        if (!settings_.checkpoint_path.empty() && seconds_since(last_write_) > 5) write_locked();
+        if (!settings_.checkpoint_path.empty() && seconds_since(last_write_) > 5 && replayed_locked())
+            write_locked();
         show_progress_locked(false);
     }
 
+    // The final write, after the starts have run (not after one failed: the file stays as it
+    // was, whole).
     void write_checkpoint() {
         std::lock_guard lock(mutex_);
         if (!settings_.checkpoint_path.empty()) write_locked();
     }
+
+    const std::vector<Record>& replay(int start) const { return replay_[start]; }
 
     void finish_progress() {
         std::lock_guard lock(mutex_);
@@ -121,25 +155,31 @@ public:
     long fresh() const { return fresh_; }
 
 private:
+    // Every start past the records its checkpoint held: until then the file is not touched, so
+    // a checkpoint that fails to replay is left exactly as it was.
+    bool replayed_locked() const {
+        for (std::size_t k = 0; k < logs_.size(); ++k)
+            if (logs_[k].size() < replay_[k].size()) return false;
+        return true;
+    }
+
     void write_locked() {
-        Json document = {{"format", "ringjump optimize checkpoint"},
-                         {"version", 1},
-                         {"fingerprint", settings_.fingerprint},
-                         {"starts", Json::array()}};
-        for (const std::vector<Record>& log : logs_) {
+        Json starts = Json::array();
+        for (std::size_t k = 0; k < logs_.size(); ++k) {
+            // A start that stopped inside its replay (a target reached sooner) keeps every record
+            // the checkpoint held: its log is a prefix of them.
+            const std::vector<Record>& log = logs_[k].size() >= replay_[k].size() ? logs_[k] : replay_[k];
             Json records = Json::array();
             for (const Record& r : log) records.push_back(record_json(r));
-            document["starts"].push_back({{"records", records}});
+            starts.push_back({{"records", records}});
         }
+        const Json document = {{"format", "ringjump optimize checkpoint"},
+                               {"version", 2},
+                               {"fingerprint", settings_.fingerprint},
+                               {"checksum", checkpoint_checksum(starts)},
+                               {"starts", starts}};
         // Written beside and renamed over: a checkpoint is always whole.
-        const std::string temporary = settings_.checkpoint_path + ".part";
-        {
-            std::ofstream out(temporary);
-            if (!out) throw InputError("cannot write checkpoint '" + temporary + "'");
-            out << document.dump() << "\n";
-            if (!out) throw InputError("cannot write checkpoint '" + temporary + "'");
-        }
-        std::filesystem::rename(temporary, settings_.checkpoint_path);
+        write_file_atomically(settings_.checkpoint_path, document.dump() + "\n");
         last_write_ = Clock::now();
     }
 
@@ -172,6 +212,7 @@ private:
     const SearchSettings& settings_;
     std::mutex mutex_;
     std::vector<std::vector<Record>> logs_;
+    const std::vector<std::vector<Record>> replay_;
     long done_ = 0, drawn_tenths_ = 0;
     std::atomic<long> fresh_ = 0;
     std::optional<double> best_;
@@ -183,10 +224,9 @@ private:
 // best point.
 class StartRun {
 public:
-    StartRun(const ShapeObjective& objective, Shared& shared, int index,
-             std::vector<Record> replay)
+    StartRun(const ShapeObjective& objective, Shared& shared, int index)
         : objective_(objective), explore_(objective.exploring()), shared_(shared),
-          replay_(std::move(replay)) {
+          replay_(shared.replay(index)) {
         result_.start = index;
         result_.seed = start_seed(shared.settings().seed, index);
     }
@@ -244,9 +284,11 @@ private:
         if (n < replay_.size()) {
             r = replay_[n];
             if (r.x != x)
-                throw std::runtime_error("the checkpoint's evaluation " + std::to_string(n) +
-                                         " of start " + std::to_string(result_.start) +
-                                         " was at another point: the search is not replaying");
+                throw InputError("checkpoint '" + shared_.settings().checkpoint_path +
+                                 "': evaluation " + std::to_string(n + 1) + " of start " +
+                                 std::to_string(result_.start) +
+                                 " was at another point than the search asks for: it does not "
+                                 "replay (left as it was; remove it or choose another --checkpoint)");
         } else {
             if (const std::string why = shared_.stop_reason(); !why.empty()) {
                 stop_reason_ = why;
@@ -268,8 +310,11 @@ private:
             if (first + k < replay_.size()) {
                 out[k] = replay_[first + k];
                 if (out[k].x != points[k])
-                    throw std::runtime_error("the checkpoint's CMA-ES generation differs: the "
-                                             "search is not replaying");
+                    throw InputError("checkpoint '" + shared_.settings().checkpoint_path +
+                                     "': evaluation " + std::to_string(first + k + 1) + " of start " +
+                                     std::to_string(result_.start) +
+                                     " (a CMA-ES generation) was at another point: it does not "
+                                     "replay (left as it was; remove it or choose another --checkpoint)");
             } else {
                 missing.push_back(static_cast<int>(k));
             }
@@ -392,7 +437,7 @@ private:
     bool exploring_ = false;        // the stage running now evaluates at the exploration step
     bool best_is_fine_ = false;
     Shared& shared_;
-    std::vector<Record> replay_;
+    const std::vector<Record>& replay_;
     StartResult result_;
     Record last_;
     std::string stage_;
@@ -400,32 +445,43 @@ private:
     std::string stop_reason_;
 };
 
-std::vector<std::vector<Record>> read_checkpoint(const SearchSettings& settings) {
+}  // namespace
+
+std::vector<std::vector<Record>> read_checkpoint_file(const std::string& path,
+                                                      const SearchSettings& settings, int dimension) {
+    const JsonReader read{"checkpoint '" + path + "'"};
+    const Json document = read_json_file(path);
+    read.only_keys(document, "(top)", {"format", "version", "fingerprint", "checksum", "starts"});
+    if (read.text(read.member(document, "(top)", "format"), "format") != "ringjump optimize checkpoint")
+        read.fail("format", "not a ringjump optimize checkpoint");
+    const long version = read.whole_in(read.member(document, "(top)", "version"), "version", 1, 2);
+    if (read.member(document, "(top)", "fingerprint") != settings.fingerprint)
+        throw InputError("checkpoint '" + path + "' belongs to another problem or other "
+                         "settings; remove it or choose another --checkpoint");
+    const Json& starts = read.array(read.member(document, "(top)", "starts"), "starts");
+    if (version >= 2 &&
+        read.text(read.member(document, "(top)", "checksum"), "checksum") != checkpoint_checksum(starts))
+        read.fail("checksum", "does not match the records: the file was changed or cut "
+                              "after it was written; remove it or choose another --checkpoint");
+    if (starts.size() != static_cast<std::size_t>(settings.starts))
+        read.fail("starts", std::to_string(starts.size()) + " starts, but the search has " +
+                                std::to_string(settings.starts));
     std::vector<std::vector<Record>> logs(settings.starts);
-    if (settings.checkpoint_path.empty() || !std::filesystem::exists(settings.checkpoint_path))
-        return logs;
-    const std::string& path = settings.checkpoint_path;
-    std::ifstream in(path);
-    Json document;
-    try {
-        document = Json::parse(in);
-        if (document.at("format") != "ringjump optimize checkpoint")
-            throw InputError(path + ": not a ringjump optimize checkpoint");
-        if (document.at("fingerprint") != settings.fingerprint)
-            throw InputError("checkpoint '" + path + "' belongs to another problem or other "
-                             "settings; remove it or choose another --checkpoint");
-        const Json& starts = document.at("starts");
-        if (starts.size() != logs.size())
-            throw InputError(path + ": the checkpoint has another number of starts");
-        for (std::size_t k = 0; k < logs.size(); ++k)
-            for (const Json& r : starts[k].at("records")) logs[k].push_back(record_from_json(r));
-    } catch (const Json::exception& e) {
-        throw InputError(path + ": unreadable checkpoint: " + e.what());
+    for (std::size_t k = 0; k < logs.size(); ++k) {
+        const std::string path_k = "starts[" + std::to_string(k) + "]";
+        read.only_keys(starts[k], path_k, {"records"});
+        const Json& records = read.array(read.member(starts[k], path_k, "records"), path_k + ".records");
+        // A start never evaluates more than its budget: more records are not of this search.
+        if (static_cast<long>(records.size()) > settings.evaluations)
+            read.fail(path_k + ".records", std::to_string(records.size()) +
+                                               " records, more than the budget of " +
+                                               std::to_string(settings.evaluations) + " evaluations per start");
+        for (std::size_t i = 0; i < records.size(); ++i)
+            logs[k].push_back(record_from_json(records[i], read,
+                                               path_k + ".records[" + std::to_string(i) + "]", dimension));
     }
     return logs;
 }
-
-}  // namespace
 
 const std::vector<std::string>& global_algorithms() {
     static const std::vector<std::string> names = {"crs2", "direct-l", "isres", "esch", "cmaes"};
@@ -460,6 +516,12 @@ void validate(const SearchSettings& s) {
                          " or none)");
     if (s.global == "none" && s.local == "none") throw InputError("both stages are 'none'");
     if (s.evaluations < 10) throw InputError("evaluations must be at least 10");
+    if (s.evaluations > kMaxEvaluations)
+        throw InputError("evaluations " + std::to_string(s.evaluations) + " above the limit of " +
+                         std::to_string(kMaxEvaluations) + " per start");
+    if (s.starts > kMaxStarts)
+        throw InputError("starts " + std::to_string(s.starts) + " above the limit of " +
+                         std::to_string(kMaxStarts));
     if (!(s.local_share > 0 && s.local_share < 1)) throw InputError("local_share must be in (0, 1)");
     if (s.starts < 1) throw InputError("starts must be at least 1");
     if (s.threads < 0) throw InputError("threads must be non-negative");
@@ -471,24 +533,29 @@ SearchResult search(const ShapeObjective& objective, const SearchSettings& setti
     validate(objective);
     validate(settings);
     const auto t0 = Clock::now();
-    std::vector<std::vector<Record>> replay = read_checkpoint(settings);
-    Shared shared(settings, settings.starts);
+    std::vector<std::vector<Record>> replay(settings.starts);
+    std::error_code missing;
+    if (!settings.checkpoint_path.empty() && std::filesystem::exists(settings.checkpoint_path, missing))
+        replay = read_checkpoint_file(settings.checkpoint_path, settings, objective.dimension());
+    Shared shared(settings, settings.starts, std::move(replay));
     SearchResult result;
     result.starts.resize(settings.starts);
     std::vector<std::exception_ptr> errors(settings.starts);
-    const int threads = settings.threads > 0 ? settings.threads : omp_get_max_threads();
+    const int threads = settings.threads > 0 ? capped_threads(settings.threads) : omp_get_max_threads();
     // Starts in parallel; with one start, a CMA-ES generation is what runs in parallel.
 #pragma omp parallel for schedule(dynamic) num_threads(threads) if (settings.starts > 1)
     for (int k = 0; k < settings.starts; ++k) {
         try {
             omp_set_num_threads(threads);
-            result.starts[k] = StartRun(objective, shared, k, std::move(replay[k])).run();
+            result.starts[k] = StartRun(objective, shared, k).run();
         } catch (...) {
             errors[k] = std::current_exception();
             stop_requested() = true;
         }
     }
-    shared.write_checkpoint();
+    bool failed = false;
+    for (const std::exception_ptr& e : errors) failed = failed || e;
+    if (!failed) shared.write_checkpoint();
     shared.finish_progress();
     result.interrupted = stop_requested().exchange(false);
     for (const std::exception_ptr& e : errors)

@@ -22,6 +22,11 @@ const std::vector<std::string>& local_algorithms();   // bobyqa, cobyla, sbplx, 
 // see the smooth penalty of Evaluation::score.
 bool takes_constraints(const std::string& algorithm);
 
+// Most evaluations per start and most starts a search may ask for (each start keeps every
+// evaluation in memory and in the checkpoint).
+inline constexpr long kMaxEvaluations = 10'000'000;
+inline constexpr int kMaxStarts = 1024;
+
 struct SearchSettings {
     std::string global = "cmaes";
     std::string local = "bobyqa";
@@ -80,6 +85,15 @@ struct SearchResult {
     double wall_time_s = 0;
     bool interrupted = false;  // stopped early; the checkpoint holds everything done
 };
+
+// Reads a checkpoint strictly (InputError naming the file and the record): of this search's
+// fingerprint and number of starts, unchanged since written (its checksum), each record's x of
+// `dimension` numbers, no start with more records than the budget. The records of each start.
+std::vector<std::vector<Record>> read_checkpoint_file(const std::string& path,
+                                                      const SearchSettings& settings, int dimension);
+
+// The checksum a checkpoint stores over its "starts" array (as nlohmann's dump() writes it).
+std::string checkpoint_checksum(const nlohmann::json& starts);
 
 // Runs the search. A start's path depends only on the problem, the settings and its seed, so
 // the answer is the same on any thread count. Throws InputError for bad settings or a

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
+#include <cstring>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +15,10 @@
 #include <sstream>
 
 #include "errors.hpp"
+#include "csv.hpp"
 #include "json_reader.hpp"
+#include "limits.hpp"
+#include "output.hpp"
 #include "objective.hpp"
 #include "problem.hpp"
 #include "sensitivity_methods.hpp"
@@ -56,9 +61,33 @@ Json vector_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data()
 
 }  // namespace
 
+namespace {
+
+// Most runs one study may hold (its design's rows): a Sobol study of 8 parameters at 4096 base
+// samples is 4e4; beyond a million no shard finishes in a day.
+constexpr long kMaxStudyRows = 1'000'000;
+
+// A study's name becomes a file name in the results folder: letters, digits, '-', '_', '.'.
+bool is_plain_name(const std::string& name) {
+    if (name.empty() || name[0] == '.' || name.size() > 200) return false;
+    for (char c : name)
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') return false;
+    return true;
+}
+
+long design_rows(const Study& s) {
+    const long k = static_cast<long>(s.parameters.size());
+    if (s.method == "sweep") return k * s.points;
+    if (s.method == "local") return 1 + 2 * k * static_cast<long>(s.relative_steps.size());
+    if (s.method == "morris") return static_cast<long>(s.trajectories) * (k + 1);
+    return static_cast<long>(s.base_samples) * (k + 2);
+}
+
+}  // namespace
+
 Study parse_study(const Json& document, const std::string& where) {
     const JsonReader read{where};
-    if (!document.is_object()) read.fail("(top)", "expected an object");
+    read.object(document, "(top)");
     Study s;
     s.document = document;
     s.name = std::filesystem::path(where).stem().string();
@@ -66,34 +95,45 @@ Study parse_study(const Json& document, const std::string& where) {
     for (const auto& [key, value] : document.items()) {
         if (key == "description") s.description = read.text(value, key);
         else if (key == "shape") s.shape = read.text(value, key);
-        else if (key == "level") s.level = static_cast<int>(read.whole(value, key));
-        else if (key == "stored_energy_J") s.stored_energy_J = read.number(value, key);
-        else if (key == "particles") s.particles = static_cast<int>(read.whole(value, key));
-        else if (key == "dt_s") s.dt_s = read.number(value, key);
+        else if (key == "level") s.level = static_cast<int>(read.whole_in(value, key, 1, 3));
+        else if (key == "stored_energy_J")
+            s.stored_energy_J = read.number_in(value, key, kMinStoredEnergy_J, 100,
+                                               "from " + JsonReader::readable(kMinStoredEnergy_J) + " to 100 J");
+        else if (key == "particles") s.particles = static_cast<int>(read.whole_in(value, key, 8, kMaxParticles));
+        else if (key == "dt_s") s.dt_s = read.number_in(value, key, 1e-9, 1e-3, "from 1e-9 to 1e-3 s");
         else if (key == "method") s.method = read.text(value, key);
-        else if (key == "points") s.points = static_cast<int>(read.whole(value, key));
-        else if (key == "relative_steps") s.relative_steps = read.numbers(value, key);
-        else if (key == "trajectories") s.trajectories = static_cast<int>(read.whole(value, key));
-        else if (key == "levels") s.levels = static_cast<int>(read.whole(value, key));
-        else if (key == "base_samples") s.base_samples = static_cast<int>(read.whole(value, key));
-        else if (key == "bootstrap") s.bootstrap = static_cast<int>(read.whole(value, key));
-        else if (key == "seed") s.seed = static_cast<std::uint64_t>(read.whole(value, key));
+        else if (key == "points") s.points = static_cast<int>(read.whole_in(value, key, 2, 100000));
+        else if (key == "relative_steps") {
+            s.relative_steps = read.numbers(value, key);
+            if (s.relative_steps.empty() || s.relative_steps.size() > 100)
+                read.fail(key, "expected 1 to 100 steps");
+        } else if (key == "trajectories") s.trajectories = static_cast<int>(read.whole_in(value, key, 2, 100000));
+        else if (key == "levels") s.levels = static_cast<int>(read.whole_in(value, key, 2, 1000));
+        else if (key == "base_samples") s.base_samples = static_cast<int>(read.whole_in(value, key, 2, 1000000));
+        else if (key == "bootstrap") s.bootstrap = static_cast<int>(read.whole_in(value, key, 0, 100000));
+        else if (key == "seed") s.seed = static_cast<std::uint64_t>(read.whole_in(value, key, 0, 1L << 52));
         else if (key == "parameters") {
             if (!value.is_array() || value.empty()) read.fail(key, "expected a non-empty array");
+            if (value.size() > 100) read.fail(key, "more than 100 parameters");
             for (std::size_t i = 0; i < value.size(); ++i) {
                 const std::string path = "parameters[" + std::to_string(i) + "]";
+                read.only_keys(value[i], path, {"name", "lower", "upper", "log"});
                 StudyParameter p;
                 p.name = read.text(read.member(value[i], path, "name"), path + ".name");
+                for (const StudyParameter& q : s.parameters)
+                    if (q.name == p.name) read.fail(path + ".name", "'" + p.name + "' is listed twice");
                 // A local study steps about the scene's own values: it needs no range.
                 const bool ranged = s.method != "local";
                 p.lower = ranged ? read.number(read.member(value[i], path, "lower"), path + ".lower") : 0;
                 p.upper = ranged ? read.number(read.member(value[i], path, "upper"), path + ".upper") : 1;
-                if (value[i].contains("log")) {
-                    if (!value[i]["log"].is_boolean()) read.fail(path + ".log", "expected true or false");
-                    p.log_scale = value[i]["log"].get<bool>();
-                }
+                if (value[i].contains("log")) p.log_scale = read.flag(value[i]["log"], path + ".log");
                 if (!(p.lower < p.upper)) read.fail(path, "lower must be below upper");
                 if (p.log_scale && !(p.lower > 0)) read.fail(path, "a log range needs lower > 0");
+                // The numerics have ranges of their own: a step that cannot run, a ring too small.
+                if (ranged && p.name == "particles" && !(p.lower >= 8 && p.upper <= kMaxParticles))
+                    read.fail(path, "particles must stay from 8 to " + std::to_string(kMaxParticles));
+                if (ranged && p.name == "dt_s" && !(p.lower >= 1e-9 && p.upper <= 1e-3))
+                    read.fail(path, "dt_s must stay from 1e-9 to 1e-3 s");
                 s.parameters.push_back(p);
             }
         } else read.fail(key, "unknown key");
@@ -102,9 +142,9 @@ Study parse_study(const Json& document, const std::string& where) {
     if (s.method != "sweep" && s.method != "local" && s.method != "morris" && s.method != "sobol")
         read.fail("method", "'" + s.method + "' is not sweep, local, morris or sobol");
     if (s.level && s.stored_energy_J) read.fail("(top)", "give a level or a stored_energy_J, not both");
-    if (s.points < 2) read.fail("points", "at least 2");
-    if (s.base_samples < 2) read.fail("base_samples", "at least 2");
-    if (s.trajectories < 2) read.fail("trajectories", "at least 2");
+    if (design_rows(s) > kMaxStudyRows)
+        read.fail("(top)", "the design has " + std::to_string(design_rows(s)) +
+                               " runs, above the limit of " + std::to_string(kMaxStudyRows));
     try {  // read once: every run of the study starts from it
         s.shape_problem = is_preset(s.shape) ? preset_problem(s.shape) : load_shape_problem(s.shape);
     } catch (const InputError& e) {
@@ -125,13 +165,31 @@ Study parse_study(const Json& document, const std::string& where) {
     return s;
 }
 
+void validate_scene(const Study& study) {
+    const JsonReader read{study.name};
+    try {
+        const Model model = make_model(PhysicalConstants{}, study.particles);
+        ShapeSpec spec = study.shape_problem.spec;
+        spec.stored_energy_J = study.stored_energy_J ? *study.stored_energy_J
+                               : study.level       ? level_energy(*study.level)
+                                                   : study.shape_problem.stored_energy_J.value_or(level_energy(3));
+        const ShapeResult built = build_shape(model, spec);
+        if (!built.validity.valid())
+            read.fail("scene", "the shape '" + study.shape + "' cannot be built at the study's energy and " +
+                                   std::to_string(study.particles) + " particles: " + built.validity.problems());
+    } catch (const InputError& e) {
+        if (std::string(e.what()).rfind(study.name + ": ", 0) == 0) throw;
+        read.fail("scene", e.what());
+    }
+}
+
 Study load_study(const std::string& name_or_path) {
     if (!std::filesystem::exists(name_or_path)) {
         const char* text = embedded_problem_text(name_or_path);
         if (!text || name_or_path.rfind("study-", 0) != 0)
             throw InputError("study '" + name_or_path + "': no such file or embedded study "
                              "(embedded: problems/study-*.json)");
-        return parse_study(Json::parse(text), name_or_path);
+        return parse_study(parse_json_strict(text, name_or_path), name_or_path);
     }
     return parse_study(read_json_file(name_or_path), name_or_path);
 }
@@ -267,93 +325,184 @@ std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool 
     return rows;
 }
 
+namespace {
+
+const char* const kOutputColumns[] = {"ok", "apex_height_m", "conversion", "takeoff_time_s",
+                                      "peak_ground_force_N", "ground_impulse_Ns", "failure"};
+
+std::vector<std::string> expected_header(const Study& study) {
+    std::vector<std::string> header = {"index"};
+    for (const StudyParameter& p : study.parameters) header.push_back(p.name);
+    for (const char* c : kOutputColumns) header.emplace_back(c);
+    return header;
+}
+
+}  // namespace
+
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows) {
-    if (const auto dir = std::filesystem::path(path).parent_path(); !dir.empty())
-        std::filesystem::create_directories(dir);
-    const std::string temporary = path + ".part";
-    {
-        std::ofstream out(temporary);
-        if (!out) throw InputError("cannot write '" + temporary + "'");
-        out << "# name: " << study.name << "\n# study: " << study.document.dump()
-            << "\n# rows: " << study_design(study).rows() << "\nindex";
-        for (const StudyParameter& p : study.parameters) out << "," << p.name;
-        out << ",ok,apex_height_m,conversion,takeoff_time_s,peak_ground_force_N,ground_impulse_Ns,failure\n";
-        char number[40];
-        for (const StudyRow& r : rows) {
-            out << r.index;
-            for (Eigen::Index i = 0; i < r.values.size(); ++i) {
-                std::snprintf(number, sizeof number, ",%.17g", r.values(i));
-                out << number;
-            }
-            const StudyOutputs& o = r.outputs;
-            out << "," << (o.ok ? 1 : 0);
-            for (double v : {o.apex_height_m, o.conversion, o.takeoff_time_s, o.peak_ground_force_N, o.ground_impulse_Ns}) {
-                std::snprintf(number, sizeof number, ",%.17g", v);
-                out << number;
-            }
-            std::string failure = o.failure;
-            for (char& c : failure)
-                if (c == ',' || c == '\n') c = ';';
-            out << "," << failure << "\n";
+    write_rows(path, study, rows, 0, 1);
+}
+
+void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows,
+                int shard, int shards) {
+    std::ostringstream out;
+    out << "# name: " << study.name << "\n# study: " << study.document.dump()
+        << "\n# rows: " << study_design(study).rows() << "\n# shard: " << shard + 1 << "/" << shards << "\n";
+    const std::vector<std::string> header = expected_header(study);
+    for (std::size_t i = 0; i < header.size(); ++i) out << (i ? "," : "") << csv_field(header[i]);
+    out << "\n";
+    char number[40];
+    for (const StudyRow& r : rows) {
+        out << r.index;
+        for (Eigen::Index i = 0; i < r.values.size(); ++i) {
+            std::snprintf(number, sizeof number, ",%.17g", r.values(i));
+            out << number;
         }
+        const StudyOutputs& o = r.outputs;
+        out << "," << (o.ok ? 1 : 0);
+        for (double v : {o.apex_height_m, o.conversion, o.takeoff_time_s, o.peak_ground_force_N, o.ground_impulse_Ns}) {
+            std::snprintf(number, sizeof number, ",%.17g", v);
+            out << number;
+        }
+        // One line, one field: the reasons never hold the separators.
+        std::string failure = o.failure;
+        for (char& c : failure)
+            if (c == ',' || c == '\n' || c == '\r') c = ';';
+            else if (c == '"') c = '\'';
+        out << "," << failure << "\n";
     }
-    std::filesystem::rename(temporary, path);  // a results file is whole or absent
+    write_file_atomically(path, out.str());  // a results file is whole or absent
 }
 
 std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& study) {
     if (paths.empty()) throw InputError("merge: no files");
     std::map<long, StudyRow> rows;
-    std::string document, name;
-    long expected = -1;
+    std::map<int, std::string> shard_files;  // shard number -> its file
+    std::string document;
+    Eigen::MatrixXd design;
+    std::vector<std::string> header;
+    int shards = 0;
     for (const std::string& path : paths) {
-        std::ifstream in(path);
+        std::error_code error;
+        if (std::filesystem::is_directory(path, error)) throw InputError("merge: '" + path + "' is a folder");
+        std::ifstream in(path, std::ios::binary);
         if (!in) throw InputError("merge: cannot open '" + path + "'");
-        std::string line, header, name_line;
-        std::getline(in, name_line);
-        std::getline(in, line);
-        if (name_line.rfind("# name: ", 0) != 0 || line.rfind("# study: ", 0) != 0)
-            throw InputError(path + ":1: not a ringjump sensitivity file");
-        name = name_line.substr(8);
-        const std::string this_document = line.substr(9);
-        if (document.empty()) document = this_document;
-        else if (this_document != document)
-            throw InputError(path + ": a part of another study (its first line differs from '" + paths[0] + "')");
-        std::getline(in, line);
-        const long total = std::stol(line.substr(8));
-        if (expected >= 0 && total != expected) throw InputError(path + ": another number of rows");
-        expected = total;
-        std::getline(in, header);
-        int number = 4;
-        while (std::getline(in, line)) {
-            ++number;
-            std::stringstream fields(line);
-            std::string field;
-            std::vector<std::string> f;
-            while (std::getline(fields, field, ',')) f.push_back(field);
-            try {
-                StudyRow r;
-                r.index = std::stol(f.at(0));
-                const std::size_t k = f.size() - 8 + (line.back() == ',' ? 1 : 0);
-                r.values.resize(static_cast<Eigen::Index>(k));
-                for (std::size_t i = 0; i < k; ++i) r.values(static_cast<Eigen::Index>(i)) = std::stod(f.at(1 + i));
-                r.outputs.ok = f.at(1 + k) == "1";
-                r.outputs.apex_height_m = std::stod(f.at(2 + k));
-                r.outputs.conversion = std::stod(f.at(3 + k));
-                r.outputs.takeoff_time_s = std::stod(f.at(4 + k));
-                r.outputs.peak_ground_force_N = std::stod(f.at(5 + k));
-                r.outputs.ground_impulse_Ns = std::stod(f.at(6 + k));
-                r.outputs.failure = f.size() > 7 + k ? f.at(7 + k) : "";
-                if (!rows.emplace(r.index, r).second)
-                    throw InputError(path + ":" + std::to_string(number) + ": row " + std::to_string(r.index) + " is in two parts");
-            } catch (const std::logic_error&) {
-                throw InputError(path + ":" + std::to_string(number) + ": malformed row");
+        std::ostringstream whole;
+        whole << in.rdbuf();
+        const std::string text = whole.str();
+        // A copy cut short ends inside a line: every line a writer finishes ends with a newline.
+        if (!text.empty() && text.back() != '\n')
+            throw InputError(path + ": the last line is cut off (no line end): an incomplete copy");
+        const std::vector<CsvRow> lines = parse_csv(text, path, kMaxStudyRows + 1, "the limit of runs of a study");
+        auto comment = [&](std::size_t i, const char* prefix) -> std::string {
+            if (i >= lines.size() || !lines[i].comment || lines[i].text.rfind(prefix, 0) != 0)
+                throw InputError(path + ":" + std::to_string(i + 1) + ": expected a line '" + prefix +
+                                 "...': not a ringjump sensitivity file (or not whole)");
+            return lines[i].text.substr(std::strlen(prefix));
+        };
+        const std::string name = comment(0, "# name: ");
+        const std::string this_document = comment(1, "# study: ");
+        const std::string rows_text = comment(2, "# rows: ");
+        const std::string shard_text = comment(3, "# shard: ");
+        if (document.empty()) {
+            if (!is_plain_name(name))
+                throw InputError(path + ":1: the study's name '" + name +
+                                 "' must be letters, digits, '-', '_' or '.' (it names the output files)");
+            document = this_document;
+            study = parse_study(parse_json_strict(document, path + ":2"), name);
+            design = study_design(study);
+            header = expected_header(study);
+        } else if (this_document != document || name != study.name) {
+            throw InputError(path + ": a part of another study (its study line differs from '" + paths[0] + "')");
+        }
+        const auto total = parse_finite_number(rows_text);
+        if (!total || *total != static_cast<double>(design.rows()))
+            throw InputError(path + ":3: '# rows: " + rows_text + "', but the study's design has " +
+                             std::to_string(design.rows()) + " rows");
+        int shard = 0, count = 0;
+        {
+            const auto slash = shard_text.find('/');
+            const auto i = slash == std::string::npos ? std::nullopt : parse_finite_number(shard_text.substr(0, slash));
+            const auto n = slash == std::string::npos ? std::nullopt : parse_finite_number(shard_text.substr(slash + 1));
+            if (!i || !n || *i != std::floor(*i) || *n != std::floor(*n) || *n < 1 || *i < 1 || *i > *n ||
+                *n > static_cast<double>(design.rows()) + 1)
+                throw InputError(path + ":4: '# shard: " + shard_text + "' is not I/N with 1 <= I <= N");
+            shard = static_cast<int>(*i);
+            count = static_cast<int>(*n);
+        }
+        if (shards == 0) shards = count;
+        else if (count != shards)
+            throw InputError(path + ":4: part " + shard_text + ", but '" + paths[0] + "' is a part of " +
+                             std::to_string(shards));
+        if (const auto [it, fresh] = shard_files.emplace(shard, path); !fresh)
+            throw InputError(path + ": part " + std::to_string(shard) + " of " + std::to_string(shards) +
+                             " again (also '" + it->second + "')");
+        if (lines.size() < 5 || lines[4].comment)
+            throw InputError(path + ":5: expected the header line");
+        const std::vector<std::string>& got = lines[4].fields;
+        for (std::size_t c = 0; c < std::max(got.size(), header.size()); ++c) {
+            const std::string g = c < got.size() ? trim_blanks(got[c]) : "(nothing)";
+            const std::string w = c < header.size() ? header[c] : "(nothing)";
+            if (g != w)
+                throw InputError(path + ":" + std::to_string(lines[4].line) + ": column " + std::to_string(c + 1) +
+                                 " is '" + g + "', expected '" + w + "' (the header of this study)");
+        }
+        const std::size_t k = study.parameters.size();
+        for (std::size_t l = 5; l < lines.size(); ++l) {
+            const CsvRow& line = lines[l];
+            const std::string where = path + ":" + std::to_string(line.line);
+            if (line.comment) throw InputError(where + ": a comment line among the rows");
+            const std::vector<std::string>& f = line.fields;
+            if (f.size() != header.size())
+                throw InputError(where + ": " + std::to_string(f.size()) + " fields, the header has " +
+                                 std::to_string(header.size()) + " (a short or cut row)");
+            auto number = [&](std::size_t c) {
+                const auto v = parse_finite_number(f[c]);
+                if (!v) throw InputError(where + ": column " + header[c] + ": '" + f[c] + "' is not a finite number");
+                return *v;
+            };
+            StudyRow r;
+            const double index = number(0);
+            if (index != std::floor(index) || index < 0 || index >= static_cast<double>(design.rows()))
+                throw InputError(where + ": index " + f[0] + " is not a row of the design (0 to " +
+                                 std::to_string(design.rows() - 1) + ")");
+            r.index = static_cast<long>(index);
+            if (r.index % shards != shard - 1)
+                throw InputError(where + ": row " + f[0] + " does not belong to part " + std::to_string(shard) +
+                                 " of " + std::to_string(shards) + " (rows r with r mod N = I - 1)");
+            r.values.resize(static_cast<Eigen::Index>(k));
+            for (std::size_t i = 0; i < k; ++i) {
+                r.values(static_cast<Eigen::Index>(i)) = number(1 + i);
+                if (r.values(static_cast<Eigen::Index>(i)) != design(r.index, static_cast<Eigen::Index>(i)))
+                    throw InputError(where + ": column " + header[1 + i] + ": " + f[1 + i] +
+                                     " is not the design's value for row " + f[0] + " (" +
+                                     JsonReader::readable(design(r.index, static_cast<Eigen::Index>(i))) + ")");
             }
+            const std::string ok = trim_blanks(f[1 + k]);
+            if (ok != "0" && ok != "1") throw InputError(where + ": column ok: '" + ok + "' is not 0 or 1");
+            r.outputs.ok = ok == "1";
+            r.outputs.apex_height_m = number(2 + k);
+            r.outputs.conversion = number(3 + k);
+            r.outputs.takeoff_time_s = number(4 + k);
+            r.outputs.peak_ground_force_N = number(5 + k);
+            r.outputs.ground_impulse_Ns = number(6 + k);
+            r.outputs.failure = f[7 + k];
+            if (r.outputs.ok && !(r.outputs.apex_height_m > 0))
+                throw InputError(where + ": column apex_height_m: a run marked ok needs a positive height");
+            if (!r.outputs.ok && r.outputs.failure.empty())
+                throw InputError(where + ": a failed run (ok 0) without its reason");
+            if (!rows.emplace(r.index, r).second)
+                throw InputError(where + ": row " + std::to_string(r.index) + " is in two parts");
         }
     }
-    study = parse_study(Json::parse(document), name);
-    if (static_cast<long>(rows.size()) != expected)
-        throw InputError("merge: " + std::to_string(rows.size()) + " of " + std::to_string(expected) +
-                         " rows; a part is missing");
+    if (static_cast<long>(rows.size()) != design.rows()) {
+        long first_missing = 0;
+        while (rows.count(first_missing)) ++first_missing;
+        throw InputError("merge: " + std::to_string(rows.size()) + " of " + std::to_string(design.rows()) +
+                         " rows; a part is missing (row " + std::to_string(first_missing) +
+                         ", part " + std::to_string(first_missing % shards + 1) + " of " +
+                         std::to_string(shards) + ")");
+    }
     std::vector<StudyRow> out;
     for (auto& [index, row] : rows) out.push_back(row);
     return out;

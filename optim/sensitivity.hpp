@@ -70,9 +70,17 @@ struct StudyRow {
 // OpenMP, with a progress bar on stderr when asked. The same numbers on any thread count.
 std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool progress);
 
+// Writes rows (whole, by rename) with the study, its design's size and the part I/N they are
+// (shard of shards; the first form: 1/1).
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows);
+void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows,
+                int shard, int shards);
+// Checks that the study's scene can run at its base values (the model, the shape at its
+// energy): InputError naming the study, before any run is made.
+void validate_scene(const Study& study);
 // Reads shard files and joins them into `study` and its rows; InputError unless they are of the
-// same study and together hold every row exactly once.
+// same study and together hold every row exactly once, each row of its file's part, with the
+// header, the design's values and finite outputs (a cut or edited file names its line).
 std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& study);
 
 // The analysis of a complete set of rows, as JSON (the indices with their intervals, the sweeps,

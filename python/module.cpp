@@ -6,12 +6,16 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+#include <exception>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "calibration.hpp"
 #include "errors.hpp"
+#include "json_reader.hpp"
+#include "limits.hpp"
 #include "model.hpp"
 #include "objective.hpp"
 #include "optimize_problem.hpp"
@@ -72,9 +76,16 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
         if (!a || a.ndim() != 2 || a.shape(1) != 2)
             throw InputError("shape: expected a name, a file, or an (N, 2) array of coordinates");
         if (level || energy) throw InputError("an array of coordinates fixes its own stored energy; drop the energy/level");
+        if (a.shape(0) < 8) throw InputError("a ring needs at least 8 particles");
+        if (a.shape(0) > kMaxParticles)
+            throw InputError("the array has " + std::to_string(a.shape(0)) +
+                             " particles, above the limit of " + std::to_string(kMaxParticles));
         Points raw(2, a.shape(0));
         for (py::ssize_t k = 0; k < a.shape(0); ++k) raw(0, k) = a.at(k, 0), raw(1, k) = a.at(k, 1);
-        if (raw.cols() < 8) throw InputError("a ring needs at least 8 particles");
+        for (py::ssize_t k = 0; k < a.shape(0); ++k)
+            if (!std::isfinite(raw(0, k)) || !std::isfinite(raw(1, k)))
+                throw InputError("the array: particle " + std::to_string(k) +
+                                 " has a coordinate that is not a finite number");
         const Model model = make_model(c, static_cast<int>(raw.cols()));
         job.scene = {model, prepare_traced_shape(model, raw, "the array")};
     }
@@ -85,6 +96,17 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
 }
 
 void run(Job& job) { job.outcome = simulate(job.scene, job.run, job.record ? &job.recording : nullptr); }
+
+// A keyword's value of the type asked for, or InputError naming the scene and the key.
+template <class T>
+T scene_value(const py::handle& value, std::size_t scene, const std::string& key) {
+    try {
+        return value.cast<T>();
+    } catch (const py::cast_error&) {
+        throw InputError("scenes[" + std::to_string(scene) + "]." + key + ": " +
+                         std::string(py::str(py::repr(value))) + " is not of the type expected");
+    }
+}
 
 py::dict result(const Job& job) {
     if (job.outcome.status != RunStatus::ok)
@@ -130,6 +152,7 @@ PYBIND11_MODULE(ringjump, m) {
     m.doc() = "ringjump: simulate, optimise and calibrate the jump of an elastic ring "
               "(Matsuyama and Hirai's particle model).";
     py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+    py::register_exception<IoError>(m, "OutputError", PyExc_OSError);
 
     m.def("simulate",
           [](const py::object& shape, std::optional<int> level, std::optional<double> energy,
@@ -161,7 +184,11 @@ Raises InputError (a ValueError) with the command line's message for bad input, 
     m.def("simulate_many",
           [](const py::list& scenes, int threads) {
               std::vector<Job> jobs;
+              std::size_t index = 0;
               for (const py::handle& h : scenes) {
+                  const std::size_t i = index++;
+                  if (!py::isinstance<py::dict>(h))
+                      throw InputError("scenes[" + std::to_string(i) + "]: expected a dict of simulate()'s arguments");
                   const py::dict d = h.cast<py::dict>();
                   py::dict constants;
                   std::optional<int> level, particles;
@@ -172,20 +199,44 @@ Raises InputError (a ValueError) with the command line's message for bad input, 
                   for (const auto& [k, v] : d) {
                       const std::string key = py::str(k);
                       if (key == "shape") shape = py::reinterpret_borrow<py::object>(v);
-                      else if (key == "level") level = v.cast<int>();
-                      else if (key == "energy") energy = v.cast<double>();
-                      else if (key == "particles") particles = v.cast<int>();
-                      else if (key == "dt") dt = v.cast<double>();
-                      else if (key == "full") full = v.cast<bool>();
+                      else if (key == "level") level = scene_value<int>(v, i, key);
+                      else if (key == "energy") energy = scene_value<double>(v, i, key);
+                      else if (key == "particles") particles = scene_value<int>(v, i, key);
+                      else if (key == "dt") dt = scene_value<double>(v, i, key);
+                      else if (key == "full") full = scene_value<bool>(v, i, key);
                       else constants[k] = v;
                   }
-                  jobs.push_back(make_job(shape, level, energy, particles, dt, full, false, constants));
+                  try {
+                      jobs.push_back(make_job(shape, level, energy, particles, dt, full, false, constants));
+                  } catch (const InputError& e) {
+                      throw InputError("scenes[" + std::to_string(i) + "]: " + e.what());
+                  } catch (const py::cast_error&) {
+                      throw InputError("scenes[" + std::to_string(i) + "]: a constant is not a number");
+                  }
               }
+              if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
+              // No exception may leave the parallel loop (it would end the interpreter): each
+              // scene's is kept and the first raised after the loop, naming its scene.
+              std::vector<std::exception_ptr> errors(jobs.size());
               {
                   py::gil_scoped_release release;
                   const int count = static_cast<int>(jobs.size());
-#pragma omp parallel for schedule(dynamic) num_threads(threads > 0 ? threads : omp_get_max_threads())
-                  for (int i = 0; i < count; ++i) run(jobs[i]);
+#pragma omp parallel for schedule(dynamic) num_threads(threads > 0 ? capped_threads(threads) : omp_get_max_threads())
+                  for (int i = 0; i < count; ++i) {
+                      try {
+                          run(jobs[i]);
+                      } catch (...) {
+                          errors[i] = std::current_exception();
+                      }
+                  }
+              }
+              for (std::size_t i = 0; i < errors.size(); ++i) {
+                  if (!errors[i]) continue;
+                  try {
+                      std::rethrow_exception(errors[i]);
+                  } catch (const InputError& e) {
+                      throw InputError("scenes[" + std::to_string(i) + "]: " + e.what());
+                  }
               }
               py::list out;
               for (const Job& job : jobs) out.append(result(job));
@@ -199,7 +250,7 @@ threads: 0 for all cores. The same numbers on any thread count.)");
     m.def("shape",
           [](const py::dict& profile, std::optional<int> level, std::optional<double> energy, int particles) {
               nlohmann::json document;
-              document["shape"] = nlohmann::json::parse(py::module_::import("json").attr("dumps")(profile).cast<std::string>());
+              document["shape"] = parse_json_strict(py::module_::import("json").attr("dumps")(profile).cast<std::string>(), "shape(): profile");
               document["particles"] = particles;
               const ShapeProblem problem = parse_shape_problem(document, "shape()");
               ShapeSpec spec = problem.spec;
@@ -232,9 +283,11 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
               nlohmann::json document = optim::read_optimize_document(problem_name);
               for (const auto& [k, v] : overrides) {
                   const std::string key = py::str(k);
-                  const nlohmann::json value =
-                      nlohmann::json::parse(py::module_::import("json").attr("dumps")(v).cast<std::string>());
+                  const nlohmann::json value = parse_json_strict(
+                      py::module_::import("json").attr("dumps")(v).cast<std::string>(), "optimize(): " + key);
                   if (key == "objective") document["objective"] = value;
+                  else if (document.contains("search") && !document["search"].is_object())
+                      throw InputError(problem_name + ": search: expected an object");
                   else if (key == "algorithm") document["search"]["global"] = value;
                   else if (key == "local") document["search"]["local"] = value;
                   else if (key == "evals") document["search"]["evaluations"] = value;

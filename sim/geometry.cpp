@@ -1,8 +1,11 @@
 #include "geometry.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
+#include <vector>
 
 namespace ringjump {
 
@@ -85,6 +88,71 @@ double min_self_distance(const Points& x) {
         }
     }
     return nearest;
+}
+
+double min_self_distance(const Points& x, double neighbour_arc_m) {
+    const int n = static_cast<int>(x.cols());
+    if (n < 4) return std::numeric_limits<double>::infinity();
+    // Arc length at each particle, and of the whole ring.
+    std::vector<double> arc(n + 1, 0.0);
+    double longest = 0;
+    for (int j = 0; j < n; ++j) {
+        const double e = edge(x, j).norm();
+        arc[j + 1] = arc[j] + e;
+        longest = std::max(longest, e);
+    }
+    const double length = arc[n];
+    if (!std::isfinite(length)) return 0.0;  // no distance to speak of
+    auto skipped = [&](int i, int j) {  // i < j
+        const int apart = j - i;
+        if (apart <= 2 || n - apart <= 2) return true;
+        // The arc between the two edges, either way round.
+        const double between = std::min(arc[j] - arc[i + 1], length - (arc[j + 1] - arc[i]));
+        return between < neighbour_arc_m;
+    };
+    const double x0 = x.row(0).minCoeff(), y0 = x.row(1).minCoeff();
+    const double extent = std::max(x.row(0).maxCoeff() - x0, x.row(1).maxCoeff() - y0);
+    // A cell no smaller than an edge: every pair nearer than one cell sits in the same or
+    // neighbouring cells, as each edge is entered in every cell its bounding box touches.
+    double cell = std::max({2 * longest, neighbour_arc_m, 1e-12});
+    std::unordered_map<long long, std::vector<int>> grid;
+    for (;;) {
+        const long long side = static_cast<long long>(extent / cell) + 2;
+        grid.clear();
+        grid.reserve(static_cast<std::size_t>(2 * n));
+        auto key = [&](long long cx, long long cy) { return cx * (side + 2) + cy; };
+        std::vector<std::array<long long, 4>> boxes(n);
+        for (int j = 0; j < n; ++j) {
+            const Eigen::Vector2d a = x.col(j), b = x.col(wrap(j + 1, n));
+            const long long ax = static_cast<long long>((std::min(a.x(), b.x()) - x0) / cell);
+            const long long bx = static_cast<long long>((std::max(a.x(), b.x()) - x0) / cell);
+            const long long ay = static_cast<long long>((std::min(a.y(), b.y()) - y0) / cell);
+            const long long by = static_cast<long long>((std::max(a.y(), b.y()) - y0) / cell);
+            boxes[j] = {ax, bx, ay, by};
+            for (long long cx = ax; cx <= bx; ++cx)
+                for (long long cy = ay; cy <= by; ++cy) grid[key(cx, cy)].push_back(j);
+        }
+        double nearest = std::numeric_limits<double>::infinity();
+        std::vector<int> seen(n, -1);
+        for (int i = 0; i < n; ++i) {
+            const auto& [ax, bx, ay, by] = boxes[i];
+            for (long long cx = ax - 1; cx <= bx + 1; ++cx)
+                for (long long cy = ay - 1; cy <= by + 1; ++cy) {
+                    const auto it = grid.find(key(cx, cy));
+                    if (it == grid.end()) continue;
+                    for (int j : it->second) {
+                        if (j <= i || seen[j] == i || skipped(i, j)) continue;
+                        seen[j] = i;
+                        nearest = std::min(nearest, segment_distance(x.col(i), x.col(wrap(i + 1, n)),
+                                                                     x.col(j), x.col(wrap(j + 1, n))));
+                    }
+                }
+        }
+        // Exact when the nearest pair found is within a cell; otherwise a nearer pair may lie
+        // further out in the grid: coarsen and look again (the whole ring in one cell at last).
+        if (nearest <= cell || cell > 2 * extent) return nearest;
+        cell *= 4;
+    }
 }
 
 }  // namespace ringjump

@@ -48,5 +48,14 @@ double perimeter(const Points& x);
 // Smallest distance between two edges that are not neighbours (share no particle, nor are next
 // but one), 0 when two such edges cross. A measure of how far the polygon is from touching itself.
 double min_self_distance(const Points& x);
+// The same with neighbours skipped by arc length too: edges less than `neighbour_arc_m` apart
+// along the ring (the shorter way) say nothing about self-contact, however many particles lie
+// between them (a finely sampled ring has many). Not quadratic: edges are binned in a grid and
+// only nearby bins compared, the grid coarsened until the nearest pair is found; the result is
+// exactly the minimum over the pairs considered.
+double min_self_distance(const Points& x, double neighbour_arc_m);
+// Arc length within which two parts of a strip cannot be judged to touch by a gap of `gap_m`:
+// folding back onto itself at that distance takes at least a half-turn of diameter gap_m.
+inline double self_neighbour_arc(double gap_m) { return 0.5 * 3.14159265358979323846 * gap_m; }
 
 }  // namespace ringjump

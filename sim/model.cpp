@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "errors.hpp"
+#include "limits.hpp"
 
 namespace ringjump {
 
@@ -84,6 +85,9 @@ Model make_model(const PhysicalConstants& constants, int particles) {
     if (particles < 8)
         throw InputError("particles = " + std::to_string(particles) +
                          ": a ring needs at least 8 particles");
+    if (particles > kMaxParticles)
+        throw InputError("particles = " + std::to_string(particles) + ": above the limit of " +
+                         std::to_string(kMaxParticles) + " particles");
     Model model;
     model.constants = constants;
     model.particles = particles;

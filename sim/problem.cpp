@@ -7,6 +7,7 @@
 
 #include "errors.hpp"
 #include "json_reader.hpp"
+#include "limits.hpp"
 
 namespace ringjump {
 
@@ -22,25 +23,33 @@ using Reader = JsonReader;
 
 CurvatureProfile parse_profile(const Json& shape, const Reader& read) {
     CurvatureProfile profile;
-    const Json& basis = read.member(shape, "shape", "basis");
-    if (!basis.is_string()) read.fail("shape.basis", "expected a string");
-    const std::string name = basis.get<std::string>();
+    read.object(shape, "shape");
+    const std::string name = read.text(read.member(shape, "shape", "basis"), "shape.basis");
     if (name == "fourier") {
+        read.only_keys(shape, "shape", {"basis", "cosines", "sines", "flat_runs"});
         profile.basis = CurvatureProfile::Basis::fourier;
         profile.cosines = read.numbers(read.member(shape, "shape", "cosines"), "shape.cosines");
         profile.sines = read.numbers(read.member(shape, "shape", "sines"), "shape.sines");
+        if (profile.cosines.size() > 1000) read.fail("shape.cosines", "more than 1000 modes");
     } else if (name == "nodes") {
+        read.only_keys(shape, "shape", {"basis", "nodes", "flat_runs"});
         profile.basis = CurvatureProfile::Basis::nodes;
         profile.nodes = read.numbers(read.member(shape, "shape", "nodes"), "shape.nodes");
+        if (profile.nodes.size() > 1000) read.fail("shape.nodes", "more than 1000 nodes");
     } else if (name == "bumps") {
+        read.only_keys(shape, "shape", {"basis", "bumps", "flat_runs"});
         profile.basis = CurvatureProfile::Basis::bumps;
-        const Json& bumps = read.member(shape, "shape", "bumps");
-        if (!bumps.is_array()) read.fail("shape.bumps", "expected an array");
+        const Json& bumps = read.array(read.member(shape, "shape", "bumps"), "shape.bumps");
+        if (bumps.size() > 1000) read.fail("shape.bumps", "more than 1000 bumps");
         for (std::size_t i = 0; i < bumps.size(); ++i) {
             const std::string path = "shape.bumps[" + std::to_string(i) + "]";
+            read.only_keys(bumps[i], path, {"at", "width", "height"});
             CurvatureProfile::Bump b;
-            b.at = read.number(read.member(bumps[i], path, "at"), path + ".at");
-            b.width = read.number(read.member(bumps[i], path, "width"), path + ".width");
+            b.at = read.number_in(read.member(bumps[i], path, "at"), path + ".at", 0, 1,
+                                  "a fraction of the circumference in [0, 1)");
+            if (b.at >= 1) read.fail(path + ".at", "1 is out of range: a fraction of the circumference in [0, 1) (1 is 0)");
+            b.width = read.number_in(read.member(bumps[i], path, "width"), path + ".width", 1e-6, 10,
+                                     "a positive fraction of the circumference, from 1e-6 to 10");
             b.height = read.number(read.member(bumps[i], path, "height"), path + ".height");
             profile.bumps.push_back(b);
         }
@@ -48,15 +57,16 @@ CurvatureProfile parse_profile(const Json& shape, const Reader& read) {
         read.fail("shape.basis", "unknown basis '" + name + "' (fourier, nodes or bumps)");
     }
     if (shape.contains("flat_runs")) {
-        const Json& runs = shape.at("flat_runs");
-        if (!runs.is_array()) read.fail("shape.flat_runs", "expected an array");
+        const Json& runs = read.array(shape.at("flat_runs"), "shape.flat_runs");
         for (std::size_t i = 0; i < runs.size(); ++i) {
             const std::string path = "shape.flat_runs[" + std::to_string(i) + "]";
+            read.only_keys(runs[i], path, {"at", "particles"});
             CurvatureProfile::FlatRun run;
-            run.at = read.number(read.member(runs[i], path, "at"), path + ".at");
-            const double count = read.number(read.member(runs[i], path, "particles"), path + ".particles");
-            if (count != static_cast<int>(count)) read.fail(path + ".particles", "expected a whole number");
-            run.particles = static_cast<int>(count);
+            run.at = read.number_in(read.member(runs[i], path, "at"), path + ".at", 0, 1,
+                                    "a fraction of the circumference in [0, 1)");
+            if (run.at >= 1) read.fail(path + ".at", "1 is out of range: a fraction of the circumference in [0, 1) (1 is 0)");
+            run.particles = static_cast<int>(
+                read.whole_in(read.member(runs[i], path, "particles"), path + ".particles", 2, kMaxParticles));
             profile.flat_runs.push_back(run);
         }
     }
@@ -66,37 +76,54 @@ CurvatureProfile parse_profile(const Json& shape, const Reader& read) {
 
 }  // namespace
 
-ShapeProblem parse_shape_problem(const Json& document, const std::string& where) {
+ShapeProblem parse_shape_part(const Json& document, const std::string& where) {
     const Reader read{where};
+    read.object(document, "(top)");
     ShapeProblem problem;
     problem.name = where;
-    if (document.contains("description") && document.at("description").is_string())
-        problem.description = document.at("description").get<std::string>();
+    if (document.contains("description"))
+        problem.description = read.text(document.at("description"), "description");
     problem.spec.profile = parse_profile(read.member(document, "(top)", "shape"), read);
-    const double particles = read.number(document, "(top)", "particles", 64);
-    if (particles != static_cast<int>(particles) || particles < 8)
-        read.fail("particles", "expected a whole number of at least 8");
-    problem.particles = static_cast<int>(particles);
-    for (CurvatureProfile::FlatRun& run : problem.spec.profile.flat_runs) run.of_particles = problem.particles;
+    if (document.contains("particles"))
+        problem.particles = static_cast<int>(
+            read.whole_in(document.at("particles"), "particles", 8, kMaxParticles));
+    for (CurvatureProfile::FlatRun& run : problem.spec.profile.flat_runs) {
+        if (run.particles > problem.particles - 8)
+            read.fail("shape.flat_runs", "a run of " + std::to_string(run.particles) +
+                                             " particles leaves fewer than 8 of the " +
+                                             std::to_string(problem.particles) + " free to bend");
+        run.of_particles = problem.particles;
+    }
     if (document.contains("validity")) {
         const Json& v = document.at("validity");
-        problem.spec.self_gap_m = read.number(v, "validity", "self_gap_m", problem.spec.self_gap_m);
-        problem.spec.yield_strain = read.number(v, "validity", "yield_strain", problem.spec.yield_strain);
-        problem.spec.thickness_m = read.number(v, "validity", "thickness_m", problem.spec.thickness_m);
-        if (v.contains("rotate_to_rest")) {
-            if (!v.at("rotate_to_rest").is_boolean()) read.fail("validity.rotate_to_rest", "expected true or false");
-            problem.spec.rotate_to_rest = v.at("rotate_to_rest").get<bool>();
-        }
-        if (!(problem.spec.self_gap_m >= 0)) read.fail("validity.self_gap_m", "must be non-negative");
-        if (!(problem.spec.yield_strain > 0)) read.fail("validity.yield_strain", "must be positive");
-        if (!(problem.spec.thickness_m > 0)) read.fail("validity.thickness_m", "must be positive");
+        read.only_keys(v, "validity", {"self_gap_m", "yield_strain", "thickness_m", "rotate_to_rest"});
+        if (v.contains("self_gap_m"))
+            problem.spec.self_gap_m = read.number_in(v.at("self_gap_m"), "validity.self_gap_m", 0, 0.1,
+                                                     "from 0 to 0.1 m");
+        if (v.contains("yield_strain"))
+            problem.spec.yield_strain = read.number_in(v.at("yield_strain"), "validity.yield_strain",
+                                                       1e-9, 1, "positive, at most 1");
+        if (v.contains("thickness_m"))
+            problem.spec.thickness_m = read.number_in(v.at("thickness_m"), "validity.thickness_m",
+                                                      1e-9, 0.01, "positive, at most 0.01 m");
+        if (v.contains("rotate_to_rest"))
+            problem.spec.rotate_to_rest = read.flag(v.at("rotate_to_rest"), "validity.rotate_to_rest");
     }
-    if (document.contains("stored_energy_J")) {
-        problem.stored_energy_J = read.number(document.at("stored_energy_J"), "stored_energy_J");
-        if (!(*problem.stored_energy_J > 0)) read.fail("stored_energy_J", "must be positive");
-    }
-    if (document.contains("preset")) problem.preset = document.at("preset");
+    if (document.contains("stored_energy_J"))
+        problem.stored_energy_J = read.number_in(document.at("stored_energy_J"), "stored_energy_J",
+                                                 kMinStoredEnergy_J, 100,
+                                                 "from " + Reader::readable(kMinStoredEnergy_J) + " to 100 J");
+    if (document.contains("preset")) problem.preset = read.object(document.at("preset"), "preset");
     return problem;
+}
+
+ShapeProblem parse_shape_problem(const Json& document, const std::string& where) {
+    const Reader read{where};
+    // A shape file: what `ringjump optimize --out` and the presets hold, nothing else.
+    read.only_keys(document, "(top)",
+                   {"description", "particles", "shape", "validity", "stored_energy_J", "preset", "optimum"});
+    if (document.contains("optimum")) read.object(document.at("optimum"), "optimum");
+    return parse_shape_part(document, where);
 }
 
 ShapeProblem load_shape_problem(const std::string& path) {
@@ -146,7 +173,8 @@ bool is_preset(const std::string& name) {
 ShapeProblem preset_problem(const std::string& name) {
     const char* text = is_preset(name) ? embedded_problem_text(name) : nullptr;
     if (!text) throw InputError("no preset '" + name + "' (presets: cap, cup, peanut, dish)");
-    ShapeProblem problem = parse_shape_problem(Json::parse(text), "problems/" + name + ".json");
+    ShapeProblem problem = parse_shape_problem(parse_json_strict(text, "problems/" + name + ".json"),
+                                               "problems/" + name + ".json");
     problem.name = name;
     return problem;
 }
@@ -191,7 +219,10 @@ Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants
         const Model model = make_model(constants, request.particles.value_or(64));
         return {model, oval_shape(model, energy())};
     }
-    const bool is_file = std::filesystem::exists(shape);
+    std::error_code error;
+    if (std::filesystem::is_directory(shape, error))
+        throw InputError("shape '" + shape + "' is a folder; give a shape name or file");
+    const bool is_file = std::filesystem::exists(shape, error);
     if (is_preset(shape) || (is_file && shape.size() > 5 && shape.substr(shape.size() - 5) == ".json")) {
         const ShapeProblem problem = is_file ? load_shape_problem(shape) : preset_problem(shape);
         const Model model = make_model(constants, request.particles.value_or(problem.particles));

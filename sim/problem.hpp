@@ -30,6 +30,9 @@ struct ShapeProblem {
 // `where` names the source in errors.
 ShapeProblem parse_shape_problem(const nlohmann::json& document, const std::string& where);
 ShapeProblem load_shape_problem(const std::string& path);
+// The shape keys of a larger document (an optimisation problem): description, shape, particles,
+// validity, stored_energy_J, preset, strictly; other top-level keys are the caller's to check.
+ShapeProblem parse_shape_part(const nlohmann::json& document, const std::string& where);
 nlohmann::json profile_to_json(const CurvatureProfile& profile);
 
 // Embedded problems (the problems/ folder at build time).

@@ -9,6 +9,9 @@
 #include <sstream>
 
 #include "constraints.hpp"
+#include "csv.hpp"
+#include "limits.hpp"
+#include "output.hpp"
 #include "errors.hpp"
 #include "geometry.hpp"
 
@@ -37,8 +40,14 @@ void place_on_ground(Points& x) {
 
 namespace {
 
+std::string readable_number(double x) {
+    std::ostringstream out;
+    out << std::setprecision(6) << x;
+    return out.str();
+}
+
 void require_clear_of_itself(const Points& x, double self_gap_m, const std::string& what) {
-    const double nearest = min_self_distance(x);
+    const double nearest = min_self_distance(x, self_neighbour_arc(self_gap_m));
     if (nearest < self_gap_m) {
         std::ostringstream out;
         out << what << " comes within " << nearest * 1e3 << " mm of itself (needs at least "
@@ -51,8 +60,12 @@ void require_clear_of_itself(const Points& x, double self_gap_m, const std::stri
 
 Points oval_shape(const Model& model, double stored_energy_J, double self_gap_m) {
     if (!(stored_energy_J >= 0) || !std::isfinite(stored_energy_J))
-        throw InputError("stored energy " + std::to_string(stored_energy_J) +
+        throw InputError("stored energy " + readable_number(stored_energy_J) +
                          " J must be finite and non-negative");
+    if (stored_energy_J > 0 && stored_energy_J < kMinStoredEnergy_J)
+        throw InputError("stored energy " + readable_number(stored_energy_J) +
+                         " J is below the least a shape may store, " +
+                         readable_number(kMinStoredEnergy_J) + " J (0 gives the circle)");
     if (stored_energy_J == 0) {  // the circle itself
         Points x = ring_from_bending_angles(model, Eigen::VectorXd::Zero(model.particles));
         place_on_ground(x);
@@ -70,40 +83,35 @@ Points oval_shape(const Model& model, double stored_energy_J, double self_gap_m)
 }
 
 Points read_shape_csv(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw InputError("cannot open shape file '" + path + "'");
-    std::string line;
-    if (!std::getline(in, line)) throw InputError(path + ": empty file, expected a header 'x,y'");
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line != "x,y")
-        throw InputError(path + ":1: expected the header 'x,y', found '" + line + "'");
+    const std::vector<CsvRow> rows =
+        read_csv_file(path, kMaxParticles + 1, "the limit of " + std::to_string(kMaxParticles) + " particles");
     std::vector<Eigen::Vector2d> points;
-    int number = 1;
-    while (std::getline(in, line)) {
-        ++number;
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        if (line.empty()) continue;
-        std::istringstream fields(line);
-        std::string xs, ys, extra;
-        if (!std::getline(fields, xs, ',') || !std::getline(fields, ys, ',') ||
-            std::getline(fields, extra, ','))
-            throw InputError(path + ":" + std::to_string(number) +
-                             ": expected two numbers 'x,y', found '" + line + "'");
-        try {
-            std::size_t used_x = 0, used_y = 0;
-            const double xv = std::stod(xs, &used_x), yv = std::stod(ys, &used_y);
-            if (used_x != xs.size() || used_y != ys.size() || !std::isfinite(xv) ||
-                !std::isfinite(yv))
-                throw std::invalid_argument("not finite");
-            points.emplace_back(xv, yv);
-        } catch (const std::exception&) {
-            throw InputError(path + ":" + std::to_string(number) + ": '" + line +
-                             "' is not a pair of finite numbers");
+    bool header = false;
+    for (const CsvRow& row : rows) {
+        if (row.comment) continue;
+        const std::string where = path + ":" + std::to_string(row.line);
+        std::string line;
+        for (const std::string& f : row.fields) line += (line.empty() ? "" : ",") + f;
+        if (!header) {
+            if (row.fields.size() != 2 || trim_blanks(row.fields[0]) != "x" ||
+                trim_blanks(row.fields[1]) != "y")
+                throw InputError(where + ": expected the header 'x,y', found '" + line + "'");
+            header = true;
+            continue;
         }
+        if (row.fields.size() != 2)
+            throw InputError(where + ": expected two numbers 'x,y', found '" + line + "'");
+        const auto xv = parse_finite_number(row.fields[0]), yv = parse_finite_number(row.fields[1]);
+        if (!xv || !yv) throw InputError(where + ": '" + line + "' is not a pair of finite numbers");
+        points.emplace_back(*xv, *yv);
     }
+    if (!header) throw InputError(path + ": empty file, expected a header 'x,y'");
     if (points.size() < 8)
         throw InputError(path + ": " + std::to_string(points.size()) +
                          " particles; a ring needs at least 8");
+    if (points.size() > static_cast<std::size_t>(kMaxParticles))
+        throw InputError(path + ": " + std::to_string(points.size()) + " particles, above the limit of " +
+                         std::to_string(kMaxParticles));
     Points x(2, static_cast<Eigen::Index>(points.size()));
     for (std::size_t j = 0; j < points.size(); ++j) x.col(static_cast<Eigen::Index>(j)) = points[j];
     return x;
@@ -141,10 +149,10 @@ Points prepare_traced_shape(const Model& model, const Points& raw, const std::st
 }
 
 void write_shape_csv(const std::string& path, const Points& x) {
-    std::ofstream out(path);
-    if (!out) throw InputError("cannot write '" + path + "'");
+    std::ostringstream out;
     out << "x,y\n" << std::setprecision(17);
     for (int j = 0; j < x.cols(); ++j) out << x(0, j) << ',' << x(1, j) << '\n';
+    write_file_atomically(path, out.str());
 }
 
 }  // namespace ringjump
@@ -300,8 +308,12 @@ std::string ShapeValidity::problems() const {
 ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
     const int n = model.particles;
     if (!(spec.stored_energy_J > 0) || !std::isfinite(spec.stored_energy_J))
-        throw InputError("stored energy " + std::to_string(spec.stored_energy_J) +
-                         " J must be positive");
+        throw InputError("stored energy " + readable_number(spec.stored_energy_J) +
+                         " J must be positive and finite");
+    if (spec.stored_energy_J < kMinStoredEnergy_J)
+        throw InputError("stored energy " + readable_number(spec.stored_energy_J) +
+                         " J is below the least a shape may store, " +
+                         readable_number(kMinStoredEnergy_J) + " J");
     FamilySetup setup;
     setup.f = spec.profile.sample(n);
     setup.fixed.assign(n, 0);
@@ -424,7 +436,8 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
     result.position = ring_from_bending_angles(model, result.theta);
     if (!v.closed) return result;
 
-    v.self_clearance_m = min_self_distance(result.position) - spec.self_gap_m;
+    v.self_clearance_m =
+        min_self_distance(result.position, self_neighbour_arc(spec.self_gap_m)) - spec.self_gap_m;
     v.max_strain = 0;
     for (int j = 0; j < n; ++j)
         v.max_strain = std::max(v.max_strain, std::abs(model.rest_turning_rad + result.theta(j)) /

@@ -14,6 +14,8 @@
 #include "errors.hpp"
 #include "explicit_integrator.hpp"
 #include "geometry.hpp"
+#include "limits.hpp"
+#include "output.hpp"
 
 namespace ringjump {
 
@@ -21,11 +23,20 @@ namespace {
 
 void validate(const Scene& scene, const RunOptions& options) {
     const Model& model = scene.model;
+    auto readable = [](double v) {
+        std::ostringstream out;
+        out << v;
+        return out.str();
+    };
     if (options.dt_s && (!(*options.dt_s > 0) || !std::isfinite(*options.dt_s)))
-        throw InputError("dt = " + std::to_string(*options.dt_s) + " s must be positive");
+        throw InputError("dt = " + readable(*options.dt_s) + " s must be positive");
     if (!(options.max_time_s > 0) || !std::isfinite(options.max_time_s))
-        throw InputError("max_time = " + std::to_string(options.max_time_s) +
-                         " s must be positive");
+        throw InputError("max_time = " + readable(options.max_time_s) + " s must be positive");
+    if (options.dt_s && options.max_time_s / *options.dt_s > kMaxSteps)
+        throw InputError("max_time / dt = " + readable(options.max_time_s) + " s / " +
+                         readable(*options.dt_s) + " s is " +
+                         readable(options.max_time_s / *options.dt_s) + " steps, above the limit of " +
+                         readable(kMaxSteps) + " steps; give a larger dt or a shorter max_time");
     if (options.record_every < 1) throw InputError("record_every must be at least 1");
     const Points& x = scene.initial_position;
     if (x.cols() != model.particles)
@@ -351,10 +362,7 @@ Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recor
 }
 
 void write_recording(const std::string& directory, const Recording& recording) {
-    std::filesystem::create_directories(directory);
-    const std::string series_path = directory + "/series.csv";
-    std::ofstream series(series_path);
-    if (!series) throw InputError("cannot write '" + series_path + "'");
+    std::ostringstream series;
     series << std::setprecision(12)
            << "time_s,cog_height_m,cog_velocity_m_per_s,normal_force_N,impulse_Ns,contacts,"
               "kinetic_J,bending_J,gravitational_J,ground_spring_J,bending_damper_J,"
@@ -366,14 +374,15 @@ void write_recording(const std::string& directory, const Recording& recording) {
                << r.energy.gravitational_J << ',' << r.energy.ground_spring_J << ','
                << r.dissipated.bending_damper_J << ',' << r.dissipated.ground_damper_J << ','
                << r.dissipated.friction_J << ',' << r.energy_residual << '\n';
-    const std::string frames_path = directory + "/frames.csv";
-    std::ofstream frames(frames_path);
-    if (!frames) throw InputError("cannot write '" + frames_path + "'");
+    write_file_atomically(directory + "/series.csv", series.str());
+    series.str({});
+    std::ostringstream frames;
     frames << std::setprecision(12) << "frame,time_s,particle,x_m,y_m\n";
     for (std::size_t f = 0; f < recording.frames.size(); ++f)
         for (int j = 0; j < recording.frames[f].cols(); ++j)
             frames << f << ',' << recording.frame_times_s[f] << ',' << j << ','
                    << recording.frames[f](0, j) << ',' << recording.frames[f](1, j) << '\n';
+    write_file_atomically(directory + "/frames.csv", frames.str());
 }
 
 nlohmann::ordered_json outcome_json(const Outcome& r) {

@@ -231,5 +231,119 @@ expect 2 "a part is missing" merge "$work/shards/study-small.shard-1-of-2.csv" -
 expect 2 "expected I/N" sensitivity --study "$work/study-small.json" --shard 3 --results "$work/x"
 expect 2 "no such file or embedded study" sensitivity --study nothing-here
 
+
+# Issue 15: every bad input exits 2 naming the place, an output that cannot be written exits 4
+# before the work, nothing is overwritten or lost.
+echo '{"shape": {"basis": "bumps", "bumps": [{"at": 0.5, "width": 0.08, "height": -1}]}, "validty": {}}' > "$work/misspelt.json"
+expect 2 "misspelt.json: validty: unknown key" simulate --shape "$work/misspelt.json"
+echo '{"shape": {"basis": "bumps", "bumps": [{"at": 0.5, "width": 0.08, "height": -1}]}, "validity": "strict"}' > "$work/wrongtype.json"
+expect 2 "wrongtype.json: validity: expected an object" simulate --shape "$work/wrongtype.json"
+echo '{"particles": 64, "particles": 32, "shape": {"basis": "fourier", "cosines": [-1], "sines": [0]}}' > "$work/twice.json"
+expect 2 "twice.json: particles: duplicate key" simulate --shape "$work/twice.json"
+echo '{"shape": {"basis": "bumps", "bumps": [{"at": 1e400, "width": 0.08, "height": -1}]}}' > "$work/huge.json"
+expect 2 "huge.json: not valid JSON: number overflow" simulate --shape "$work/huge.json"
+echo '{"shape": {"basis": "fourier", "cosines": [-1], "sines": [0]}} trailing' > "$work/trailing.json"
+expect 2 "trailing.json: not valid JSON" simulate --shape "$work/trailing.json"
+echo '{"particles": 1e9, "shape": {"basis": "fourier", "cosines": [-1], "sines": [0]}}' > "$work/many.json"
+expect 2 "many.json: particles: .*limit|many.json: particles: .*4096" simulate --shape "$work/many.json"
+echo '{"shape": {"basis": "bumps", "bumps": [{"at": 1.5, "width": 0.08, "height": -1}]}}' > "$work/at.json"
+expect 2 "at.json: shape.bumps\[0\].at: 1.5 is out of range" simulate --shape "$work/at.json"
+expect 2 "is a folder" simulate --shape "$work"
+expect 2 "particles = 100000: above the limit of 4096" simulate --shape oval --particles 100000
+expect 2 "above the limit of 5e\+07 steps" simulate --shape oval --dt 1e-12
+expect 2 "1e-29 J is below the least" simulate --shape oval --energy 1e-29
+expect 2 "command line: .*--particles" simulate --shape oval --particles abc
+expect 4 "--record '/proc/ringjump-no/rec': cannot make" simulate --shape oval --record /proc/ringjump-no/rec
+python3 - "$work/circle.csv" "$work/bom.csv" <<'PY'
+import sys
+rows = open(sys.argv[1]).read().splitlines()
+with open(sys.argv[2], "w", newline="") as f:
+    f.write("\ufeff" + rows[0] + "\r\n" + "".join(f'"{r.split(",")[0]}",{r.split(",")[1]}\r\n' for r in rows[1:]))
+PY
+expect 0 '"took_off": false' simulate --shape "$work/bom.csv" --json
+# optimize: outputs checked before the search, a misspelt or wrong-typed problem refused.
+expect 4 "--trace '$work/circle.csv/t.csv'" optimize --problem "$small" --quiet --trace "$work/circle.csv/t.csv"
+expect 4 "--out '$work': is a folder" optimize --problem "$small" --quiet --out "$work"
+python3 - "$small" "$work/searchlist.json" "$work/starts.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1])); d["search"] = []; json.dump(d, open(sys.argv[2], "w"))
+d = json.load(open(sys.argv[1])); d["search"]["starts"] = 1e10; json.dump(d, open(sys.argv[3], "w"))
+PY
+expect 2 "searchlist.json: search: expected an object" optimize --problem "$work/searchlist.json" --quiet
+expect 2 "starts.json: search.starts: .*out of range" optimize --problem "$work/starts.json" --quiet
+expect 2 "--starts 0: must be from 1" optimize --problem "$small" --quiet --starts 0
+expect 0 "(above|below) the dish" optimize --problem "$small" --quiet --threads 100000 --evals 12 --starts 1
+# A checkpoint that does not replay (one record moved, the checksum made to match) is refused
+# with exit 2 and left byte for byte as it was.
+expect 130 "run the same command again" optimize --problem "$small" --quiet --checkpoint "$work/ck2.json" --interrupt-after 30
+cp "$work/ck2.json" "$work/ck2.orig"
+python3 - "$work/ck2.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["starts"][0]["records"][3]["x"][0] += 0.01
+open(sys.argv[1], "w").write(json.dumps(d) + "\n")
+PY
+cp "$work/ck2.json" "$work/ck2.edited"
+expect 2 "ck2.json.*checksum" optimize --problem "$small" --quiet --checkpoint "$work/ck2.json"
+if cmp -s "$work/ck2.json" "$work/ck2.edited"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: a refused checkpoint was changed"; fi
+cp "$work/ck2.orig" "$work/ck2.json"
+# SIGTERM (a scheduler's time limit) stops like Ctrl-C: the checkpoint saved, exit 143, and the
+# run resumes from it.
+rm -f "$work/ck3.json"
+"$ringjump" optimize --problem "$small" --quiet --checkpoint "$work/ck3.json" --evals 100000 --starts 1 >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 200); do [[ -s "$work/ck3.json" ]] && break; sleep 0.1; done
+sleep 1; kill -TERM $pid; wait $pid; code=$?
+if [[ $code -eq 143 && -s "$work/ck3.json" ]] && python3 -c "import json,sys; d=json.load(open(sys.argv[1])); assert d['starts'][0]['records']" "$work/ck3.json"; then
+    passed=$((passed + 1))
+else
+    failed=$((failed + 1)); echo "FAIL: SIGTERM: exit $code, checkpoint $(ls -l "$work/ck3.json" 2>&1)"
+fi
+# calibrate: an absurd sigma, a folder for --results that cannot be made.
+printf 'shape,level,height_mm,sigma_mm\ndish,3,1180,1e-300\n' > "$work/sigma.csv"
+expect 2 "sigma.csv:2: sigma" calibrate --data "$work/sigma.csv" --no-cv
+expect 4 "--results '$work/circle.csv/out'" calibrate --data "$work/dish.csv" --params b_bend --no-cv --results "$work/circle.csv/out"
+expect 2 "--threads -1" calibrate --threads -1
+# sensitivity: a scene that cannot run is refused before any run; a bad shard spec; merge
+# checks every row.
+python3 - "$work/study-small.json" "$work" <<'PY'
+import json, sys
+base = json.load(open(sys.argv[1]))
+for name, change in {"dt0": {"dt_s": 0}, "p3": {"particles": 3}, "lvl9": {"level": 9},
+                     "levels1": {"levels": 1}, "energy": {"level": None, "stored_energy_J": 5}}.items():
+    d = dict(base); d.update(change); d = {k: v for k, v in d.items() if v is not None}
+    json.dump(d, open(f"{sys.argv[2]}/study-{name}.json", "w"))
+PY
+expect 2 "study-dt0.json: dt_s: .*out of range" sensitivity --study "$work/study-dt0.json" --results "$work/x" --quiet
+expect 2 "study-p3.json: particles: .*out of range" sensitivity --study "$work/study-p3.json" --results "$work/x" --quiet
+expect 2 "study-lvl9.json: level: .*out of range" sensitivity --study "$work/study-lvl9.json" --results "$work/x" --quiet
+expect 2 "study-levels1.json: levels: .*out of range" sensitivity --study "$work/study-levels1.json" --results "$work/x" --quiet
+expect 2 "study-energy: scene" sensitivity --study "$work/study-energy.json" --results "$work/x" --quiet
+expect 2 "--shard '1/3abc': expected I/N" sensitivity --study "$work/study-small.json" --shard 1/3abc --results "$work/x"
+shard2="$work/shards/study-small.shard-2-of-2.csv"
+cp "$shard2" "$work/shard2.orig"
+head -c -7 "$work/shard2.orig" > "$shard2"
+expect 2 "shard-2-of-2.csv: the last line is cut off" merge "$work"/shards/study-small.shard-*-of-2.csv --results "$work/m"
+sed '6s/^1,/0,/' "$work/shard2.orig" > "$shard2"
+expect 2 "shard-2-of-2.csv:6: row 0 does not belong to part 2" merge "$work"/shards/study-small.shard-*-of-2.csv --results "$work/m"
+sed '5s/apex_height_m/apex_m/' "$work/shard2.orig" > "$shard2"
+expect 2 "shard-2-of-2.csv:5: column .* is 'apex_m'" merge "$work"/shards/study-small.shard-*-of-2.csv --results "$work/m"
+python3 - "$work/shard2.orig" "$shard2" <<'PY'
+import sys
+lines = open(sys.argv[1]).read().split("\n")
+f = lines[5].split(","); f[1] = "0.5"; lines[5] = ",".join(f)
+open(sys.argv[2], "w").write("\n".join(lines))
+PY
+expect 2 "shard-2-of-2.csv:6: column b_bend: 0.5 is not the design's value" merge "$work"/shards/study-small.shard-*-of-2.csv --results "$work/m"
+python3 - "$work/shard2.orig" "$shard2" <<'PY'
+import sys
+lines = open(sys.argv[1]).read().split("\n")
+f = lines[5].split(","); f[4] = "nan"; lines[5] = ",".join(f)
+open(sys.argv[2], "w").write("\n".join(lines))
+PY
+expect 2 "shard-2-of-2.csv:6: column apex_height_m: 'nan' is not a finite number" merge "$work"/shards/study-small.shard-*-of-2.csv --results "$work/m"
+cp "$work/shard2.orig" "$shard2"
+expect 0 "mu\* \[mm\]" merge "$work"/shards/study-small.shard-*-of-2.csv --results "$work/m"
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -44,9 +44,11 @@ std::vector<SceneId> parse_scenes(const std::string& text) {
     std::string item;
     while (std::getline(in, item, ',')) {
         const auto colon = item.find(':');
-        if (colon == std::string::npos || !is_preset(item.substr(0, colon)))
+        const std::string level = colon == std::string::npos ? "" : item.substr(colon + 1);
+        if (colon == std::string::npos || !is_preset(item.substr(0, colon)) ||
+            (level != "1" && level != "2" && level != "3"))
             throw InputError("--scenes: '" + item + "' is not SHAPE:LEVEL (cap, cup, peanut, dish; 1-3)");
-        scenes.push_back({item.substr(0, colon), std::stoi(item.substr(colon + 1))});
+        scenes.push_back({item.substr(0, colon), level[0] - '0'});
         level_energy(scenes.back().level);  // validates the level
     }
     return scenes;

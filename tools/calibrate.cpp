@@ -15,6 +15,8 @@
 #include "calibration.hpp"
 #include "commands.hpp"
 #include "errors.hpp"
+#include "limits.hpp"
+#include "output.hpp"
 #include "problem.hpp"
 
 namespace ringjump::commands {
@@ -141,10 +143,9 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
                   const std::vector<std::optional<double>>& before,
                   const std::vector<StepScanRow>& scan, const CalibrationSettings& settings,
                   const std::string& data_name, const ModelSetup& setup, const Json& json) {
-    std::filesystem::create_directories(dir);
-    std::ofstream(dir + "/calibration.json") << json.dump(2) << "\n";
+    write_file_atomically(dir + "/calibration.json", json.dump(2) + "\n");
     draw_figure("plot_calibration.py", {dir + "/calibration.json", dir + "/calibration.png"});
-    std::ofstream md(dir + "/calibration.md");
+    std::ostringstream md;
     double paper_rms = 0, paper_max = 0;
     paper_errors(paper_rms, paper_max);
     md << "# Calibration against measured heights\n\n"
@@ -272,22 +273,31 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
         md << g;
     }
     md << "\n";
+    write_file_atomically(dir + "/calibration.md", md.str());
 }
 
 }  // namespace
 
 int calibrate(const CalibrateOptions& o) {
+    if (o.threads < 0) throw InputError("--threads " + std::to_string(o.threads) + ": must be 0 (all cores) or more");
+    if (o.particles < 8 || o.particles > kMaxParticles)
+        throw InputError("--particles " + std::to_string(o.particles) + ": must be from 8 to " +
+                         std::to_string(kMaxParticles));
+    if (!(o.dt_s > 0) || !std::isfinite(o.dt_s)) throw InputError("--dt: must be positive");
+    if (o.max_iterations < 0 || o.max_iterations > 10000)
+        throw InputError("--max-iterations " + std::to_string(o.max_iterations) + ": must be from 0 to 10000");
+    if (!(o.relative_step > 0 && o.relative_step < 0.5))
+        throw InputError("--relative-step: must be in (0, 0.5)");
     const std::vector<Measurement> data =
         o.data.empty() ? paper_measurements() : read_measurements(o.data);
-    if (o.threads > 0) omp_set_num_threads(o.threads);
+    prepare_output_folder(o.results_dir, "--results");
+    if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     CalibrationSettings settings;
     if (!o.parameters.empty()) settings.parameters = split_names(o.parameters);
     settings.loss = o.loss;
     settings.relative_step = o.relative_step;
     settings.max_iterations = o.max_iterations;
     settings.progress = !o.quiet;
-    if (o.particles < 8) throw InputError("particles must be at least 8");
-    if (!(o.dt_s > 0)) throw InputError("dt must be positive");
     const ModelSetup setup = make_setup(data, o.particles, o.dt_s);
     for (const std::string& name : settings.parameters) (void)parameter_value(setup, name);
 
@@ -302,6 +312,8 @@ int calibrate(const CalibrateOptions& o) {
         scan = step_scan(setup, data, settings.parameters, {1e-4, 1e-3, 5e-3, 2e-2, 5e-2, 2e-1});
     }
     const Fit fit = calibrate(setup, data, settings);
+    if (!std::isfinite(fit.final_cost))
+        throw UnstableError("the fit's cost is not finite (" + std::to_string(fit.final_cost) + ")");
     std::optional<CrossValidation> cv;
     if (!o.no_cv) cv = cross_validate(setup, fit, data, settings);
     const Json json = fit_json(data, fit, cv, before);

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "errors.hpp"
 
 namespace ringjump::commands {
 
@@ -31,7 +32,7 @@ void draw_figure(const std::string& script, const std::vector<std::string>& argu
     std::string command = python + " " + quoted(std::string(RINGJUMP_SOURCE_DIR) + "/tools/" + script);
     for (const std::string& a : arguments) command.append(" ").append(quoted(a));
     if (std::system(command.c_str()) != 0)
-        throw std::runtime_error("the figure could not be drawn (" + command +
+        throw IoError("the figure could not be drawn (" + command +
                                  "): is Debian's python3-matplotlib installed? (tools/setup)");
 }
 

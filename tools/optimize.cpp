@@ -8,9 +8,12 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "limits.hpp"
+#include "output.hpp"
 #include "optimize_problem.hpp"
 #include "problem.hpp"
 #include "search.hpp"
@@ -23,11 +26,14 @@ namespace {
 using Json = nlohmann::ordered_json;
 using namespace ringjump::optim;
 
-constexpr int kExitInterrupted = 130;
+// The signal that stopped the search (0: none). A cluster's scheduler sends SIGTERM at its time
+// limit, a user SIGINT (Ctrl-C): both stop at the next evaluation and save the checkpoint.
+volatile std::sig_atomic_t received_signal = 0;
 
-extern "C" void on_interrupt(int) {
+extern "C" void on_interrupt(int signal_number) {
+    received_signal = signal_number;
     stop_requested() = true;
-    std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the program at once
+    std::signal(signal_number, SIG_DFL);  // a second signal ends the program at once
 }
 
 // The problem document with the command line's overrides written into it, so that the
@@ -35,6 +41,19 @@ extern "C" void on_interrupt(int) {
 nlohmann::json document_with_overrides(const OptimizeOptions& o) {
     nlohmann::json document = read_optimize_document(o.problem);
     if (!document.is_object()) throw InputError(o.problem + ": expected a JSON object");
+    // Checked here, where the option's name is known (the problem's reader would name the key).
+    if (o.evaluations && (*o.evaluations < 10 || *o.evaluations > kMaxEvaluations))
+        throw InputError("--evals " + std::to_string(*o.evaluations) + ": must be from 10 to " +
+                         std::to_string(kMaxEvaluations) + " (evaluations per start)");
+    if (o.starts && (*o.starts < 1 || *o.starts > kMaxStarts))
+        throw InputError("--starts " + std::to_string(*o.starts) + ": must be from 1 to " +
+                         std::to_string(kMaxStarts));
+    if (o.seed && *o.seed < 0) throw InputError("--seed " + std::to_string(*o.seed) + ": must be non-negative");
+    if (o.threads < 0) throw InputError("--threads " + std::to_string(o.threads) + ": must be 0 (all cores) or more");
+    if (o.time_limit_s && !(*o.time_limit_s > 0))
+        throw InputError("--time-limit: must be positive");
+    if (document.contains("search") && !document["search"].is_object())
+        throw InputError(o.problem + ": search: expected an object, found " + document["search"].dump());
     nlohmann::json& search = document["search"];
     if (!search.is_object()) search = nlohmann::json::object();
     if (o.objective) document["objective"] = *o.objective;
@@ -97,8 +116,7 @@ Json shape_file(const OptimizeProblem& problem, const SearchResult& result, cons
 }
 
 void write_trace(const std::string& path, const SearchResult& result) {
-    std::ofstream out(path);
-    if (!out) throw InputError("cannot write trace '" + path + "'");
+    std::ostringstream out;
     out << "start,evaluation,score,best_score,valid,unstable,wall_s,explored\n";
     for (const StartResult& s : result.starts) {
         double best = -std::numeric_limits<double>::infinity();
@@ -111,6 +129,7 @@ void write_trace(const std::string& path, const SearchResult& result) {
             out << line;
         }
     }
+    write_file_atomically(path, out.str());
 }
 
 void print_summary(const OptimizeProblem& problem, const SearchResult& result, const Outcome& dish) {
@@ -161,19 +180,31 @@ int optimize(const OptimizeOptions& o) {
     const nlohmann::json document = document_with_overrides(o);
     OptimizeProblem problem = parse_optimize_problem(document, o.problem, PhysicalConstants{});
     SearchSettings& s = problem.search;
-    s.threads = o.threads;
+    s.threads = capped_threads(o.threads);
     if (o.time_limit_s) s.time_limit_s = *o.time_limit_s;
     if (o.target) s.target = *o.target;
     s.checkpoint_path = o.checkpoint;
     s.progress = !o.quiet;
     s.interrupt_after = o.interrupt_after;
     validate(s);
+    // Every output checked before the search: a path that cannot be written fails now, not
+    // after the search's minutes.
+    prepare_output_file(o.checkpoint, "--checkpoint");
+    prepare_output_file(o.trace, "--trace");
+    prepare_output_file(o.out, "--out");
     if (!o.checkpoint.empty() && std::filesystem::exists(o.checkpoint) && !o.quiet)
         std::cerr << "optimise: resuming from checkpoint '" << o.checkpoint << "'\n";
 
+    received_signal = 0;
     std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
+    struct RestoreSignals {
+        ~RestoreSignals() {
+            std::signal(SIGINT, SIG_DFL);
+            std::signal(SIGTERM, SIG_DFL);
+        }
+    } restore;
     const SearchResult result = search(problem.objective, s);
-    std::signal(SIGINT, SIG_DFL);
     if (!o.trace.empty()) write_trace(o.trace, result);
     if (result.interrupted) {
         std::cerr << "optimise: interrupted after " << result.evaluations << " evaluations; "
@@ -181,21 +212,22 @@ int optimize(const OptimizeOptions& o) {
                           ? "nothing kept (give --checkpoint FILE to resume a search)"
                           : "run the same command again to resume from '" + o.checkpoint + "'")
                   << "\n";
-        return kExitInterrupted;
+        // 128 + the signal, as a shell reports a program the signal ended (130: Ctrl-C).
+        return 128 + (received_signal ? static_cast<int>(received_signal) : SIGINT);
     }
-    if (!result.best.valid)
-        throw std::runtime_error("the search found no valid shape in " +
-                                 std::to_string(result.evaluations) + " evaluations");
+    if (!result.best.valid) {
+        const std::string what = "the search found no valid shape in " +
+                                 std::to_string(result.evaluations) + " evaluations (" +
+                                 std::to_string(result.unstable_evaluations) + " unstable)";
+        if (result.unstable_evaluations == result.evaluations) throw UnstableError(what);
+        throw InputError(o.problem + ": " + what + ": widen the variables' bounds or change the start");
+    }
     const Scene dish_start = dish_scene(problem.objective);
     const Outcome dish = simulate(dish_start, problem.objective.run);
-    if (dish.status != RunStatus::ok) throw std::runtime_error("the dish went unstable: " + dish.message);
+    if (dish.status != RunStatus::ok) throw UnstableError("the dish went unstable: " + dish.message);
     const Json file = shape_file(problem, result, dish);
     if (!o.out.empty()) {
-        if (const auto dir = std::filesystem::path(o.out).parent_path(); !dir.empty())
-            std::filesystem::create_directories(dir);
-        std::ofstream out(o.out);
-        out << file.dump(2) << "\n";
-        if (!out) throw InputError("cannot write '" + o.out + "'");
+        write_file_atomically(o.out, file.dump(2) + "\n");
     }
     if (o.json) {
         Json j;

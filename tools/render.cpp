@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "output.hpp"
 #include "problem.hpp"
 #include "shapes.hpp"
 #include "simulate.hpp"
@@ -16,6 +17,7 @@
 namespace ringjump::commands {
 
 int render(const RenderOptions& o) {
+    prepare_output_folder(o.out_dir, "--out");
     const Scene scene = make_scene(o.scene, PhysicalConstants{});
     RunOptions run;
     run.dt_s = o.dt_s;
@@ -29,7 +31,7 @@ int render(const RenderOptions& o) {
     }
     write_recording(o.out_dir, recording);
     write_shape_csv(o.out_dir + "/initial_shape.csv", scene.initial_position);
-    std::ofstream(o.out_dir + "/outcome.json") << outcome_json(outcome).dump(2) << "\n";
+    write_file_atomically(o.out_dir + "/outcome.json", outcome_json(outcome).dump(2) + "\n");
     draw_figure("render.py", {o.out_dir, "--title", o.title.empty() ? o.scene.shape : o.title});
     if (!o.quiet)
         std::cout << "render: " << o.scene.shape << " jumped " << outcome.apex_height_m * 1e3

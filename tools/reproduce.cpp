@@ -15,6 +15,9 @@
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "json_reader.hpp"
+#include "limits.hpp"
+#include "output.hpp"
 #include "problem.hpp"
 #include "shapes.hpp"
 #include "simulate.hpp"
@@ -69,7 +72,7 @@ std::vector<Row> run_scenes(double dt_s, int threads) {
         if (!errors[i].empty()) throw InputError(rows[i].paper.shape + " level " +
                                                  std::to_string(rows[i].paper.level) + ": " + errors[i]);
         if (rows[i].outcome.status != RunStatus::ok)
-            throw std::runtime_error(rows[i].paper.shape + " level " +
+            throw UnstableError(rows[i].paper.shape + " level " +
                                      std::to_string(rows[i].paper.level) +
                                      " went unstable: " + rows[i].outcome.message);
     }
@@ -122,8 +125,7 @@ std::string preset_rule(const std::string& shape) {
 
 void write_results(const std::vector<Row>& rows, const Checks& c, const std::string& dir,
                    double dt_s) {
-    std::filesystem::create_directories(dir);
-    std::ofstream csv(dir + "/reproduction.csv");
+    std::ostringstream csv;
     csv << "# made by: ringjump reproduce (dt = " << dt_s << " s, N = 64)\n"
         << "shape,level,stored_energy_J,apex_height_m,paper_simulation_m,experiment_m,"
            "error_vs_paper_simulation,error_vs_experiment,takeoff_time_s,observed_takeoff_s,"
@@ -141,7 +143,8 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
         csv << line;
     }
 
-    std::ofstream md(dir + "/reproduction.md");
+    write_file_atomically(dir + "/reproduction.csv", csv.str());
+    std::ostringstream md;
     md << "# Reproduction of the paper's Tables I and II\n\n"
        << "Made by `ringjump reproduce` (N = 64, dt = " << dt_s << " s, the paper's constants; "
        << "presets from `problems/`). Heights are of the centre of gravity at the apex.\n\n"
@@ -203,14 +206,16 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
        << "`conversion` is the physical M g (h_apex - h_start) / dU; the paper's Table II equals "
           "h_apex x 63.8 mN / dU (NOTES item 3), which we also report for comparison "
           "(`paper conv.`).\n";
-    csv.close();
+    write_file_atomically(dir + "/reproduction.md", md.str());
     draw_figure("plot_reproduction.py", {dir + "/reproduction.csv", dir + "/reproduction.png"});
 }
 
 }  // namespace
 
 int reproduce(const ReproduceOptions& options) {
-    const std::vector<Row> rows = run_scenes(options.dt_s, options.threads);
+    if (options.threads < 0) throw InputError("--threads " + std::to_string(options.threads) + ": must be 0 (all cores) or more");
+    prepare_output_folder(options.results_dir, "--results");
+    const std::vector<Row> rows = run_scenes(options.dt_s, capped_threads(options.threads));
     const Checks c = check(rows);
     if (options.json) {
         Json out;
@@ -289,7 +294,7 @@ double level3_height(const ShapeProblem& problem, double width) {
     ShapeProblem p = problem;
     set_width(p, width);
     const Outcome o = simulate_preset(p, level_energy(3), kFitStep_s);
-    if (o.status != RunStatus::ok) throw std::runtime_error(problem.name + ": " + o.message);
+    if (o.status != RunStatus::ok) throw UnstableError(problem.name + ": " + o.message);
     return o.apex_height_m;
 }
 
@@ -350,7 +355,7 @@ int fit_presets(const FitPresetsOptions& options) {
     std::vector<Fit> fits(shapes.size());
     std::vector<std::string> errors(shapes.size());
     const int count = static_cast<int>(shapes.size());
-#pragma omp parallel for schedule(dynamic) num_threads(options.threads > 0 ? options.threads : omp_get_max_threads())
+#pragma omp parallel for schedule(dynamic) num_threads(options.threads > 0 ? capped_threads(options.threads) : omp_get_max_threads())
     for (int i = 0; i < count; ++i) {
         try {
             fits[i] = fit_width(problems[i], targets[i]);
@@ -361,8 +366,9 @@ int fit_presets(const FitPresetsOptions& options) {
     for (int i = 0; i < count; ++i) {
         if (!errors[i].empty()) throw InputError(errors[i]);
         const std::string path = options.problems_dir + "/" + shapes[i] + ".json";
+        (void)read_json_file(path);  // strictly, with the file named in any error
         std::ifstream in(path);
-        Json document = Json::parse(in);
+        Json document = Json::parse(in);  // again, keeping the keys' order
         set_width(problems[i], fits[i].width);
         document["shape"] = profile_to_json(problems[i].spec.profile);
         std::ostringstream rule;
@@ -381,7 +387,7 @@ int fit_presets(const FitPresetsOptions& options) {
                               {"rule", rule.str()},
                               {"level3_apex_mm", std::round(fits[i].height_m * 1e4) / 10},
                               {"made_by", "ringjump fit-presets"}};
-        std::ofstream(path) << document.dump(2) << "\n";
+        write_file_atomically(path, document.dump(2) + "\n");
         std::cout << shapes[i] << ": " << rule.str() << "\n";
     }
     std::cout << "rewrote the presets in " << options.problems_dir

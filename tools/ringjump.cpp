@@ -1,5 +1,6 @@
 // The ringjump command line: subcommands over the simulator library.
-// Exit codes: 0 success, 2 bad input, 3 a run went unstable.
+// Exit codes: 0 success, 2 bad input, 3 a run went unstable, 4 an output that cannot be written,
+// 1 an internal error (a bug), 130/143 interrupted (optimize, SIGINT/SIGTERM).
 
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -15,7 +16,9 @@
 #include "commands.hpp"
 #include "errors.hpp"
 #include "explicit_integrator.hpp"
+#include "limits.hpp"
 #include "model.hpp"
+#include "output.hpp"
 #include "problem.hpp"
 #include "shapes.hpp"
 #include "simulate.hpp"
@@ -26,8 +29,15 @@ using ringjump::InputError;
 using Json = nlohmann::ordered_json;
 using ringjump::outcome_json;
 
+constexpr int kExitInternal = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitUnstable = 3;
+constexpr int kExitOutput = 4;
+
+int report(int code, const std::string& what) {
+    std::cerr << "ringjump: error: " << what << "\n";
+    return code;
+}
 
 // Constants a user may override, in the paper's units (k_bend, b_bend at N = 64).
 struct ConstantOptions {
@@ -88,6 +98,7 @@ void print_summary(const std::string& label, const ringjump::Outcome& r) {
 }
 
 int run_simulate(const SimulateOptions& o) {
+    ringjump::prepare_output_folder(o.record_dir, "--record");
     const ringjump::Scene scene = ringjump::make_scene(o.scene, o.constants.resolve());
     ringjump::RunOptions run;
     if (o.integrator == "explicit") run.integrator = ringjump::IntegratorKind::explicit_;
@@ -108,7 +119,7 @@ int run_simulate(const SimulateOptions& o) {
     if (record) {
         ringjump::write_recording(o.record_dir, recording);
         ringjump::write_shape_csv(o.record_dir + "/initial_shape.csv", scene.initial_position);
-        std::ofstream(o.record_dir + "/outcome.json") << outcome_json(outcome).dump(2) << "\n";
+        ringjump::write_file_atomically(o.record_dir + "/outcome.json", outcome_json(outcome).dump(2) + "\n");
     }
     if (o.json)
         std::cout << outcome_json(outcome).dump(2) << "\n";
@@ -277,7 +288,9 @@ int main(int argc, char** argv) {
     } catch (const CLI::CallForAllHelp& e) {
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
-        app.exit(e);
+        // CLI11's own words, said to be about the command line, with where to look.
+        std::cerr << "ringjump: error: command line: " << e.what() << "\n"
+                  << "Run 'ringjump --help' or 'ringjump SUBCOMMAND --help' for the options.\n";
         return kExitBadInput;
     }
 
@@ -293,10 +306,20 @@ int main(int argc, char** argv) {
         if (*merge_cmd) return ringjump::commands::merge(mrg);
         return ringjump::commands::optimize(opt);  // the main job: the embedded default problem
     } catch (const InputError& e) {
-        std::cerr << "ringjump: error: " << e.what() << "\n";
-        return kExitBadInput;
-    } catch (const std::exception& e) {  // a study whose run went unstable
-        std::cerr << "ringjump: " << e.what() << "\n";
-        return kExitUnstable;
+        return report(kExitBadInput, e.what());
+    } catch (const ringjump::UnstableError& e) {
+        return report(kExitUnstable, std::string("unstable: ") + e.what());
+    } catch (const ringjump::IoError& e) {
+        return report(kExitOutput, e.what());
+    } catch (const std::filesystem::filesystem_error& e) {
+        return report(kExitOutput, std::string("file system: ") + e.what());
+    } catch (const nlohmann::json::exception& e) {
+        // A reader let a JSON library error through: still the input's fault, said as such.
+        return report(kExitBadInput, std::string("JSON input: ") + e.what());
+    } catch (const std::bad_alloc&) {
+        return report(kExitBadInput, "out of memory: the request is larger than this machine "
+                                     "can hold (see the limits in the README)");
+    } catch (const std::exception& e) {
+        return report(kExitInternal, std::string("internal error (please report it): ") + e.what());
     }
 }

@@ -10,6 +10,8 @@
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "limits.hpp"
+#include "output.hpp"
 #include "sensitivity.hpp"
 
 namespace ringjump::commands {
@@ -18,18 +20,38 @@ namespace {
 
 using namespace ringjump::optim;
 
+// "I/N" exactly: two whole numbers and nothing else ("1/3abc" and "1/3.5" are refused).
 void parse_shard(const std::string& text, int& shard, int& shards) {
     const auto slash = text.find('/');
-    try {
-        if (slash == std::string::npos) throw std::invalid_argument("");
-        std::size_t used = 0;
-        shard = std::stoi(text.substr(0, slash), &used) - 1;
-        shards = std::stoi(text.substr(slash + 1));
-    } catch (const std::exception&) {
+    auto whole = [](const std::string& part, int& value) {
+        if (part.empty() || part.size() > 9 || part.find_first_not_of("0123456789") != std::string::npos)
+            return false;
+        value = std::stoi(part);
+        return true;
+    };
+    int i = 0, n = 0;
+    if (slash == std::string::npos || !whole(text.substr(0, slash), i) || !whole(text.substr(slash + 1), n))
         throw InputError("--shard '" + text + "': expected I/N, for example 2/8");
-    }
-    if (shards < 1 || shard < 0 || shard >= shards)
+    if (n < 1 || i < 1 || i > n)
         throw InputError("--shard '" + text + "': expected I/N with 1 <= I <= N");
+    shard = i - 1;
+    shards = n;
+}
+
+// A study none of whose runs gave a height has nothing to analyse: its statistics would be
+// made up. Unstable runs only: exit 3; otherwise the ranges or the scene are at fault (exit 2).
+void require_some_run(const std::vector<StudyRow>& rows, const std::string& what) {
+    if (rows.empty()) return;
+    bool all_unstable = true;
+    for (const StudyRow& r : rows) {
+        if (r.outputs.ok) return;
+        all_unstable = all_unstable && r.outputs.failure.rfind("unstable", 0) == 0;
+    }
+    const std::string message = what + ": all " + std::to_string(rows.size()) +
+                                " runs failed; the first: row " + std::to_string(rows[0].index) +
+                                ": " + rows[0].outputs.failure;
+    if (all_unstable) throw UnstableError(message);
+    throw InputError(message);
 }
 
 void print_summary(const Study& study, const nlohmann::json& a) {
@@ -69,9 +91,10 @@ void print_summary(const Study& study, const nlohmann::json& a) {
 
 int finish(const Study& study, const std::vector<StudyRow>& rows, const std::string& dir, bool json) {
     const std::string base = dir + "/" + study.name;
+    require_some_run(rows, study.name);
     write_rows(base + ".csv", study, rows);
     const nlohmann::json analysis = analyse(study, rows);
-    std::ofstream(base + ".json") << analysis.dump(2) << "\n";
+    write_file_atomically(base + ".json", analysis.dump(2) + "\n");
     draw_figure("plot_sensitivity.py", {base + ".json", base + ".png"});
     if (json) std::cout << analysis.dump(2) << "\n";
     else print_summary(study, analysis);
@@ -81,15 +104,18 @@ int finish(const Study& study, const std::vector<StudyRow>& rows, const std::str
 }  // namespace
 
 int sensitivity(const SensitivityOptions& o) {
-    const Study study = load_study(o.study);
-    if (o.threads > 0) omp_set_num_threads(o.threads);
+    if (o.threads < 0) throw InputError("--threads " + std::to_string(o.threads) + ": must be 0 (all cores) or more");
     int shard = 0, shards = 1;
     if (!o.shard.empty()) parse_shard(o.shard, shard, shards);
+    const Study study = load_study(o.study);
+    validate_scene(study);
+    prepare_output_folder(o.results_dir, "--results");
+    if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     const std::vector<StudyRow> rows = run_shard(study, shard, shards, !o.quiet);
     if (shards > 1) {
         const std::string path = o.results_dir + "/" + study.name + ".shard-" + std::to_string(shard + 1) +
                                  "-of-" + std::to_string(shards) + ".csv";
-        write_rows(path, study, rows);
+        write_rows(path, study, rows, shard, shards);
         std::cout << "sensitivity: wrote " << rows.size() << " runs to " << path
                   << "; join the parts with: ringjump merge " << o.results_dir << "/" << study.name
                   << ".shard-*-of-" << shards << ".csv\n";
@@ -101,6 +127,7 @@ int sensitivity(const SensitivityOptions& o) {
 int merge(const MergeOptions& o) {
     Study study;
     const std::vector<StudyRow> rows = merge_rows(o.files, study);
+    prepare_output_folder(o.results_dir, "--results");
     return finish(study, rows, o.results_dir, o.json);
 }
 

@@ -83,3 +83,34 @@ def test_calibrate_refuses_bad_data(tmp_path):
 def test_everything_public_has_a_docstring():
     for name in ("simulate", "simulate_many", "shape", "optimize", "calibrate"):
         assert len(getattr(ringjump, name).__doc__) > 100
+
+
+def test_simulate_many_raises_input_error_for_nan_coordinates_not_an_abort():
+    good = ringjump.shape({"basis": "fourier", "cosines": [-1], "sines": [0]}, level=1, particles=32)
+    coordinates = good["coordinates_m"].copy()
+    coordinates[5, 0] = np.nan
+    infinite = good["coordinates_m"].copy()
+    infinite[2, 1] = np.inf
+    scenes = [{"shape": good["coordinates_m"], "dt": 2e-5}, {"shape": coordinates}]
+    with pytest.raises(ringjump.InputError, match=r"scenes\[1\]: .*particle 5 .*not a finite number"):
+        ringjump.simulate_many(scenes, threads=2)
+    with pytest.raises(ringjump.InputError, match="particle 2"):
+        ringjump.simulate_many([{"shape": infinite}])
+    with pytest.raises(ringjump.InputError, match="not a finite number"):
+        ringjump.simulate(coordinates)
+    # Errors found inside the parallel loop (by the run's own checks) are raised after it too,
+    # naming the scene: a step count above the limit.
+    with pytest.raises(ringjump.InputError, match=r"scenes\[0\]: .*limit of 5e\+07 steps"):
+        ringjump.simulate_many([{"shape": "oval", "level": 1, "dt": 1e-12}], threads=2)
+    with pytest.raises(ringjump.InputError, match=r"scenes\[0\]\.level"):
+        ringjump.simulate_many([{"shape": "oval", "level": "three"}])
+    # A thread count far beyond the machine is capped, not a crash.
+    assert len(ringjump.simulate_many([{"shape": "oval", "level": 1, "particles": 32, "dt": 2e-5}],
+                                      threads=100000)) == 1
+
+
+def test_bad_profiles_are_input_errors():
+    with pytest.raises(ringjump.InputError, match="shape.bumps\\[0\\].at"):
+        ringjump.shape({"basis": "bumps", "bumps": [{"at": 2, "width": 0.05, "height": -1}]})
+    with pytest.raises(ringjump.InputError, match="unknown key"):
+        ringjump.shape({"basis": "fourier", "cosines": [-1], "sines": [0], "cosine": [1]})
