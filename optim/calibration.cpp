@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <cstdio>
@@ -252,7 +253,7 @@ std::vector<Measurement> read_measurements(const std::string& path) {
             if (value.empty()) continue;
             const std::optional<double> number_value = parse_finite_number(value);
             if (!number_value)
-                throw InputError(m.where + ": column " + column + ": '" + value + "' is not a finite number");
+                throw InputError(m.where + ": column " + column + ": '" + value + "' is not a number (or not finite)");
             if (column == "level") level = *number_value;
             else if (column == "stored_energy_J") energy = *number_value;
             else if (column == "height_mm") height = *number_value * 1e-3;
@@ -268,7 +269,9 @@ std::vector<Measurement> read_measurements(const std::string& path) {
             throw InputError(m.where + ": give a level or a stored_energy_J (one of them)");
         if (level) {
             if (*level != 1 && *level != 2 && *level != 3)
-                throw InputError(m.where + ": column level: the paper's levels are 1, 2, 3");
+                throw InputError(m.where + ": column level: level " + fields[std::distance(
+                                     header.begin(), std::find(header.begin(), header.end(), "level"))] +
+                                 ": the paper's levels are 1, 2, 3");
             m.level = static_cast<int>(*level);
             m.stored_energy_J = level_energy(m.level);
         } else {

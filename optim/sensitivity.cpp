@@ -340,14 +340,15 @@ std::vector<std::string> expected_header(const Study& study) {
 }  // namespace
 
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows) {
-    write_rows(path, study, rows, 0, 1);
+    write_rows(path, study, rows, 0, 0);
 }
 
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows,
                 int shard, int shards) {
     std::ostringstream out;
     out << "# name: " << study.name << "\n# study: " << study.document.dump()
-        << "\n# rows: " << study_design(study).rows() << "\n# shard: " << shard + 1 << "/" << shards << "\n";
+        << "\n# rows: " << study_design(study).rows() << "\n";
+    if (shards > 0) out << "# shard: " << shard + 1 << "/" << shards << "\n";
     const std::vector<std::string> header = expected_header(study);
     for (std::size_t i = 0; i < header.size(); ++i) out << (i ? "," : "") << csv_field(header[i]);
     out << "\n";
@@ -403,7 +404,11 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
         const std::string name = comment(0, "# name: ");
         const std::string this_document = comment(1, "# study: ");
         const std::string rows_text = comment(2, "# rows: ");
-        const std::string shard_text = comment(3, "# shard: ");
+        // Files of the three-argument write_rows hold no part line: their rows are checked
+        // against the design but not against a part.
+        const bool has_shard = lines.size() > 3 && lines[3].comment && lines[3].text.rfind("# shard: ", 0) == 0;
+        const std::string shard_text = has_shard ? comment(3, "# shard: ") : "";
+        const std::size_t header_line = has_shard ? 4 : 3;
         if (document.empty()) {
             if (!is_plain_name(name))
                 throw InputError(path + ":1: the study's name '" + name +
@@ -420,7 +425,7 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
             throw InputError(path + ":3: '# rows: " + rows_text + "', but the study's design has " +
                              std::to_string(design.rows()) + " rows");
         int shard = 0, count = 0;
-        {
+        if (has_shard) {
             const auto slash = shard_text.find('/');
             const auto i = slash == std::string::npos ? std::nullopt : parse_finite_number(shard_text.substr(0, slash));
             const auto n = slash == std::string::npos ? std::nullopt : parse_finite_number(shard_text.substr(slash + 1));
@@ -430,25 +435,27 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
             shard = static_cast<int>(*i);
             count = static_cast<int>(*n);
         }
-        if (shards == 0) shards = count;
-        else if (count != shards)
-            throw InputError(path + ":4: part " + shard_text + ", but '" + paths[0] + "' is a part of " +
-                             std::to_string(shards));
-        if (const auto [it, fresh] = shard_files.emplace(shard, path); !fresh)
-            throw InputError(path + ": part " + std::to_string(shard) + " of " + std::to_string(shards) +
-                             " again (also '" + it->second + "')");
-        if (lines.size() < 5 || lines[4].comment)
-            throw InputError(path + ":5: expected the header line");
-        const std::vector<std::string>& got = lines[4].fields;
+        if (has_shard) {
+            if (shards == 0) shards = count;
+            else if (count != shards)
+                throw InputError(path + ":4: part " + shard_text + ", but another file is a part of " +
+                                 std::to_string(shards));
+            if (const auto [it, fresh] = shard_files.emplace(shard, path); !fresh)
+                throw InputError(path + ": part " + std::to_string(shard) + " of " + std::to_string(shards) +
+                                 " again (also '" + it->second + "')");
+        }
+        if (lines.size() <= header_line || lines[header_line].comment)
+            throw InputError(path + ":" + std::to_string(header_line + 1) + ": expected the header line");
+        const std::vector<std::string>& got = lines[header_line].fields;
         for (std::size_t c = 0; c < std::max(got.size(), header.size()); ++c) {
             const std::string g = c < got.size() ? trim_blanks(got[c]) : "(nothing)";
             const std::string w = c < header.size() ? header[c] : "(nothing)";
             if (g != w)
-                throw InputError(path + ":" + std::to_string(lines[4].line) + ": column " + std::to_string(c + 1) +
+                throw InputError(path + ":" + std::to_string(lines[header_line].line) + ": column " + std::to_string(c + 1) +
                                  " is '" + g + "', expected '" + w + "' (the header of this study)");
         }
         const std::size_t k = study.parameters.size();
-        for (std::size_t l = 5; l < lines.size(); ++l) {
+        for (std::size_t l = header_line + 1; l < lines.size(); ++l) {
             const CsvRow& line = lines[l];
             const std::string where = path + ":" + std::to_string(line.line);
             if (line.comment) throw InputError(where + ": a comment line among the rows");
@@ -467,9 +474,9 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
                 throw InputError(where + ": index " + f[0] + " is not a row of the design (0 to " +
                                  std::to_string(design.rows() - 1) + ")");
             r.index = static_cast<long>(index);
-            if (r.index % shards != shard - 1)
+            if (has_shard && r.index % count != shard - 1)
                 throw InputError(where + ": row " + f[0] + " does not belong to part " + std::to_string(shard) +
-                                 " of " + std::to_string(shards) + " (rows r with r mod N = I - 1)");
+                                 " of " + std::to_string(count) + " (rows r with r mod N = I - 1)");
             r.values.resize(static_cast<Eigen::Index>(k));
             for (std::size_t i = 0; i < k; ++i) {
                 r.values(static_cast<Eigen::Index>(i)) = number(1 + i);
@@ -500,8 +507,8 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
         while (rows.count(first_missing)) ++first_missing;
         throw InputError("merge: " + std::to_string(rows.size()) + " of " + std::to_string(design.rows()) +
                          " rows; a part is missing (row " + std::to_string(first_missing) +
-                         ", part " + std::to_string(first_missing % shards + 1) + " of " +
-                         std::to_string(shards) + ")");
+                         (shards > 0 ? ", part " + std::to_string(first_missing % shards + 1) + " of " +
+                                           std::to_string(shards) : std::string()) + ")");
     }
     std::vector<StudyRow> out;
     for (auto& [index, row] : rows) out.push_back(row);

@@ -71,7 +71,8 @@ struct StudyRow {
 std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool progress);
 
 // Writes rows (whole, by rename) with the study, its design's size and the part I/N they are
-// (shard of shards; the first form: 1/1).
+// (shard of shards; shards 0, and the first form: no part named, merge then checks the rows
+// against the design only).
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows);
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows,
                 int shard, int shards);

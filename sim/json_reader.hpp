@@ -188,7 +188,7 @@ struct JsonReader {
         std::string text = value.dump();
         if (text.size() > 40) text = text.substr(0, 37) + "...";
         const char* kind = value.is_object() ? "an object " : value.is_array() ? "an array "
-                           : value.is_string() ? "the string " : value.is_boolean() ? "" : "";
+                           : "";
         return kind + text;
     }
     static std::string readable(double x) {

@@ -1,5 +1,6 @@
 #include "problem.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -210,6 +211,18 @@ namespace ringjump {
 
 Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants) {
     if (request.energy_J && request.level) throw InputError("give an energy or a level, not both");
+    // A request's energy (the command line's --energy, Python's energy=): below the floor the
+    // rise is rounding and the conversion a ratio of noise (limits.hpp). The library's own
+    // shape builders take any energy (small vibrations are tested with them).
+    if (request.energy_J && std::isfinite(*request.energy_J) && *request.energy_J > 0 &&
+        *request.energy_J < kMinStoredEnergy_J) {
+        std::ostringstream out;
+        out << "energy " << *request.energy_J << " J is below the least a shape may store, "
+            << kMinStoredEnergy_J << " J (0 gives the circle, for the oval)";
+        throw InputError(out.str());
+    }
+    if (request.energy_J && *request.energy_J > 100)
+        throw InputError("energy " + std::to_string(*request.energy_J) + " J: above the limit of 100 J");
     auto energy = [&] {
         if (request.energy_J) return *request.energy_J;
         return level_energy(request.level.value_or(3));

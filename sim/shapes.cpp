@@ -62,10 +62,7 @@ Points oval_shape(const Model& model, double stored_energy_J, double self_gap_m)
     if (!(stored_energy_J >= 0) || !std::isfinite(stored_energy_J))
         throw InputError("stored energy " + readable_number(stored_energy_J) +
                          " J must be finite and non-negative");
-    if (stored_energy_J > 0 && stored_energy_J < kMinStoredEnergy_J)
-        throw InputError("stored energy " + readable_number(stored_energy_J) +
-                         " J is below the least a shape may store, " +
-                         readable_number(kMinStoredEnergy_J) + " J (0 gives the circle)");
+
     if (stored_energy_J == 0) {  // the circle itself
         Points x = ring_from_bending_angles(model, Eigen::VectorXd::Zero(model.particles));
         place_on_ground(x);
@@ -310,10 +307,7 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
     if (!(spec.stored_energy_J > 0) || !std::isfinite(spec.stored_energy_J))
         throw InputError("stored energy " + readable_number(spec.stored_energy_J) +
                          " J must be positive and finite");
-    if (spec.stored_energy_J < kMinStoredEnergy_J)
-        throw InputError("stored energy " + readable_number(spec.stored_energy_J) +
-                         " J is below the least a shape may store, " +
-                         readable_number(kMinStoredEnergy_J) + " J");
+
     FamilySetup setup;
     setup.f = spec.profile.sample(n);
     setup.fixed.assign(n, 0);

@@ -254,12 +254,11 @@ TEST(Limits, ParticlesStepsEnergyAndThreadsAreBounded) {
     RunOptions run;
     run.dt_s = 1e-12;
     expect_input_error([&] { simulate(scene, run); }, {"limit of 5e+07 steps"});
-    ShapeSpec spec;
-    spec.profile.cosines = {-1};
-    spec.profile.sines = {0};
-    spec.stored_energy_J = 1e-29;
-    expect_input_error([&] { build_shape(model, spec); }, {"1e-29", "below the least"});
-    expect_input_error([&] { oval_shape(model, 1e-29); }, {"below the least"});
+    SceneRequest request;
+    request.energy_J = 1e-29;
+    expect_input_error([&] { make_scene(request, PhysicalConstants{}); }, {"1e-29", "below the least"});
+    request.shape = "dish";
+    expect_input_error([&] { make_scene(request, PhysicalConstants{}); }, {"1e-29", "below the least"});
     EXPECT_EQ(capped_threads(0), 0);
     EXPECT_EQ(capped_threads(1), 1);
     EXPECT_LE(capped_threads(100000), kMaxThreads);
@@ -278,7 +277,7 @@ TEST(Calibration, DataFilesRefuseAbsurdSigmaAndTakeSpreadsheetFiles) {
     expect_input_error([&] { optim::read_measurements(write(dir / "lvl.csv", "shape,level,height_mm\ndish,1e300,1180\n")); },
                        {"lvl.csv:2", "level"});
     expect_input_error([&] { optim::read_measurements(write(dir / "inf.csv", "shape,level,height_mm\ndish,3,1e400\n")); },
-                       {"inf.csv:2", "height_mm", "not a finite number"});
+                       {"inf.csv:2", "height_mm", "not a number"});
     expect_input_error([&] { optim::read_measurements(write(dir / "two.csv", "shape,level,height_mm,height_mm\ndish,3,1,1\n")); },
                        {"two.csv:1", "twice"});
 }
