@@ -6,6 +6,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <cstdio>
 #include <fstream>
@@ -63,11 +64,19 @@ std::vector<std::vector<std::optional<double>>> simulate_all(
     std::vector<std::vector<std::optional<double>>> out(setups.size(),
                                                         std::vector<std::optional<double>>(rows.size()));
     const int count = static_cast<int>(setups.size() * rows.size());
+    // No exception may leave the parallel loop (it would end the program): kept, raised after.
+    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
 #pragma omp parallel for schedule(dynamic)
     for (int k = 0; k < count; ++k) {
         const std::size_t s = k / rows.size(), r = k % rows.size();
-        out[s][r] = simulate_row(setups[s], rows[r]);
+        try {
+            out[s][r] = simulate_row(setups[s], rows[r]);
+        } catch (...) {
+            errors[static_cast<std::size_t>(k)] = std::current_exception();
+        }
     }
+    for (const std::exception_ptr& e : errors)
+        if (e) std::rethrow_exception(e);
     return out;
 }
 
@@ -290,8 +299,11 @@ std::vector<Measurement> read_measurements(const std::string& path) {
         // No jump is measured to better than a micrometre, nor to worse than its own height
         // ten times over: beyond those a sigma makes the cost infinite or meaningless.
         if (sigma && !(*sigma >= kMinSigma_m && *sigma <= 10 * m.height_m))
-            throw InputError(m.where + ": sigma " + std::to_string(*sigma * 1e3) +
-                             " mm must be from 1 um to ten times the height");
+        {
+            std::ostringstream out;
+            out << m.where << ": sigma " << *sigma * 1e3 << " mm must be from 1 um to ten times the height";
+            throw InputError(out.str());
+        }
         m.sigma_m = sigma.value_or(kDefaultRelativeSigma * m.height_m);
         data.push_back(m);
     }

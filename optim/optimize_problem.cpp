@@ -154,7 +154,8 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
 }
 
 Json read_optimize_document(const std::string& name_or_path) {
-    if (!std::filesystem::exists(name_or_path)) {
+    std::error_code error;
+    if (!std::filesystem::exists(name_or_path, error)) {
         if (const char* text = embedded_problem_text(name_or_path);
             text && name_or_path.rfind("optimize-", 0) == 0)
             return parse_json_strict(text, "problems/" + name_or_path + ".json");

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -328,8 +329,18 @@ private:
                 throw nlopt::forced_stop();
             }
             const int count = static_cast<int>(missing.size());
+            // No exception may leave the parallel loop: kept, raised after it.
+            std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
 #pragma omp parallel for schedule(dynamic)
-            for (int m = 0; m < count; ++m) out[missing[m]] = simulate_record(points[missing[m]]);
+            for (int m = 0; m < count; ++m) {
+                try {
+                    out[missing[m]] = simulate_record(points[missing[m]]);
+                } catch (...) {
+                    errors[static_cast<std::size_t>(m)] = std::current_exception();
+                }
+            }
+            for (const std::exception_ptr& e : errors)
+                if (e) std::rethrow_exception(e);
         }
         for (std::size_t k = 0; k < points.size(); ++k) keep(out[k], first + k >= replay_.size());
         return out;

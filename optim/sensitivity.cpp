@@ -8,6 +8,7 @@
 #include <cstring>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -184,7 +185,8 @@ void validate_scene(const Study& study) {
 }
 
 Study load_study(const std::string& name_or_path) {
-    if (!std::filesystem::exists(name_or_path)) {
+    std::error_code error;
+    if (!std::filesystem::exists(name_or_path, error)) {
         const char* text = embedded_problem_text(name_or_path);
         if (!text || name_or_path.rfind("study-", 0) != 0)
             throw InputError("study '" + name_or_path + "': no such file or embedded study "
@@ -304,9 +306,15 @@ std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool 
     const auto t0 = std::chrono::steady_clock::now();
     double last = -1;
     const bool tty = isatty(fileno(stderr));
+    // No exception may leave the parallel loop (it would end the program): kept, raised after.
+    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
 #pragma omp parallel for schedule(dynamic)
     for (int i = 0; i < count; ++i) {
-        rows[i].outputs = run_point(study, rows[i].values);
+        try {
+            rows[i].outputs = run_point(study, rows[i].values);
+        } catch (...) {
+            errors[static_cast<std::size_t>(i)] = std::current_exception();
+        }
         const int now = ++done;
         if (progress) {
 #pragma omp critical(study_progress)
@@ -322,6 +330,8 @@ std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool 
             }
         }
     }
+    for (const std::exception_ptr& e : errors)
+        if (e) std::rethrow_exception(e);
     return rows;
 }
 

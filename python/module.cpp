@@ -46,7 +46,16 @@ py::array_t<double> points_array(const Points& x) {
 // The paper's constants with keyword overrides, named as on the command line.
 PhysicalConstants constants_from(const py::dict& kw) {
     PhysicalConstants c;
-    for (const auto& [key, value] : kw) set_constant(c, py::str(key), value.cast<double>());
+    for (const auto& [key, value] : kw) {
+        const std::string name = py::str(key);
+        double number = 0;
+        try {
+            number = value.cast<double>();
+        } catch (const py::cast_error&) {
+            throw InputError(name + ": " + std::string(py::str(py::repr(value))) + " is not a number");
+        }
+        set_constant(c, name, number);
+    }
     return c;
 }
 

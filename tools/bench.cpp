@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "output.hpp"
 #include "explicit_integrator.hpp"
 #include "problem.hpp"
 #include "shapes.hpp"
@@ -455,7 +456,7 @@ int work_precision(const BenchOptions& options) {
     std::filesystem::create_directories(options.results_dir);
     const std::string csv_path = options.results_dir + "/work-precision.csv";
     {
-        std::ofstream csv(csv_path);
+        std::ostringstream csv;
         csv << "# made by: ringjump bench" << (options.quick ? " --quick" : "") << "; machine: "
             << machine_description() << "; build: " << build_description() << "\n"
             << "integrator,particles,dt_s,full_flight,scene,apex_height_m,reference_m,"
@@ -466,6 +467,7 @@ int work_precision(const BenchOptions& options) {
                 << ',' << (m.setting.full ? 1 : 0) << ',' << m.scene.label() << ',' << m.apex_m << ','
                 << m.reference_m << ',' << m.error << ',' << m.seconds << ',' << m.steps << ','
                 << (m.unstable ? 1 : 0) << '\n';
+        write_file_atomically(csv_path, csv.str());
     }
     draw_figure("plot_work_precision.py", {csv_path, options.results_dir + "/work-precision.png"});
 
@@ -566,7 +568,7 @@ int work_precision(const BenchOptions& options) {
         write_damping_table(md, damping, damping_scenes);
     }
     md << "\n![work against precision](work-precision.png)\n";
-    std::ofstream(options.results_dir + "/work-precision.md") << md.str();
+    write_file_atomically(options.results_dir + "/work-precision.md", md.str());
     std::cout << md.str();
     return 0;
 }
@@ -697,7 +699,7 @@ int stress_suite(const BenchOptions& options) {
     for (const std::string& f : failures) md << "- " << f << "\n";
 
     std::filesystem::create_directories(options.results_dir);
-    std::ofstream(options.results_dir + "/stability.md") << md.str();
+    write_file_atomically(options.results_dir + "/stability.md", md.str());
     std::cout << md.str();
     return failures.empty() ? 0 : 1;
 }
@@ -705,6 +707,7 @@ int stress_suite(const BenchOptions& options) {
 }  // namespace
 
 int bench(const BenchOptions& options) {
+    prepare_output_folder(options.results_dir, "--results");
     if (options.stress) return stress_suite(options);
     return work_precision(options);
 }
