@@ -249,7 +249,8 @@ expect 2 "many.json: particles: .*limit|many.json: particles: .*4096" simulate -
 echo '{"shape": {"basis": "bumps", "bumps": [{"at": 1.5, "width": 0.08, "height": -1}]}}' > "$work/at.json"
 expect 2 "at.json: shape.bumps\[0\].at: 1.5 is out of range" simulate --shape "$work/at.json"
 expect 2 "is a folder" simulate --shape "$work"
-expect 2 "particles = 100000: above the limit of 4096" simulate --shape oval --particles 100000
+expect 2 "--particles 100000: must be from 8 to 4096" simulate --shape oval --particles 100000
+expect 2 "--particles 5000: must be from 8 to 4096" render --shape oval --particles 5000 --out "$work/render-big"
 expect 2 "above the limit of 5e\+07 steps" simulate --shape oval --dt 1e-12
 expect 2 "1e-29 J is below the least" simulate --shape oval --energy 1e-29
 expect 2 "command line: .*--particles" simulate --shape oval --particles abc
@@ -320,6 +321,15 @@ expect 2 "study-lvl9.json: level: .*out of range" sensitivity --study "$work/stu
 expect 2 "study-levels1.json: levels: .*out of range" sensitivity --study "$work/study-levels1.json" --results "$work/x" --quiet
 expect 2 "study-energy: scene" sensitivity --study "$work/study-energy.json" --results "$work/x" --quiet
 expect 2 "--shard '1/3abc': expected I/N" sensitivity --study "$work/study-small.json" --shard 1/3abc --results "$work/x"
+# A study whose every run fails (every dent too sharp to build) does not exit 0 with made-up
+# statistics; a thread count far beyond the machine is capped, not a crash.
+cat > "$work/study-allfail.json" <<'JSON'
+{"shape": "cup", "level": 3, "particles": 64, "dt_s": 2e-5, "method": "sweep", "points": 2,
+ "parameters": [{"name": "bumps[0].width", "lower": 0.01, "upper": 0.015}]}
+JSON
+expect 2 "study-allfail: all 2 runs failed; the first: row 0: invalid shape" sensitivity --study "$work/study-allfail.json" --results "$work/x" --quiet
+expect 0 "mu\* \[mm\]" sensitivity --study "$work/study-small.json" --results "$work/sens-threads" --quiet --threads 100000
+expect 2 "unknown parameter 'stiffness'" calibrate --params stiffness --no-cv --threads 100000
 shard2="$work/shards/study-small.shard-2-of-2.csv"
 cp "$shard2" "$work/shard2.orig"
 head -c -7 "$work/shard2.orig" > "$shard2"

@@ -139,6 +139,9 @@ TEST(StrictJson, OptimisationProblemsRefuseWhatTheyWouldHaveIgnored) {
     expect_problem_error(R"([{"op": "replace", "path": "/simulation/dt_s", "value": 1e-12}])",
                          {"simulation.dt_s", "limit of 5e+07 steps"});
     expect_problem_error(R"([{"op": "add", "path": "/simulation/dt", "value": 1e-5}])", {"simulation.dt", "unknown key"});
+    // An index beyond any integer type is a name that is not understood, not a library's throw.
+    expect_problem_error(R"([{"op": "replace", "path": "/variables/0/names/0", "value": "cosines[99999999999999999999]"}])",
+                         {"p.json", "variables", "expected cosines[i]"});
 }
 
 json study_document() {

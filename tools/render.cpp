@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "errors.hpp"
+#include "limits.hpp"
 #include "output.hpp"
 #include "problem.hpp"
 #include "shapes.hpp"
@@ -17,6 +18,10 @@
 namespace ringjump::commands {
 
 int render(const RenderOptions& o) {
+    if (o.scene.particles && (*o.scene.particles < 8 || *o.scene.particles > kMaxParticles))
+        throw InputError("--particles " + std::to_string(*o.scene.particles) + ": must be from 8 to " +
+                         std::to_string(kMaxParticles));
+    if (o.record_every < 1) throw InputError("--record-every " + std::to_string(o.record_every) + ": must be at least 1");
     prepare_output_folder(o.out_dir, "--out");
     const Scene scene = make_scene(o.scene, PhysicalConstants{});
     RunOptions run;

@@ -97,7 +97,24 @@ void print_summary(const std::string& label, const ringjump::Outcome& r) {
               << " ms (" << r.stop_reason << ")\n";
 }
 
+// The options as typed, checked before anything is built (the library's checks name no option).
+void check_scene_options(const ringjump::SceneRequest& scene) {
+    if (scene.particles && (*scene.particles < 8 || *scene.particles > ringjump::kMaxParticles))
+        throw InputError("--particles " + std::to_string(*scene.particles) + ": must be from 8 to " +
+                         std::to_string(ringjump::kMaxParticles));
+    if (scene.energy_J && !std::isfinite(*scene.energy_J))
+        throw InputError("--energy: must be a finite number of joules");
+}
+
 int run_simulate(const SimulateOptions& o) {
+    check_scene_options(o.scene);
+    if (o.dt_s && !(*o.dt_s > 0 && std::isfinite(*o.dt_s))) {
+        std::ostringstream out;
+        out << "--dt " << *o.dt_s << ": dt = " << *o.dt_s << " s must be positive";
+        throw InputError(out.str());
+    }
+    if (!(o.max_time_s > 0 && std::isfinite(o.max_time_s))) throw InputError("--max-time: must be positive");
+    if (o.record_every < 1) throw InputError("--record-every " + std::to_string(o.record_every) + ": must be at least 1");
     ringjump::prepare_output_folder(o.record_dir, "--record");
     const ringjump::Scene scene = ringjump::make_scene(o.scene, o.constants.resolve());
     ringjump::RunOptions run;
