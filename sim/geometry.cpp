@@ -114,7 +114,9 @@ double min_self_distance(const Points& x, double neighbour_arc_m) {
     const double extent = std::max(x.row(0).maxCoeff() - x0, x.row(1).maxCoeff() - y0);
     // A cell no smaller than an edge: every pair nearer than one cell sits in the same or
     // neighbouring cells, as each edge is entered in every cell its bounding box touches.
-    double cell = std::max({2 * longest, neighbour_arc_m, 1e-12});
+    // At most a million cells a side, so the cell index always fits (any cell gives the exact
+    // minimum; the size only sets the work).
+    double cell = std::max({2 * longest, neighbour_arc_m, 1e-12, extent * 1e-6});
     std::unordered_map<long long, std::vector<int>> grid;
     for (;;) {
         const long long side = static_cast<long long>(extent / cell) + 2;
