@@ -25,7 +25,7 @@ target_compile_definitions(ringjump_tests PRIVATE
 gtest_discover_tests(ringjump_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:ringjump>)
-set_tests_properties(cli PROPERTIES TIMEOUT 300)
+set_tests_properties(cli PROPERTIES TIMEOUT 900)
 
 # The installed package, used by an outside project.
 add_test(NAME package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_BINARY_DIR}

@@ -291,7 +291,9 @@ cp "$work/ck2.orig" "$work/ck2.json"
 # SIGTERM (a scheduler's time limit) stops like Ctrl-C: the checkpoint saved, exit 143, and the
 # run resumes from it.
 rm -f "$work/ck3.json"
-"$ringjump" optimize --problem "$small" --quiet --checkpoint "$work/ck3.json" --evals 100000 --starts 1 >/dev/null 2>&1 &
+# ESCH stops only at its budget (CMA-ES on two variables may converge before the signal).
+"$ringjump" optimize --problem "$small" --quiet --checkpoint "$work/ck3.json" --evals 100000 --starts 1 \
+    --algorithm esch --local none >/dev/null 2>&1 &
 pid=$!
 for _ in $(seq 200); do [[ -s "$work/ck3.json" ]] && break; sleep 0.1; done
 sleep 1; kill -TERM $pid; wait $pid; code=$?
