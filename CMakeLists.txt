@@ -59,11 +59,12 @@ add_library(ringjump_sim
   sim/simulate.cpp
   sim/problem.cpp
   sim/stress.cpp
+  sim/threads.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp)
 target_include_directories(ringjump_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ringjump>)
 target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE ringjump_warnings)
+  PRIVATE Ceres::ceres ringjump_warnings)
 
 # The optimiser: shape objective, NLopt and CMA-ES search, problem files.
 add_library(ringjump_optim
@@ -80,7 +81,7 @@ target_link_libraries(ringjump_optim PUBLIC ringjump_sim PRIVATE NLopt::nlopt_cx
   ringjump_warnings)
 
 add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp tools/optimize.cpp
-  tools/calibrate.cpp tools/render.cpp tools/figures.cpp
+  tools/calibrate.cpp tools/render.cpp tools/figures.cpp tools/fit_threads.cpp
   tools/sensitivity.cpp)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
 target_compile_definitions(ringjump PRIVATE
@@ -100,7 +101,7 @@ install(TARGETS ringjump_sim ringjump_optim ringjump_warnings EXPORT ringjumpTar
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES
   sim/model.hpp sim/errors.hpp sim/points.hpp sim/state.hpp sim/ledger.hpp sim/contact_law.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
-  sim/problem.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
+  sim/problem.hpp sim/threads.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
   sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp
   optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
   optim/sensitivity.hpp

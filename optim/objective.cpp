@@ -22,6 +22,7 @@ namespace {
 double& parameter_slot(CurvatureProfile& profile, const std::string& name) {
     static const std::regex indexed(R"(^(cosines|sines|nodes)\[(\d+)\]$)");
     static const std::regex bump(R"(^bumps\[(\d+)\]\.(at|width|height)$)");
+    static const std::regex thread(R"(^threads\[(\d+)\]\.(at|length_ratio)$)");
     std::smatch m;
     auto out_of_range = [&](std::size_t size) {
         return InputError("variable '" + name + "': the " + basis_name(profile.basis) +
@@ -48,8 +49,17 @@ double& parameter_slot(CurvatureProfile& profile, const std::string& name) {
         CurvatureProfile::Bump& b = profile.bumps[i];
         return m[2] == "at" ? b.at : m[2] == "width" ? b.width : b.height;
     }
-    throw InputError("variable '" + name + "': expected cosines[i], sines[i], nodes[i] or "
-                     "bumps[i].at|width|height");
+    if (std::regex_match(name, m, thread)) {
+        if (profile.basis != CurvatureProfile::Basis::threads)
+            throw InputError("variable '" + name + "' does not belong to a " +
+                             basis_name(profile.basis) + " profile");
+        const std::size_t i = std::stoul(m[1]);
+        if (i >= profile.threads.size()) throw out_of_range(profile.threads.size());
+        ThreadTie& t = profile.threads[i];
+        return m[2] == "at" ? t.at : t.length_ratio;
+    }
+    throw InputError("variable '" + name + "': expected cosines[i], sines[i], nodes[i], "
+                     "bumps[i].at|width|height or threads[i].at|length_ratio");
 }
 
 }  // namespace
@@ -121,10 +131,11 @@ void validate(const ShapeObjective& objective) {
 
 Constraints validity_constraints(const ShapeValidity& validity) {
     if (!validity.closed) {
-        const double c = 1 + validity.closure_gap_m / 1e-3;
+        const double c = 1 + validity.closure_gap_m / 1e-3 + validity.hold_violation_m / 1e-3;
         return {c, c, c};
     }
-    return {-validity.self_clearance_m / 1e-3,
+    // A thread-held shape that cannot be held as laid out counts with the clearance, in mm.
+    return {std::max(-validity.self_clearance_m, validity.hold_violation_m) / 1e-3,
             -validity.strain_margin / (validity.max_strain + validity.strain_margin),
             validity.stand_offset_m / 1e-3};
 }

@@ -44,8 +44,27 @@ CurvatureProfile parse_profile(const Json& shape, const Reader& read) {
             b.height = read.number(read.member(bumps[i], path, "height"), path + ".height");
             profile.bumps.push_back(b);
         }
+    } else if (name == "threads") {
+        profile.basis = CurvatureProfile::Basis::threads;
+        const Json& threads = read.member(shape, "shape", "threads");
+        if (!threads.is_array()) read.fail("shape.threads", "expected an array");
+        for (std::size_t i = 0; i < threads.size(); ++i) {
+            const std::string path = "shape.threads[" + std::to_string(i) + "]";
+            if (!threads[i].is_object()) read.fail(path, "expected an object");
+            for (const auto& [key, value] : threads[i].items())
+                if (key != "at" && key != "length_ratio")
+                    read.fail(path + "." + key, "unknown key (at, length_ratio)");
+            ThreadTie t;
+            t.at = read.number(read.member(threads[i], path, "at"), path + ".at");
+            t.length_ratio =
+                read.number(read.member(threads[i], path, "length_ratio"), path + ".length_ratio");
+            profile.threads.push_back(t);
+        }
+        for (const auto& [key, value] : shape.items())
+            if (key != "basis" && key != "threads")
+                read.fail("shape." + key, "unknown key for the threads basis (basis, threads)");
     } else {
-        read.fail("shape.basis", "unknown basis '" + name + "' (fourier, nodes or bumps)");
+        read.fail("shape.basis", "unknown basis '" + name + "' (fourier, nodes, bumps or threads)");
     }
     if (shape.contains("flat_runs")) {
         const Json& runs = shape.at("flat_runs");
@@ -116,6 +135,11 @@ Json profile_to_json(const CurvatureProfile& profile) {
             shape["bumps"] = Json::array();
             for (const auto& b : profile.bumps)
                 shape["bumps"].push_back({{"at", b.at}, {"width", b.width}, {"height", b.height}});
+            break;
+        case CurvatureProfile::Basis::threads:
+            shape["threads"] = Json::array();
+            for (const auto& t : profile.threads)
+                shape["threads"].push_back({{"at", t.at}, {"length_ratio", t.length_ratio}});
             break;
     }
     if (!profile.flat_runs.empty()) {
@@ -200,7 +224,12 @@ Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants
             request.energy_J || request.level ? energy() : problem.stored_energy_J.value_or(energy());
         std::ostringstream what;
         what << "'" << shape << "' at " << spec.stored_energy_J << " J";
-        return {model, make_shape(model, spec, what.str())};
+        ShapeResult built = build_shape(model, spec);
+        if (!built.validity.valid())
+            throw InputError(what.str() + " cannot be built: " + built.validity.problems());
+        Scene scene{model, std::move(built.position), {}};
+        if (built.hold) scene.hold = hold_json(*built.hold);
+        return scene;
     }
     if (!is_file) {
         const bool looks_like_path =

@@ -16,6 +16,7 @@ const char* basis_name(CurvatureProfile::Basis basis) {
         case CurvatureProfile::Basis::fourier: return "fourier";
         case CurvatureProfile::Basis::nodes: return "nodes";
         case CurvatureProfile::Basis::bumps: return "bumps";
+        case CurvatureProfile::Basis::threads: return "threads";
     }
     return "?";
 }
@@ -32,6 +33,7 @@ int CurvatureProfile::parameter_count() const {
         case Basis::fourier: return static_cast<int>(cosines.size() + sines.size());
         case Basis::nodes: return static_cast<int>(nodes.size());
         case Basis::bumps: return static_cast<int>(3 * bumps.size());
+        case Basis::threads: return static_cast<int>(2 * threads.size());
     }
     return 0;
 }
@@ -60,6 +62,10 @@ std::string CurvatureProfile::validate() const {
                 if (!(bumps[i].width > 0) || !std::isfinite(bumps[i].at) ||
                     !std::isfinite(bumps[i].height) || !std::isfinite(bumps[i].width))
                     out << "bump " << i << ": width must be positive and every value finite; ";
+            break;
+        case Basis::threads:
+            out << validate_threads(threads);
+            if (!flat_runs.empty()) out << "flat runs do not apply to a thread layout; ";
             break;
     }
     for (std::size_t i = 0; i < flat_runs.size(); ++i)
@@ -118,6 +124,9 @@ std::vector<double> CurvatureProfile::sample(int n) const {
             }
             break;
         }
+        case Basis::threads:
+            throw InputError("a thread layout has no curvature profile: its shape is the "
+                             "threads' equilibrium (threads.hpp)");
     }
     return f;
 }

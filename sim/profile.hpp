@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "threads.hpp"
+
 namespace ringjump {
 
 struct CurvatureProfile {
@@ -13,6 +15,7 @@ struct CurvatureProfile {
         fourier,  // global: sum over n = 2..M of a_n cos(2 pi n u) + b_n sin(2 pi n u)
         nodes,    // local: values at u_k = k / K, joined by a periodic cubic spline
         bumps,    // local: sum of smooth periodic bumps h exp(-d^2 / (2 w^2)), d = sin(pi (u - c)) / pi
+        threads,  // not a profile: the shape threads hold (threads.hpp), built by its equilibrium
     };
     struct Bump {
         double at = 0;      // centre, fraction of the circumference from the bottom
@@ -37,6 +40,7 @@ struct CurvatureProfile {
     std::vector<double> sines;    // fourier: b_2 .. b_M
     std::vector<double> nodes;    // nodes: K >= 4 values
     std::vector<Bump> bumps;
+    std::vector<ThreadTie> threads;  // threads: 2 to 6 ties
     std::vector<FlatRun> flat_runs;
 
     // Number of free parameters of the basis (what an optimiser varies).

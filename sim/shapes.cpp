@@ -263,13 +263,17 @@ void rotate_to_resting(Points& x) {
 
 }  // namespace
 
+std::vector<int> convex_hull_indices(const Points& x) { return convex_hull(x); }
+
 bool ShapeValidity::valid() const {
-    return closed && self_clearance_m >= 0 && strain_margin >= 0 && stand_offset_m == 0;
+    return closed && self_clearance_m >= 0 && strain_margin >= 0 && stand_offset_m == 0 &&
+           hold_problem.empty();
 }
 
 std::string ShapeValidity::problems() const {
     std::ostringstream out;
     auto add = [&](const std::string& what) { out << (out.tellp() > 0 ? "; " : "") << what; };
+    if (!closed && !hold_problem.empty()) return hold_problem;  // no equilibrium
     if (!closed) {
         std::ostringstream gap;
         gap << "it cannot close at this energy (closure gap " << closure_gap_m * 1e3
@@ -294,14 +298,70 @@ std::string ShapeValidity::problems() const {
           << " mm outside its support";
         add(m.str());
     }
+    if (!hold_problem.empty()) add(hold_problem);
     return out.str();
 }
+
+namespace {
+
+double max_surface_strain(const Model& model, const ShapeSpec& spec, const Eigen::VectorXd& theta) {
+    double strain = 0;
+    for (int j = 0; j < theta.size(); ++j)
+        strain = std::max(strain, std::abs(model.rest_turning_rad + theta(j)) /
+                                      model.edge_length_m * 0.5 * spec.thickness_m);
+    return strain;
+}
+
+// The shape its threads hold: the equilibrium, then the validity of the shape and the hold.
+ShapeResult build_thread_shape(const Model& model, const ShapeSpec& spec) {
+    ShapeResult result;
+    ShapeValidity& v = result.validity;
+    ThreadHold hold;
+    try {
+        hold = hold_at_energy(model, spec.profile.threads, spec.stored_energy_J);
+    } catch (const InputError& e) {
+        v.closed = false;
+        v.hold_problem = e.what();
+        v.hold_violation_m = 1e-3;
+        result.position = Points::Zero(2, model.particles);
+        result.theta = Eigen::VectorXd::Zero(model.particles);
+        return result;
+    }
+    v.closed = true;
+    v.energy_error = std::abs(hold.bending_energy_J / spec.stored_energy_J - 1);
+    // The particles the ground carries in the equilibrium: its support.
+    double left = std::numeric_limits<double>::infinity(), right = -left;
+    for (int j = 0; j < model.particles; ++j)
+        if (hold.position(1, j) < 0) {
+            left = std::min(left, hold.position(0, j));
+            right = std::max(right, hold.position(0, j));
+        }
+    const double centre = hold.position.row(0).mean();
+    v.stand_offset_m = centre < left ? left - centre : centre > right ? centre - right : 0.0;
+    // Placed as every shape: lowest particle on the ground (the weight's 1e-8 m of sinking undone).
+    place_hold_on_ground(hold);
+    result.position = hold.position;
+    result.theta = turning_angles(result.position).array() - model.rest_turning_rad;
+    v.self_clearance_m = min_self_distance(result.position) - spec.self_gap_m;
+    v.max_strain = max_surface_strain(model, spec, result.theta);
+    v.strain_margin = spec.yield_strain - v.max_strain;
+    v.hold_problem = hold_problems(hold, v.hold_violation_m);
+    result.hold = std::move(hold);
+    return result;
+}
+
+}  // namespace
 
 ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
     const int n = model.particles;
     if (!(spec.stored_energy_J > 0) || !std::isfinite(spec.stored_energy_J))
         throw InputError("stored energy " + std::to_string(spec.stored_energy_J) +
                          " J must be positive");
+    if (spec.profile.basis == CurvatureProfile::Basis::threads) {
+        if (const std::string problem = spec.profile.validate(); !problem.empty())
+            throw InputError(problem);
+        return build_thread_shape(model, spec);
+    }
     FamilySetup setup;
     setup.f = spec.profile.sample(n);
     setup.fixed.assign(n, 0);

@@ -3,11 +3,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "model.hpp"
 #include "profile.hpp"
 #include "state.hpp"
+#include "threads.hpp"
 
 namespace ringjump {
 
@@ -20,6 +23,9 @@ constexpr double kDefaultSelfGap_m = 2 * 0.15e-3;
 // vertical, so a profile symmetric in j <-> -j gives a left-right symmetric ring. The result is
 // not placed; it closes only if the angles are such that it does.
 Points ring_from_bending_angles(const Model& model, const Eigen::VectorXd& theta);
+
+// Indices of the convex hull of the particles, counterclockwise.
+std::vector<int> convex_hull_indices(const Points& x);
 
 // Translates so the lowest particle is at y = 0 and the centre of gravity at x = 0.
 void place_on_ground(Points& x);
@@ -74,6 +80,10 @@ struct ShapeValidity {
     double stand_offset_m = 0;     // horizontal distance of the centre of gravity outside its
                                    // support as built (0 when it stands)
     bool rotated = false;          // turned to its resting orientation
+    // A thread-held shape that cannot be built as held (a slack thread, a thread through the
+    // strip, the knot outside): why, and by how much in metres (threads.hpp, hold_problems).
+    std::string hold_problem;
+    double hold_violation_m = 0;
     [[nodiscard]] bool valid() const;
     // Why the shape is invalid; empty when valid.
     [[nodiscard]] std::string problems() const;
@@ -85,6 +95,8 @@ struct ShapeResult {
     double amplitude = 0;     // A: theta = A f + closure terms, on the free particles
     double closure[3] = {0, 0, 0};  // c0, c1, d1 of the closure terms c0 + c1 cos + d1 sin
     ShapeValidity validity;
+    // A thread-held shape: its threads and knot, in the frame of `position`.
+    std::optional<ThreadHold> hold;
 };
 
 // Builds the shape without throwing for an invalid result: the validity numbers say how far it
@@ -94,6 +106,10 @@ struct ShapeResult {
 // -2 pi / N (straight) on particles of a flat run. Four equations fix A, c0, c1, d1: the turning
 // adds up to 2 pi, the polygon closes (x and y), and sum 1/2 k theta^2 equals the stored
 // energy; Newton's method solves them to rounding (closure 1e-15 m, energy 1e-14).
+//
+// A thread layout (basis threads) is built instead as its equilibrium at the stored energy
+// (hold_at_energy), placed with its lowest particle on the ground; `closed` says whether the
+// equilibrium was found, `hold_problem` why it cannot be held as laid out.
 ShapeResult build_shape(const Model& model, const ShapeSpec& spec);
 
 // Builds the shape and throws InputError saying why when it is not valid.

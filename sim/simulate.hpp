@@ -20,6 +20,8 @@ constexpr double kPaperConversionWeight_N = 0.0638;
 struct Scene {
     Model model;
     Points initial_position;  // at rest, on the ground
+    // A thread-held shape's threads and knot at release (threads.hpp, hold_json); else null.
+    nlohmann::ordered_json hold = nullptr;
 };
 
 enum class IntegratorKind {

@@ -237,7 +237,7 @@ TEST(Shapes, MalformedProblemsNameTheKey) {
     EXPECT_EQ(message(R"({"shape": {"basis": "bumps", "bumps": [{"at": 0, "width": "x", "height": 1}]}})"),
               "p.json: shape.bumps[0].width: expected a number, found \"x\"");
     EXPECT_EQ(message(R"({"shape": {"basis": "splines"}})"),
-              "p.json: shape.basis: unknown basis 'splines' (fourier, nodes or bumps)");
+              "p.json: shape.basis: unknown basis 'splines' (fourier, nodes, bumps or threads)");
     EXPECT_EQ(message(R"({"particles": 64})"), "p.json: (top): missing key 'shape'");
     EXPECT_NE(message(R"({"shape": {"basis": "nodes", "nodes": [1, 2]}})").find("at least 4 nodes"),
               std::string::npos);

@@ -123,3 +123,20 @@ struct MergeOptions {
 int merge(const MergeOptions& options);
 
 }  // namespace ringjump::commands
+
+namespace ringjump::commands {
+
+// `ringjump fit-threads`: the thread layout nearest a shape (threads.hpp, fit_threads).
+struct FitThreadsOptions {
+    SceneRequest scene;
+    int count = 3;            // threads
+    std::string start;        // "u:ratio,u:ratio,..."; empty: a few standard starts
+    int iterations = 30;      // Levenberg-Marquardt iterations per start
+    double dt_s = kDefaultTimeStep_s;
+    bool full = false;
+    std::string out;          // write the layout as a shape file
+    bool json = false;
+};
+int fit_threads(const FitThreadsOptions& options);
+
+}  // namespace ringjump::commands

@@ -29,7 +29,9 @@ int render(const RenderOptions& o) {
     }
     write_recording(o.out_dir, recording);
     write_shape_csv(o.out_dir + "/initial_shape.csv", scene.initial_position);
-    std::ofstream(o.out_dir + "/outcome.json") << outcome_json(outcome).dump(2) << "\n";
+    auto document = outcome_json(outcome);
+    if (!scene.hold.is_null()) document["hold"] = scene.hold;  // render.py draws the threads
+    std::ofstream(o.out_dir + "/outcome.json") << document.dump(2) << "\n";
     draw_figure("render.py", {o.out_dir, "--title", o.title.empty() ? o.scene.shape : o.title});
     if (!o.quiet)
         std::cout << "render: " << o.scene.shape << " jumped " << outcome.apex_height_m * 1e3

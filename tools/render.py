@@ -213,6 +213,27 @@ def draw_ring(ax, x, y, touching):
     ax.plot(x.mean() * MM, y.mean() * MM, "+", color=TRACK_COLOUR, ms=6, mew=1.2, zorder=4)
 
 
+THREAD_COLOUR = "tab:green"
+
+
+def draw_threads(ax, hold, dx=0.0, dy=0.0, lw=0.9, labels=False):
+    """A thread-held shape's threads (tie to knot) and the knot at release, in mm, shifted by
+    (dx, dy) metres; with labels, each thread's tension."""
+    if not hold:
+        return
+    kx, ky = hold["knot_m"]
+    for t in hold["threads"]:
+        tx, ty = t["tie_m"]
+        ax.plot([(tx + dx) * MM, (kx + dx) * MM], [(ty + dy) * MM, (ky + dy) * MM], "-",
+                color=THREAD_COLOUR, lw=lw, ls=":" if t.get("slack") else "-", zorder=2)
+        if labels:
+            ax.annotate(f"{t['tension_N']:.2f} N", (((tx + kx) / 2 + dx) * MM,
+                        ((ty + ky) / 2 + dy) * MM), fontsize=7, color=THREAD_COLOUR,
+                        ha="center", va="center",
+                        bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
+    ax.plot((kx + dx) * MM, (ky + dy) * MM, "s", color=THREAD_COLOUR, ms=3.5, zorder=4)
+
+
 def ring_label(rec, i, squash):
     """The apex over the last frame; in a squashed strip, every flight frame's height too."""
     height = cog(rec, i)[1] * MM
@@ -236,6 +257,8 @@ def draw_strip(ax, rec, indices, slot, squash=1.0, top=None, fontsize=9):
     for k, i in enumerate(indices):
         lift = (squash - 1) * max(rec.y[i].min(), 0)
         draw_ring(ax, rec.x[i] - cog(rec, i)[0] + k * slot / MM, rec.y[i] + lift, rec.touching[i])
+        if i == 0:  # at release: the threads that held it, just cut
+            draw_threads(ax, rec.outcome.get("hold"), k * slot / MM - cog(rec, i)[0], lift)
         tops.append((rec.y[i].max() + lift) * MM)
         ax.text(k * slot, tops[-1] + 6, ring_label(rec, i, squash), ha="center", va="bottom",
                 fontsize=fontsize - (0 if i == indices[-1] else 1))
@@ -416,6 +439,7 @@ def render_shape(rec, path, title):
     touching = y < CONTACT_HEIGHT_M
     left.plot(x[touching] * MM, y[touching] * MM, "o", color=CONTACT_COLOUR, ms=3, zorder=4)
     label_arc_length(left, rec.shape, u)
+    draw_threads(left, rec.outcome.get("hold"), labels=True)
     margin = 0.12 * np.ptp(x) * MM
     draw_ground(left, x.min() * MM - margin, x.max() * MM + margin)
     left.set_xlim(x.min() * MM - margin, x.max() * MM + margin)

@@ -105,13 +105,18 @@ int run_simulate(const SimulateOptions& o) {
         std::cerr << "ringjump: unstable: " << outcome.message << "\n";
         return kExitUnstable;
     }
+    auto outcome_document = [&] {
+        auto document = outcome_json(outcome);
+        if (!scene.hold.is_null()) document["hold"] = scene.hold;  // a thread-held shape
+        return document;
+    };
     if (record) {
         ringjump::write_recording(o.record_dir, recording);
         ringjump::write_shape_csv(o.record_dir + "/initial_shape.csv", scene.initial_position);
-        std::ofstream(o.record_dir + "/outcome.json") << outcome_json(outcome).dump(2) << "\n";
+        std::ofstream(o.record_dir + "/outcome.json") << outcome_document().dump(2) << "\n";
     }
     if (o.json)
-        std::cout << outcome_json(outcome).dump(2) << "\n";
+        std::cout << outcome_document().dump(2) << "\n";
     else
         print_summary(o.scene.shape, outcome);
     return 0;
@@ -253,6 +258,23 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     render_cmd->add_flag("--quiet", ren.quiet, "no summary line");
 
+    ringjump::commands::FitThreadsOptions fth;
+    CLI::App* fit_threads_cmd = app.add_subcommand(
+        "fit-threads", "the thread layout whose held shape comes nearest a shape, both jumped");
+    fit_threads_cmd->add_option("--shape", fth.scene.shape, "a preset or a shape file")->required();
+    fit_threads_cmd->add_option("--energy", fth.scene.energy_J, "stored energy above the circle [J]");
+    fit_threads_cmd->add_option("--level", fth.scene.level, "the paper's energy level 1, 2 or 3");
+    fit_threads_cmd->add_option("--particles", fth.scene.particles, "particle count N");
+    fit_threads_cmd->add_option("--count", fth.count, "threads, 2 to 6")
+        ->check(CLI::Range(2, 6))->capture_default_str();
+    fit_threads_cmd->add_option("--start", fth.start, "start layout u:ratio,u:ratio,...");
+    fit_threads_cmd->add_option("--iterations", fth.iterations, "Ceres iterations per start")
+        ->capture_default_str();
+    fit_threads_cmd->add_option("--dt", fth.dt_s, "time step of the two jumps [s]")->capture_default_str();
+    fit_threads_cmd->add_flag("--full", fth.full, "the flight step by step");
+    fit_threads_cmd->add_option("--out", fth.out, "write the layout as a shape file (.json)");
+    fit_threads_cmd->add_flag("--json", fth.json, "print one JSON object");
+
     ringjump::commands::SensitivityOptions sens;
     CLI::App* sensitivity_cmd = app.add_subcommand(
         "sensitivity", "a sensitivity study of the apex height: sweeps, elasticities, Morris, Sobol");
@@ -289,6 +311,7 @@ int main(int argc, char** argv) {
         if (*optimize_cmd) return ringjump::commands::optimize(opt);
         if (*calibrate_cmd) return ringjump::commands::calibrate(cal);
         if (*render_cmd) return ringjump::commands::render(ren);
+        if (*fit_threads_cmd) return ringjump::commands::fit_threads(fth);
         if (*sensitivity_cmd) return ringjump::commands::sensitivity(sens);
         if (*merge_cmd) return ringjump::commands::merge(mrg);
         return ringjump::commands::optimize(opt);  // the main job: the embedded default problem

@@ -1,0 +1,209 @@
+// Thread-held shapes (sim/threads.hpp): the equilibrium checked as physics, force by force.
+#include <gtest/gtest.h>
+
+#include <Eigen/QR>
+#include <cmath>
+
+#include "bending.hpp"
+#include "errors.hpp"
+#include "geometry.hpp"
+#include "ground.hpp"
+#include "problem.hpp"
+#include "shapes.hpp"
+#include "threads.hpp"
+
+namespace ringjump {
+namespace {
+
+constexpr double kLevel2_J = 7.93e-2;
+
+// Every force on every particle but the edges' (bending springs as the simulator computes them,
+// the threads' pulls at their tie points, gravity, the ground springs), then the edge tensions
+// that balance them best (least squares, N unknowns against 2N equations). Returns the largest
+// force left unbalanced on a particle.
+double unbalanced_force(const Model& model, const ThreadHold& hold) {
+    const Points& x = hold.position;
+    const int n = model.particles;
+    Points force = Points::Zero(2, n);
+    add_bending_forces(model, x, force);
+    add_ground_spring_forces(model, x, force);
+    force.row(1).array() -= model.particle_mass_kg * model.constants.gravity_m_per_s2;
+    for (const HeldThread& t : hold.threads) {
+        const Eigen::Vector2d pull =
+            t.tension_N * (hold.knot_m - tie_point(x, t.attachment)).normalized();
+        force.col(t.attachment.edge) += (1 - t.attachment.fraction) * pull;
+        force.col(wrap(t.attachment.edge + 1, n)) += t.attachment.fraction * pull;
+    }
+    // Edge k pulls particle k toward k + 1 and k + 1 toward k with its tension T_k.
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(2 * n, n);
+    for (int k = 0; k < n; ++k) {
+        const Eigen::Vector2d along = edge(x, k).normalized();
+        a.block<2, 1>(2 * k, k) += along;
+        a.block<2, 1>(2 * wrap(k + 1, n), k) -= along;
+    }
+    const Eigen::VectorXd f = Eigen::Map<const Eigen::VectorXd>(force.data(), 2 * n);
+    const Eigen::VectorXd tension = a.colPivHouseholderQr().solve(-f);
+    const Eigen::VectorXd left = f + a * tension;
+    double worst = 0;
+    for (int j = 0; j < n; ++j) worst = std::max(worst, left.segment<2>(2 * j).norm());
+    return worst;
+}
+
+Eigen::Vector2d knot_resultant(const ThreadHold& hold) {
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    for (const HeldThread& t : hold.threads)
+        sum += t.tension_N * (tie_point(hold.position, t.attachment) - hold.knot_m).normalized();
+    return sum;
+}
+
+// The stated tolerance: every particle balanced to 1e-6 of the ring's weight (45 mN), against
+// forces of order newtons (the threads) and tenths of a newton (bending, per particle).
+constexpr double kBalance = 1e-6;
+
+TEST(Threads, EquilibriumBalancesEveryParticleAndTheKnot) {
+    const Model model = make_model(PhysicalConstants{}, 64);
+    // Three threads: the bottom pulled up, two points of the top pulled down, unequal lengths.
+    const std::vector<ThreadTie> ties = {{0.0, 1.0}, {0.42, 0.8}, {0.6, 0.9}};
+    const ThreadHold hold = hold_at_energy(model, ties, kLevel2_J);
+    EXPECT_NEAR(hold.bending_energy_J / kLevel2_J, 1.0, 1e-9);
+    EXPECT_LT(hold.max_edge_error_m, 1e-12);
+    double biggest_tension = 0;
+    for (const HeldThread& t : hold.threads) {
+        EXPECT_GT(t.tension_N, 0) << "thread at " << t.at;
+        EXPECT_FALSE(t.slack);
+        EXPECT_NEAR(t.distance_m, t.length_m, 1e-12);
+        biggest_tension = std::max(biggest_tension, t.tension_N);
+    }
+    EXPECT_GT(biggest_tension, 10 * model.weight_N());  // the threads carry far more than the weight
+    EXPECT_LT(unbalanced_force(model, hold), kBalance * model.weight_N());
+    EXPECT_LT(knot_resultant(hold).norm(), kBalance * model.weight_N());
+    // It rests on the ground: the ground springs carry the weight (the threads are internal).
+    double ground = 0;
+    for (int j = 0; j < model.particles; ++j)
+        ground += model.k_ground * penetration(hold.position(1, j));
+    EXPECT_NEAR(ground / model.weight_N(), 1.0, kBalance);
+    // The lengths are the layout's: ratios kept, one common factor.
+    for (std::size_t k = 0; k < ties.size(); ++k)
+        EXPECT_NEAR(hold.threads[k].length_m,
+                    hold.length_factor * ties[k].length_ratio * 0.5 * model.constants.diameter_m,
+                    1e-15);
+}
+
+TEST(Threads, TheBalanceCheckSeesAWrongTension) {
+    // The check is not empty: the same equilibrium with one tension 1 % off fails it.
+    const Model model = make_model(PhysicalConstants{}, 64);
+    ThreadHold hold = hold_at_energy(model, {{0.0, 1.0}, {0.42, 0.8}, {0.6, 0.9}}, kLevel2_J);
+    hold.threads[1].tension_N *= 1.01;
+    EXPECT_GT(unbalanced_force(model, hold), 100 * kBalance * model.weight_N());
+    EXPECT_GT(knot_resultant(hold).norm(), 100 * kBalance * model.weight_N());
+}
+
+TEST(Threads, TwoThreadsPullTheirTiesStraightTogether) {
+    // Two threads through a knot are one string: the knot lies on the line between the ties,
+    // both carry the same tension, and a left-right symmetric layout gives a symmetric ring.
+    const Model model = make_model(PhysicalConstants{}, 64);
+    const ThreadHold hold = hold_at_energy(model, {{0.25, 1.0}, {0.75, 1.0}}, kLevel2_J);
+    EXPECT_NEAR(hold.threads[0].tension_N / hold.threads[1].tension_N, 1.0, 1e-9);
+    const Eigen::Vector2d a = tie_point(hold.position, hold.threads[0].attachment);
+    const Eigen::Vector2d b = tie_point(hold.position, hold.threads[1].attachment);
+    EXPECT_NEAR((a - b).norm(), hold.threads[0].length_m + hold.threads[1].length_m, 1e-12);
+    EXPECT_LT(unbalanced_force(model, hold), kBalance * model.weight_N());
+    const double cx = hold.position.row(0).mean();
+    EXPECT_NEAR(hold.knot_m.x(), cx, 1e-9);
+}
+
+TEST(Threads, ASlackThreadCarriesNothingAndALayoutThatNeedsItToPushIsRefused) {
+    const Model model = make_model(PhysicalConstants{}, 64);
+    // The third thread is forty times as long as the others: it never tightens.
+    const std::vector<ThreadTie> ties = {{0.25, 1.0}, {0.75, 1.0}, {0.5, 40.0}};
+    const ThreadHold hold = hold_at_energy(model, ties, kLevel2_J);
+    EXPECT_TRUE(hold.threads[2].slack);
+    EXPECT_EQ(hold.threads[2].tension_N, 0.0);
+    EXPECT_LT(hold.threads[2].distance_m, hold.threads[2].length_m - 1e-3);
+    EXPECT_LT(unbalanced_force(model, hold), kBalance * model.weight_N());
+    double violation = 0;
+    EXPECT_NE(hold_problems(hold, violation).find("push"), std::string::npos);
+    EXPECT_GT(violation, 1e-3);
+
+    ShapeSpec spec;
+    spec.profile.basis = CurvatureProfile::Basis::threads;
+    spec.profile.threads = ties;
+    spec.stored_energy_J = kLevel2_J;
+    try {
+        (void)make_shape(model, spec, "the layout");
+        FAIL() << "a layout that needs a thread to push was built";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("would have to push"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Threads, ALayoutThatCannotStoreTheEnergyIsRefused) {
+    // Both threads tied on one edge: shortening them cannot bend the ring at all.
+    const Model model = make_model(PhysicalConstants{}, 64);
+    ShapeSpec spec;
+    spec.profile.basis = CurvatureProfile::Basis::threads;
+    spec.profile.threads = {{0.30, 1.0}, {0.305, 1.0}};
+    spec.stored_energy_J = kLevel2_J;
+    const ShapeResult r = build_shape(model, spec);
+    EXPECT_FALSE(r.validity.valid());
+    EXPECT_NE(r.validity.problems().find("cannot hold the ring"), std::string::npos)
+        << r.validity.problems();
+}
+
+TEST(Threads, AShapeFileBuildsAndSimulatesFromItsEquilibrium) {
+    const nlohmann::json document = nlohmann::json::parse(R"({
+        "particles": 64,
+        "shape": {"basis": "threads",
+                  "threads": [{"at": 0.0, "length_ratio": 1.0}, {"at": 0.42, "length_ratio": 0.8},
+                              {"at": 0.58, "length_ratio": 0.8}]}})");
+    const ShapeProblem problem = parse_shape_problem(document, "test");
+    ASSERT_EQ(problem.spec.profile.threads.size(), 3u);
+    const Model model = make_model(PhysicalConstants{}, problem.particles);
+    ShapeSpec spec = problem.spec;
+    spec.stored_energy_J = kLevel2_J;
+    const ShapeResult r = build_shape(model, spec);
+    ASSERT_TRUE(r.validity.valid()) << r.validity.problems();
+    ASSERT_TRUE(r.hold.has_value());
+    EXPECT_NEAR(bending_energy(model, r.position) / kLevel2_J, 1.0, 1e-9);
+    EXPECT_NEAR(r.position.row(1).minCoeff(), 0.0, 1e-15);  // placed on the ground
+    // Symmetric layout, symmetric ring: the knot on the axis through the centre of gravity.
+    EXPECT_NEAR(r.hold->knot_m.x(), r.position.row(0).mean(), 1e-9);
+    // Released, it jumps (the threads are cut: the simulator starts from the equilibrium at rest).
+    const Outcome outcome = simulate({model, r.position}, RunOptions{});
+    EXPECT_EQ(outcome.status, RunStatus::ok);
+    EXPECT_NEAR(outcome.stored_energy_J / kLevel2_J, 1.0, 1e-9);
+    EXPECT_GT(outcome.apex_height_m, outcome.start_height_m);
+}
+
+TEST(Threads, ShapeFilesAreReadStrictly) {
+    auto parse = [](const std::string& text) {
+        return parse_shape_problem(nlohmann::json::parse(text), "f.json");
+    };
+    EXPECT_THROW(parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1},
+                        {"at": 0.6, "length_ratio": 1, "colour": 1}]}})"),
+                 InputError);
+    EXPECT_THROW(parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1},
+                        {"at": "x", "length_ratio": 1}]}})"),
+                 InputError);
+    EXPECT_THROW(parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1}]}})"),
+                 InputError);  // one thread
+    EXPECT_THROW(parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1},
+                        {"at": 1.2, "length_ratio": 1}]}})"),
+                 InputError);  // at outside [0, 1)
+    EXPECT_THROW(parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1},
+                        {"at": 0.5, "length_ratio": -1}]}})"),
+                 InputError);
+    EXPECT_THROW(parse(R"({"shape": {"basis": "threads", "cosines": [],
+                        "threads": [{"at": 0.1, "length_ratio": 1}, {"at": 0.5, "length_ratio": 1}]}})"),
+                 InputError);  // a key of another basis
+    try {
+        (void)parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1},
+                       {"at": 0.6, "length": 1}]}})");
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("f.json: shape.threads[1]"), std::string::npos) << e.what();
+    }
+}
+
+}  // namespace
+}  // namespace ringjump
