@@ -298,7 +298,7 @@ ThreadHold solve_equilibrium(const Model& model, const std::vector<ThreadTie>& t
 
     ceres::Solver::Options options;
     options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    options.max_num_iterations = 100;
+    options.max_num_iterations = resting ? 300 : 100;  // on the ground it may have to roll
     options.function_tolerance = 1e-16;
     options.parameter_tolerance = 1e-16;
     options.gradient_tolerance = 1e-13;
@@ -319,7 +319,7 @@ ThreadHold solve_equilibrium(const Model& model, const std::vector<ThreadTie>& t
     double previous_error = std::numeric_limits<double>::infinity();
     int stalled = 0;
     double knot_move = 0;
-    for (int round = 0; round < 80 && !converged && stalled < 2; ++round) {
+    for (int round = 0; round < 80 && !converged && stalled < (resting ? 4 : 2); ++round) {
         if (resting) roll_to_rest(x, knot.data());
         knot_anchor[0] = knot[0];
         knot_anchor[1] = knot[1];

@@ -231,5 +231,15 @@ expect 2 "a part is missing" merge "$work/shards/study-small.shard-1-of-2.csv" -
 expect 2 "expected I/N" sensitivity --study "$work/study-small.json" --shard 3 --results "$work/x"
 expect 2 "no such file or embedded study" sensitivity --study nothing-here
 
+# Thread-held shapes: the outcome carries the hold; a layout that needs a thread to push is
+# bad input; a thread layout's keys are read strictly.
+echo '{"shape": {"basis": "threads", "threads": [{"at": 0.0, "length_ratio": 1}, {"at": 0.42, "length_ratio": 0.8}, {"at": 0.58, "length_ratio": 0.8}]}}' > "$work/threads.json"
+expect 0 '"hold".*' simulate --shape "$work/threads.json" --level 2 --json
+expect 0 '"tension_N"' simulate --shape "$work/threads.json" --level 2 --json
+echo '{"shape": {"basis": "threads", "threads": [{"at": 0.25, "length_ratio": 1}, {"at": 0.75, "length_ratio": 1}, {"at": 0.5, "length_ratio": 40}]}}' > "$work/push.json"
+expect 2 'would have to push' simulate --shape "$work/push.json" --level 2
+echo '{"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1}, {"at": 0.5, "lenght": 1}]}}' > "$work/typo.json"
+expect 2 'shape.threads\[1\].lenght: unknown key' simulate --shape "$work/typo.json"
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]
