@@ -224,7 +224,7 @@ def draw_threads(ax, hold, dx=0.0, dy=0.0, lw=0.9, labels=False):
     kx, ky = hold["knot_m"]
     for t in hold["threads"]:
         tx, ty = t["tie_m"]
-        ax.plot([(tx + dx) * MM, (kx + dx) * MM], [(ty + dy) * MM, (ky + dy) * MM], "-",
+        ax.plot([(tx + dx) * MM, (kx + dx) * MM], [(ty + dy) * MM, (ky + dy) * MM],
                 color=THREAD_COLOUR, lw=lw, ls=":" if t.get("slack") else "-", zorder=2)
         if labels:
             ax.annotate(f"{t['tension_N']:.2f} N", (((tx + kx) / 2 + dx) * MM,

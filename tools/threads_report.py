@@ -27,14 +27,19 @@ print(f"Made by `tools/threads-study` at commit {commit}. A thread-held shape is
 
 print("## The paper's shapes made with threads (3 threads)\n")
 print("The 3-thread layout whose held shape is nearest the preset (least squares on the particle "
-      "positions, `ringjump fit-threads`), and both shapes' heights.\n")
+      "positions, `ringjump fit-threads`), and both shapes' heights. The fits are short (4 "
+      "Levenberg-Marquardt iterations at level 3 from one start that pulls the preset's dents, 3 at "
+      "levels 1 and 2 from the level-3 layout) and Ceres stops where a perturbed layout cannot be "
+      "held, so several stop at or near their start: an RMS distance of several mm is a visibly "
+      "different shape, and the heights are those of the thread-made shapes as found, not of the "
+      "nearest possible ones. \"no layout held\": no start gave a layout that can be built.\n")
 print("| preset | level | RMS distance [mm] | preset [mm] | thread-made [mm] | ratio | threads (at: tension) |")
 print("| --- | --- | --- | --- | --- | --- | --- |")
 for shape in ("cap", "cup", "peanut", "dish"):
     for level in (1, 2, 3):
         f = load(f"fit-{shape}-level{level}.json")
         if not f:
-            print(f"| {shape} | {level} | (not run) | | | | |")
+            print(f"| {shape} | {level} | (no layout held) | | | | |")
             continue
         ties = ", ".join(f"{t['at']:.3f}: {t['tension_N']:.2f} N" for t in f["hold"]["threads"])
         print(f"| {shape} | {level} | {f['rms_distance_m'] * 1e3:.2f} | {mm(f['shape_apex_m'])} | "
@@ -52,7 +57,7 @@ for problem, k, level in (("optimize-threads2-level3", 2, 3), ("optimize-threads
                           ("optimize-threads-level2", 3, 2)):
     r = load(problem + ".json")
     if not r:
-        print(f"| {problem} | {k} | {level} | (not run) | | | | | | |")
+        print(f"| {problem} | {k} | {level} | (not run: the machine's time went to level 3) | | | | | | |")
         continue
     best = r["outcome"]["apex_height_m"]
     dish = r["dish"]["apex_height_m"]
@@ -73,6 +78,8 @@ if free_apex:
           "at the same step. \"Gain kept\" is (best - dish) / (free optimum - dish).\n")
 
 print("## The layout nearest the free optimum\n")
+print("From the best layout of as many threads, 3 iterations (`fit-threads`); where the table's "
+      "height equals the best layout's, the fit did not move from it.\n")
 print("| threads | RMS distance [mm] | free optimum [mm] | thread-made [mm] | threads (at: tension) |")
 print("| --- | --- | --- | --- | --- |")
 for k in (3, 4):
