@@ -18,14 +18,14 @@ inline constexpr double kMaxSteps = 5e7;
 inline constexpr double kMinStoredEnergy_J = 1e-5;
 // Most threads a command starts: more than 4 per core only adds contention (and a request for
 // 100000 would exhaust the system). Larger requests are capped, not refused.
-inline constexpr int kMaxThreadsPerCore = 4;
-inline constexpr int kMaxThreads = 256;
+inline constexpr int kMaxWorkerThreadsPerCore = 4;
+inline constexpr int kMaxWorkerThreads = 256;
 
 // The thread count to use for a request (0: the runtime's default, returned as 0).
 inline int capped_threads(int requested) {
     if (requested <= 0) return requested;
     const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    return std::min({requested, kMaxThreadsPerCore * cores, kMaxThreads});
+    return std::min({requested, kMaxWorkerThreadsPerCore * cores, kMaxWorkerThreads});
 }
 
 }  // namespace ringjump

@@ -264,7 +264,7 @@ TEST(Limits, ParticlesStepsEnergyAndThreadsAreBounded) {
     expect_input_error([&] { make_scene(request, PhysicalConstants{}); }, {"1e-29", "below the least"});
     EXPECT_EQ(capped_threads(0), 0);
     EXPECT_EQ(capped_threads(1), 1);
-    EXPECT_LE(capped_threads(100000), kMaxThreads);
+    EXPECT_LE(capped_threads(100000), kMaxWorkerThreads);
     EXPECT_GE(capped_threads(100000), 1);
 }
 
