@@ -11,6 +11,18 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# The fuzz build (tools/fuzz, into build-fuzz/): libFuzzer programs of the readers, with every
+# object instrumented for coverage, ASan and UBSan (an undefined behaviour aborts: a finding).
+option(RINGJUMP_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
+if(RINGJUMP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "RINGJUMP_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++); see tools/fuzz")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Every dependency is a Debian package (see tools/setup).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # Debian ships the C++ API's config in its own folder; look there first.

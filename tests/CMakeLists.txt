@@ -36,3 +36,20 @@ add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q ${PROJECT_SOURCE
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(python PROPERTIES TIMEOUT 300 ENVIRONMENT
   "PYTHONPATH=${PROJECT_BINARY_DIR}/python;RINGJUMP_BIN=$<TARGET_FILE:ringjump>")
+
+# The sanitizer build (tools/test --sanitize): the uninstrumented Python interpreter gets the
+# sanitizer runtimes preloaded and no leak check (it keeps its objects at exit); the outside
+# project of the package test is built with the same flags, or it could not link.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=address")
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+    OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so
+    OUTPUT_VARIABLE ubsan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set_property(TEST python APPEND PROPERTY ENVIRONMENT
+    "LD_PRELOAD=${asan_runtime}:${ubsan_runtime}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+  set_property(TEST package APPEND PROPERTY ENVIRONMENT
+    "CXXFLAGS=${CMAKE_CXX_FLAGS}" "LDFLAGS=${CMAKE_EXE_LINKER_FLAGS}")
+endif()
+
+# The fuzz targets of the readers (tests/fuzz/README.md).
+add_subdirectory(fuzz)

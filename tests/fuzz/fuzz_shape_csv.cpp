@@ -1,0 +1,16 @@
+// Fuzz target: files of particle coordinates (sim/shapes.cpp read_shape_csv), then the check
+// and projection of the traced shape (prepare_traced_shape) for a buildable particle count.
+#include "fuzz_target.hpp"
+#include "problem.hpp"
+#include "shapes.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {
+        const std::string path = ringjump::fuzz::input_file(d, n, "shape.csv");
+        const ringjump::Points raw = ringjump::read_shape_csv(path);
+        if (raw.cols() > ringjump::fuzz::kMaxParticlesBuilt) return;
+        const ringjump::Model model =
+            ringjump::make_model(ringjump::PhysicalConstants{}, static_cast<int>(raw.cols()));
+        (void)ringjump::prepare_traced_shape(model, raw, path);
+    });
+}

@@ -1,0 +1,15 @@
+// Fuzz target: shape problem files (sim/problem.cpp load_shape_problem), then the shape they
+// describe built at level 3 (make_scene) when its particle count is a buildable one.
+#include "fuzz_target.hpp"
+#include "problem.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {
+        const std::string path = ringjump::fuzz::input_file(d, n, "shape.json");
+        const ringjump::ShapeProblem problem = ringjump::load_shape_problem(path);
+        if (problem.particles > ringjump::fuzz::kMaxParticlesBuilt) return;
+        ringjump::SceneRequest request;
+        request.shape = path;
+        (void)ringjump::make_scene(request, ringjump::PhysicalConstants{});
+    });
+}
