@@ -56,7 +56,7 @@ inline nlohmann::json read_json_file(const std::string& path) {
     if (!in) throw InputError("cannot open file '" + path + "'");
     try {
         return nlohmann::json::parse(in);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {  // also out_of_range: a number like 1e400
         throw InputError(path + ": not valid JSON: " + e.what());
     }
 }
