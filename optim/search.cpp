@@ -6,12 +6,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <nlopt.hpp>
 #include <random>
 #include <sstream>
+#include <utility>
 
 #include "cmaes.hpp"
 #include "errors.hpp"
@@ -243,10 +245,12 @@ private:
         bool fresh = false;
         if (n < replay_.size()) {
             r = replay_[n];
-            if (r.x != x)
-                throw std::runtime_error("the checkpoint's evaluation " + std::to_string(n) +
-                                         " of start " + std::to_string(result_.start) +
-                                         " was at another point: the search is not replaying");
+            // A point of another length or value: the checkpoint is not of this search (bad
+            // input, not an unstable run).
+            if (r.x.size() != x.size() || r.x != x)
+                throw InputError("the checkpoint's evaluation " + std::to_string(n) +
+                                 " of start " + std::to_string(result_.start) +
+                                 " was at another point: the search is not replaying");
         } else {
             if (const std::string why = shared_.stop_reason(); !why.empty()) {
                 stop_reason_ = why;
@@ -267,9 +271,9 @@ private:
         for (std::size_t k = 0; k < points.size(); ++k) {
             if (first + k < replay_.size()) {
                 out[k] = replay_[first + k];
-                if (out[k].x != points[k])
-                    throw std::runtime_error("the checkpoint's CMA-ES generation differs: the "
-                                             "search is not replaying");
+                if (out[k].x.size() != points[k].size() || out[k].x != points[k])
+                    throw InputError("the checkpoint's CMA-ES generation differs: the "
+                                     "search is not replaying");
             } else {
                 missing.push_back(static_cast<int>(k));
             }
@@ -349,14 +353,16 @@ private:
         opt.set_max_objective(
             [](unsigned dim, const double* x, double*, void* data) {
                 auto* self = static_cast<StartRun*>(data);
-                return self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim)).score;
+                return self->keeping_errors(
+                    [&] { return self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim)).score; });
             },
             this);
         if (takes_constraints(algorithm))
             opt.add_inequality_mconstraint(
                 [](unsigned m, double* c, unsigned dim, const double* x, double*, void* data) {
                     auto* self = static_cast<StartRun*>(data);
-                    const Record r = self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim));
+                    const Record r = self->keeping_errors(
+                        [&] { return self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim)); });
                     for (unsigned i = 0; i < m; ++i) c[i] = r.constraints[i];
                 },
                 this, std::vector<double>(kConstraintCount, 0.0));
@@ -384,8 +390,26 @@ private:
         } catch (const nlopt::roundoff_limited&) {
             result_.stop_reason = "roundoff";
         }
+        if (nlopt_error_) std::rethrow_exception(std::exchange(nlopt_error_, nullptr));
         if (stop_reason_ == "evaluations") stop_reason_.clear();  // the next stage may go on
     }
+
+    // NLopt turns any other exception from the objective into a bare "nlopt failure": it is
+    // kept here, NLopt is stopped, and it is thrown again once optimize() has returned.
+    template <class F>
+    auto keeping_errors(F&& f) -> decltype(f()) {
+        try {
+            return f();
+        } catch (const nlopt::forced_stop&) {
+            throw;
+        } catch (const nlopt::roundoff_limited&) {
+            throw;
+        } catch (...) {
+            nlopt_error_ = std::current_exception();
+            throw nlopt::forced_stop();
+        }
+    }
+    std::exception_ptr nlopt_error_;
 
     const ShapeObjective& objective_;
     const ShapeObjective explore_;  // at the exploration step (the objective itself without one)
