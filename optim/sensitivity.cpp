@@ -319,7 +319,13 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
         else if (this_document != document)
             throw InputError(path + ": a part of another study (its first line differs from '" + paths[0] + "')");
         std::getline(in, line);
-        const long total = std::stol(line.substr(8));
+        long total = -1;
+        try {
+            if (line.rfind("# rows: ", 0) != 0) throw std::invalid_argument("no rows line");
+            total = std::stol(line.substr(8));
+        } catch (const std::logic_error&) {  // stol's invalid_argument, out_of_range
+            throw InputError(path + ":3: expected '# rows: N', found '" + line + "'");
+        }
         if (expected >= 0 && total != expected) throw InputError(path + ": another number of rows");
         expected = total;
         std::getline(in, header);
@@ -333,7 +339,11 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
             try {
                 StudyRow r;
                 r.index = std::stol(f.at(0));
-                const std::size_t k = f.size() - 8 + (line.back() == ',' ? 1 : 0);
+                // index, a value per parameter (at least one), ok, five outputs, failure (the
+                // last may be empty): a shorter row is cut off.
+                const std::size_t fields = f.size() + (line.back() == ',' ? 1 : 0);
+                if (fields < 9) throw std::invalid_argument("short row");
+                const std::size_t k = fields - 8;
                 r.values.resize(static_cast<Eigen::Index>(k));
                 for (std::size_t i = 0; i < k; ++i) r.values(static_cast<Eigen::Index>(i)) = std::stod(f.at(1 + i));
                 r.outputs.ok = f.at(1 + k) == "1";
@@ -350,7 +360,13 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
             }
         }
     }
-    study = parse_study(Json::parse(document), name);
+    Json study_document;
+    try {
+        study_document = Json::parse(document);
+    } catch (const Json::exception& e) {
+        throw InputError(paths[0] + ":2: the study is not valid JSON: " + e.what());
+    }
+    study = parse_study(study_document, name);
     if (static_cast<long>(rows.size()) != expected)
         throw InputError("merge: " + std::to_string(rows.size()) + " of " + std::to_string(expected) +
                          " rows; a part is missing");
