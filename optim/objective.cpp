@@ -1,6 +1,7 @@
 #include "objective.hpp"
 
 #include <cmath>
+#include <limits>
 #include <regex>
 #include <sstream>
 
@@ -23,13 +24,17 @@ double& parameter_slot(CurvatureProfile& profile, const std::string& name) {
     static const std::regex indexed(R"(^(cosines|sines|nodes)\[(\d+)\]$)");
     static const std::regex bump(R"(^bumps\[(\d+)\]\.(at|width|height)$)");
     std::smatch m;
+    // The digits of an index; one too long for stoul is past every list's end just the same.
+    auto index = [](const std::string& digits) {
+        return digits.size() > 9 ? std::numeric_limits<std::size_t>::max() : std::stoul(digits);
+    };
     auto out_of_range = [&](std::size_t size) {
         return InputError("variable '" + name + "': the " + basis_name(profile.basis) +
                           " profile has " + std::to_string(size) + " of them");
     };
     if (std::regex_match(name, m, indexed)) {
         const std::string list = m[1];
-        const std::size_t i = std::stoul(m[2]);
+        const std::size_t i = index(m[2]);
         const bool fourier = profile.basis == CurvatureProfile::Basis::fourier;
         if ((list == "nodes") == fourier)
             throw InputError("variable '" + name + "' does not belong to a " +
@@ -43,7 +48,7 @@ double& parameter_slot(CurvatureProfile& profile, const std::string& name) {
         if (profile.basis != CurvatureProfile::Basis::bumps)
             throw InputError("variable '" + name + "' does not belong to a " +
                              basis_name(profile.basis) + " profile");
-        const std::size_t i = std::stoul(m[1]);
+        const std::size_t i = index(m[1]);
         if (i >= profile.bumps.size()) throw out_of_range(profile.bumps.size());
         CurvatureProfile::Bump& b = profile.bumps[i];
         return m[2] == "at" ? b.at : m[2] == "width" ? b.width : b.height;
