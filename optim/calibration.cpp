@@ -264,7 +264,8 @@ std::vector<Measurement> read_measurements(const std::string& path) {
         if (level.has_value() == energy.has_value())
             throw InputError(m.where + ": give a level or a stored_energy_J (one of them)");
         if (level) {
-            if (*level != std::round(*level)) throw InputError(m.where + ": level must be 1, 2 or 3");
+            if (!(std::fabs(*level) < 1e9) || *level != std::round(*level))  // before the cast to int
+                throw InputError(m.where + ": level must be 1, 2 or 3");
             m.level = static_cast<int>(*level);
             try {
                 m.stored_energy_J = level_energy(m.level);

@@ -1,7 +1,9 @@
 // Typed reading of JSON problem files, with errors that name the source and the key path.
 #pragma once
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -9,6 +11,12 @@
 #include "errors.hpp"
 
 namespace ringjump {
+
+// Whether x is a whole number an int holds: the cast of any other double is undefined.
+inline bool is_whole_int(double x) {
+    return x >= std::numeric_limits<int>::min() && x <= std::numeric_limits<int>::max() &&
+           x == std::trunc(x);
+}
 
 struct JsonReader {
     using Json = nlohmann::json;
@@ -34,7 +42,8 @@ struct JsonReader {
     }
     long whole(const Json& value, const std::string& path) const {
         const double x = number(value, path);
-        if (x != static_cast<double>(static_cast<long>(x))) fail(path, "expected a whole number");
+        // Within +-2^62 first: casting a larger double to long is undefined.
+        if (!(std::fabs(x) < 0x1p62) || x != std::trunc(x)) fail(path, "expected a whole number");
         return static_cast<long>(x);
     }
     std::string text(const Json& value, const std::string& path) const {

@@ -55,7 +55,7 @@ CurvatureProfile parse_profile(const Json& shape, const Reader& read) {
             CurvatureProfile::FlatRun run;
             run.at = read.number(read.member(runs[i], path, "at"), path + ".at");
             const double count = read.number(read.member(runs[i], path, "particles"), path + ".particles");
-            if (count != static_cast<int>(count)) read.fail(path + ".particles", "expected a whole number");
+            if (!is_whole_int(count)) read.fail(path + ".particles", "expected a whole number");
             run.particles = static_cast<int>(count);
             profile.flat_runs.push_back(run);
         }
@@ -74,7 +74,7 @@ ShapeProblem parse_shape_problem(const Json& document, const std::string& where)
         problem.description = document.at("description").get<std::string>();
     problem.spec.profile = parse_profile(read.member(document, "(top)", "shape"), read);
     const double particles = read.number(document, "(top)", "particles", 64);
-    if (particles != static_cast<int>(particles) || particles < 8)
+    if (!is_whole_int(particles) || particles < 8)
         read.fail("particles", "expected a whole number of at least 8");
     problem.particles = static_cast<int>(particles);
     for (CurvatureProfile::FlatRun& run : problem.spec.profile.flat_runs) run.of_particles = problem.particles;
