@@ -60,8 +60,8 @@ std::string read_file(const std::filesystem::path& path) {
 // Tokens a reader must survive in place of a number or between fields.
 const std::vector<std::string> kNumbers = {
     "1e400", "-1e400", "1e-400", "99999999999999999999", "-99999999999999999999", "1e9", "1e10",
-    "-1", "0", "-0", "1e-300", "nan", "NaN", "inf", "-inf", "Infinity", "0x10", "1.5", "2147483648",
-    "-2147483649", "9223372036854775808", "4294967296", "1e", ".", "-", "+1", "007"};
+    "1e300", "-1e300", "-1", "0", "-0", "1e-300", "nan", "NaN", "inf", "-inf", "Infinity", "0x10",
+    "1.5", "2147483648", "-2147483649", "9223372036854775808", "4294967296", "1e", ".", "-", "+1", "007"};
 const std::vector<std::string> kTokens = {
     "\xEF\xBB\xBF", "\r\n", "\n", ",", ",,", "\"", "\"\"", ":", "null", "[]", "{}", "true", "[",
     "{", "]", "}", "\\", "\\u0000", "#", " ", "\t", "\xff", "\x80", std::string(1, '\0'),
