@@ -6,6 +6,11 @@ set(fuzz_targets shape_json optimize_problem study_json shape_csv calibration_cs
                  shard_csv)
 set(fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
 
+if(NOT RINGJUMP_FUZZ)
+  add_library(fuzz_replay_main OBJECT replay_main.cpp)  # compiled once for the seven
+  target_link_libraries(fuzz_replay_main PRIVATE ringjump_warnings)
+endif()
+
 foreach(target ${fuzz_targets})
   if(RINGJUMP_FUZZ)
     set(program fuzz_${target})
@@ -13,7 +18,7 @@ foreach(target ${fuzz_targets})
     target_link_options(${program} PRIVATE -fsanitize=fuzzer)
   else()
     set(program fuzz_replay_${target})
-    add_executable(${program} fuzz_${target}.cpp replay_main.cpp)
+    add_executable(${program} fuzz_${target}.cpp $<TARGET_OBJECTS:fuzz_replay_main>)
     add_test(NAME fuzz_replay_${target}
              COMMAND ${program} ${fuzz_dir}/corpus/${target} --generated 2000
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
