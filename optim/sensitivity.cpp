@@ -341,9 +341,9 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
                 r.index = std::stol(f.at(0));
                 // index, a value per parameter (at least one), ok, five outputs, failure (the
                 // last may be empty): a shorter row is cut off.
-                const std::size_t fields = f.size() + (line.back() == ',' ? 1 : 0);
-                if (fields < 9) throw std::invalid_argument("short row");
-                const std::size_t k = fields - 8;
+                const std::size_t count = f.size() + (line.back() == ',' ? 1 : 0);
+                if (count < 9) throw std::invalid_argument("short row");
+                const std::size_t k = count - 8;
                 r.values.resize(static_cast<Eigen::Index>(k));
                 for (std::size_t i = 0; i < k; ++i) r.values(static_cast<Eigen::Index>(i)) = std::stod(f.at(1 + i));
                 r.outputs.ok = f.at(1 + k) == "1";
@@ -367,6 +367,26 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
         throw InputError(paths[0] + ":2: the study is not valid JSON: " + e.what());
     }
     study = parse_study(study_document, name);
+    // The analysis indexes the rows by the design's layout and each row's values by parameter:
+    // rows of another count or width would be read out of bounds.
+    const long k = static_cast<long>(study.parameters.size());
+    const long design_rows =
+        study.method == "sweep"   ? k * study.points
+        : study.method == "local" ? 1 + 2 * k * static_cast<long>(study.relative_steps.size())
+        : study.method == "morris" ? static_cast<long>(study.trajectories) * (k + 1)
+                                   : static_cast<long>(study.base_samples) * (k + 2);
+    if (expected != design_rows)
+        throw InputError(paths[0] + ":3: " + std::to_string(expected) + " rows, but the study's " +
+                         "design has " + std::to_string(design_rows));
+    for (const auto& [index, row] : rows) {
+        if (index < 0 || index >= expected)
+            throw InputError("merge: row " + std::to_string(index) + " is outside the study's " +
+                             std::to_string(expected) + " rows");
+        if (row.values.size() != k)
+            throw InputError("merge: row " + std::to_string(index) + " has " +
+                             std::to_string(row.values.size()) + " values for " + std::to_string(k) +
+                             " parameters");
+    }
     if (static_cast<long>(rows.size()) != expected)
         throw InputError("merge: " + std::to_string(rows.size()) + " of " + std::to_string(expected) +
                          " rows; a part is missing");
