@@ -7,12 +7,14 @@
 #include <cmath>
 #include <exception>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <nlopt.hpp>
 #include <random>
 #include <sstream>
+#include <utility>
 
 #include "cmaes.hpp"
 #include "errors.hpp"
@@ -284,7 +286,7 @@ private:
         bool fresh = false;
         if (n < replay_.size()) {
             r = replay_[n];
-            if (r.x != x)
+            if (r.x.size() != x.size() || r.x != x)
                 throw InputError("checkpoint '" + shared_.settings().checkpoint_path +
                                  "': evaluation " + std::to_string(n + 1) + " of start " +
                                  std::to_string(result_.start) +
@@ -310,7 +312,7 @@ private:
         for (std::size_t k = 0; k < points.size(); ++k) {
             if (first + k < replay_.size()) {
                 out[k] = replay_[first + k];
-                if (out[k].x != points[k])
+                if (out[k].x.size() != points[k].size() || out[k].x != points[k])
                     throw InputError("checkpoint '" + shared_.settings().checkpoint_path +
                                      "': evaluation " + std::to_string(first + k + 1) + " of start " +
                                      std::to_string(result_.start) +
@@ -405,14 +407,16 @@ private:
         opt.set_max_objective(
             [](unsigned dim, const double* x, double*, void* data) {
                 auto* self = static_cast<StartRun*>(data);
-                return self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim)).score;
+                return self->keeping_errors(
+                    [&] { return self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim)).score; });
             },
             this);
         if (takes_constraints(algorithm))
             opt.add_inequality_mconstraint(
                 [](unsigned m, double* c, unsigned dim, const double* x, double*, void* data) {
                     auto* self = static_cast<StartRun*>(data);
-                    const Record r = self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim));
+                    const Record r = self->keeping_errors(
+                        [&] { return self->evaluate(Eigen::Map<const Eigen::VectorXd>(x, dim)); });
                     for (unsigned i = 0; i < m; ++i) c[i] = r.constraints[i];
                 },
                 this, std::vector<double>(kConstraintCount, 0.0));
@@ -440,8 +444,26 @@ private:
         } catch (const nlopt::roundoff_limited&) {
             result_.stop_reason = "roundoff";
         }
+        if (nlopt_error_) std::rethrow_exception(std::exchange(nlopt_error_, nullptr));
         if (stop_reason_ == "evaluations") stop_reason_.clear();  // the next stage may go on
     }
+
+    // NLopt turns any other exception from the objective into a bare "nlopt failure": it is
+    // kept here, NLopt is stopped, and it is thrown again once optimize() has returned.
+    template <class F>
+    auto keeping_errors(F&& f) -> decltype(f()) {
+        try {
+            return f();
+        } catch (const nlopt::forced_stop&) {
+            throw;
+        } catch (const nlopt::roundoff_limited&) {
+            throw;
+        } catch (...) {
+            nlopt_error_ = std::current_exception();
+            throw nlopt::forced_stop();
+        }
+    }
+    std::exception_ptr nlopt_error_;
 
     const ShapeObjective& objective_;
     const ShapeObjective explore_;  // at the exploration step (the objective itself without one)

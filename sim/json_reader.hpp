@@ -98,6 +98,12 @@ inline nlohmann::json parse_json_strict(const std::string& text, const std::stri
     return result;
 }
 
+// Whether x is a whole number an int holds: the cast of any other double is undefined.
+inline bool is_whole_int(double x) {
+    return x >= std::numeric_limits<int>::min() && x <= std::numeric_limits<int>::max() &&
+           x == std::trunc(x);
+}
+
 struct JsonReader {
     using Json = nlohmann::json;
     std::string where;  // the source, first in every message
