@@ -124,6 +124,11 @@ std::string build_description() {
 
 const char* name(IntegratorKind kind) { return integrator_name(kind); }
 
+// Every paper scene reaches its apex within 0.6 s of release (the dish at level 3, 1.17 m, at
+// about 0.5 s); the explicit steps' runs are bounded by this, not by the default 2 s, which at
+// a quarter of the explicit stable step would exceed the step limit (sim/limits.hpp).
+constexpr double kPaperScenesMaxTime_s = 1.0;
+
 // The settings of the study: the default integrator over steps and particle counts, the
 // explicit baseline at fractions of its stable step, and the explicit full flight.
 std::vector<Setting> study_settings(bool quick, double default_dt) {
@@ -373,6 +378,7 @@ int work_precision(const BenchOptions& options) {
             RunOptions run;
             run.integrator = setting.integrator;
             run.dt_s = setting.dt_s;
+            run.max_time_s = kPaperScenesMaxTime_s;
             const Timed t = timed_run(scene, run, 3);
             const double ref = reference[{id.label(), setting.particles}].first;
             const bool unstable = t.outcome.status != RunStatus::ok;
@@ -396,6 +402,7 @@ int work_precision(const BenchOptions& options) {
     baseline.integrator = IntegratorKind::explicit_;
     baseline.dt_s = 0.5 * explicit_stable;
     baseline.full = true;
+    baseline.max_time_s = kPaperScenesMaxTime_s;
     double default_dish_error = -1;
     for (const Measurement& m : rows)
         if (m.setting.is_default && m.scene.label() == dish.label()) default_dish_error = m.error;
