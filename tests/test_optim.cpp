@@ -169,6 +169,21 @@ TEST(Search, ExploresAtTheCoarseStepAndPolishesAtTheFineOne) {
         }
         EXPECT_GE(coarse, p.search.evaluations - local_budget - 1);
         EXPECT_LT(coarse, start.evaluations);
+        // The polish starts from the global stage's best point: BOBYQA's first 2n + 1 points
+        // are that point (moved by at most its initial step, a twentieth of the range, where a
+        // bound is near) and one step along each axis either way.
+        const Record* best_coarse = nullptr;
+        for (const Record& r : start.records)
+            if (r.explored && (!best_coarse || r.score > best_coarse->score)) best_coarse = &r;
+        ASSERT_NE(best_coarse, nullptr);
+        const double step = 0.05 * 2.0;  // the range is [-1, 1]
+        int checked = 0;
+        for (const Record& r : start.records) {
+            if (r.explored || checked == 2 * 3 + 1) continue;
+            ++checked;
+            EXPECT_LE((r.x - best_coarse->x).lpNorm<Eigen::Infinity>(), 2 * step + 1e-12)
+                << "start " << start.start << ", polish point " << checked;
+        }
     }
     // The best is what the fine step gives at the best point, re-simulated.
     ShapeObjective fine = p.objective;
