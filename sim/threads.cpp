@@ -1,5 +1,7 @@
 #include "threads.hpp"
 
+#include "bending.hpp"
+
 #include <ceres/ceres.h>
 
 #include <algorithm>
@@ -187,15 +189,6 @@ double thread_distance(const Points& x, const ThreadAttachment& a, const Eigen::
     return (tie_point(x, a) - knot).norm();
 }
 
-double bending_energy_of(const Model& model, const Points& x) {
-    double sum = 0;
-    for (int j = 0; j < x.cols(); ++j) {
-        const double theta = turning_angle(x, j) - model.rest_turning_rad;
-        sum += theta * theta;
-    }
-    return 0.5 * model.k_bend * sum;
-}
-
 // The circle of the model, particle 0 at the bottom on the ground, the knot at its centre.
 ThreadHold circle_start(const Model& model, const std::vector<ThreadTie>& ties) {
     ThreadHold h;
@@ -380,7 +373,7 @@ ThreadHold solve_equilibrium(const Model& model, const std::vector<ThreadTie>& t
         t.distance_m = thread_distance(hold.position, t.attachment, hold.knot_m);
         t.slack = t.tension_N == 0;
     }
-    hold.bending_energy_J = bending_energy_of(model, hold.position);
+    hold.bending_energy_J = bending_energy(model, hold.position);
     return hold;
 }
 
