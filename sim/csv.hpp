@@ -5,14 +5,12 @@
 
 #include <charconv>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "errors.hpp"
+#include "input_file.hpp"
 
 namespace ringjump {
 
@@ -109,15 +107,7 @@ inline std::vector<CsvRow> parse_csv(const std::string& input, const std::string
 // Reads and splits a CSV file (parse_csv); InputError when it cannot be opened or is a folder.
 inline std::vector<CsvRow> read_csv_file(const std::string& path, std::size_t max_rows,
                                          const std::string& limit_name) {
-    std::error_code error;
-    if (std::filesystem::is_directory(path, error))
-        throw InputError("'" + path + "' is a folder, not a CSV file");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError("cannot open file '" + path + "'");
-    std::ostringstream text;
-    text << in.rdbuf();
-    if (in.bad()) throw InputError("cannot read file '" + path + "'");
-    return parse_csv(text.str(), path, max_rows, limit_name);
+    return parse_csv(read_text_file(path, "CSV"), path, max_rows, limit_name);
 }
 
 // The whole field (blanks around it allowed) as a finite number, else nothing: no trailing

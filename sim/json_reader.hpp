@@ -3,8 +3,6 @@
 #pragma once
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -14,6 +12,7 @@
 #include <vector>
 
 #include "errors.hpp"
+#include "input_file.hpp"
 
 namespace ringjump {
 
@@ -208,15 +207,7 @@ struct JsonReader {
 // Reads a JSON file strictly (parse_json_strict); InputError naming the file when it cannot be
 // opened, is a folder, or is not valid.
 inline nlohmann::json read_json_file(const std::string& path) {
-    std::error_code error;
-    if (std::filesystem::is_directory(path, error))
-        throw InputError("'" + path + "' is a folder, not a JSON file");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError("cannot open file '" + path + "'");
-    std::ostringstream text;
-    text << in.rdbuf();
-    if (in.bad()) throw InputError("cannot read file '" + path + "'");
-    return parse_json_strict(text.str(), path);
+    return parse_json_strict(read_text_file(path, "JSON"), path);
 }
 
 }  // namespace ringjump
