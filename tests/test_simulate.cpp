@@ -168,6 +168,52 @@ TEST(Simulate, FlightLookAheadAgreesWithTheStepByStepFlight) {
     EXPECT_GE(taken, 6);
 }
 
+// The look-ahead's promise is a flight with every particle kLookAheadMargin_m clear of the
+// ground, the margin covering what its coarser step may miss. The cup at 1 mJ leaves the ground
+// at 17 ms with every particle above the margin, rising; its vibration then brings a particle
+// back to within 1.7 mm of the ground before the apex, without touching. The look-ahead must
+// refuse that flight (the run goes on step by step) and the answer stay that of the plain run.
+TEST(Simulate, FlightLookAheadRefusesAFlightThatComesWithinItsMargin) {
+    SceneRequest request;
+    request.shape = "cup";
+    request.energy_J = 1e-3;
+    const Scene scene = make_scene(request, PhysicalConstants{});
+
+    // The premise, from the recorded full run: a flight the look-ahead is tried on (in flight,
+    // rising, every particle above the margin, after a contact) that comes within the margin
+    // before the centre of gravity stops rising, with no contact.
+    RunOptions full;
+    full.full = true;
+    full.record_every = 1;
+    Recording recording;
+    ASSERT_EQ(simulate(scene, full, &recording).status, RunStatus::ok);
+    std::size_t tried = 0;
+    bool touched = false;
+    for (std::size_t i = 0; i < recording.series.size() && tried == 0; ++i) {
+        if (recording.series[i].contacts > 0) touched = true;
+        else if (touched && recording.series[i].cog_velocity_m_per_s > 0 &&
+                 recording.frames[i].row(1).minCoeff() > kLookAheadMargin_m)
+            tried = i;
+    }
+    ASSERT_GT(tried, 0u);
+    double lowest = 1;
+    for (std::size_t i = tried; i < recording.series.size(); ++i) {
+        ASSERT_EQ(recording.series[i].contacts, 0) << "lands before its apex at " << i;
+        if (recording.series[i].cog_velocity_m_per_s <= 0) break;
+        lowest = std::min(lowest, recording.frames[i].row(1).minCoeff());
+    }
+    ASSERT_GT(lowest, 0.0);
+    ASSERT_LT(lowest, kLookAheadMargin_m);
+
+    RunOptions plain;
+    plain.look_ahead = false;
+    const Outcome fast = simulate(scene, RunOptions{}), slow = simulate(scene, plain);
+    ASSERT_EQ(fast.status, RunStatus::ok);
+    EXPECT_GT(fast.look_ahead_steps, 0);  // it was tried
+    EXPECT_EQ(fast.stop_reason.find("look-ahead"), std::string::npos) << fast.stop_reason;
+    EXPECT_NEAR(fast.apex_height_m, slow.apex_height_m, 1e-12 * slow.apex_height_m);
+}
+
 TEST(Simulate, SymmetricShapeStaysSymmetric) {
     // The oval is symmetric about the vertical through particle 0: j <-> N - j.
     Recording recording;
