@@ -32,8 +32,12 @@ find_package(Ceres REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(GTest REQUIRED)
-find_package(benchmark REQUIRED)
+# The tests and benchmarks (off in pip's build, setup.py).
+option(RINGJUMP_TESTS "Build the tests and the benchmarks" ON)
+if(RINGJUMP_TESTS)
+  find_package(GTest REQUIRED)
+  find_package(benchmark REQUIRED)
+endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
 find_package(pybind11 CONFIG REQUIRED)
 
@@ -54,6 +58,27 @@ endforeach()
 configure_file(sim/embedded_problems.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${problem_files})
 
+# The version and the commit built (sim/version.hpp), written at every build, rewritten only
+# when either changed.
+add_custom_target(ringjump_version_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cpp -DVERSION=${PROJECT_VERSION}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+  COMMENT "version ${PROJECT_VERSION} and the commit")
+
+# Every header is included as <ringjump/NAME.hpp>, the way an installed copy is (the install
+# puts the public ones in include/ringjump/). In the build tree, include/ringjump/ holds one
+# forwarding header for each header of sim/ and optim/.
+set(RINGJUMP_INCLUDE_DIR ${CMAKE_CURRENT_BINARY_DIR}/include)
+file(GLOB part_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.hpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/optim/*.hpp)
+foreach(header ${part_headers})
+  get_filename_component(header_name ${header} NAME)
+  file(CONFIGURE OUTPUT ${RINGJUMP_INCLUDE_DIR}/ringjump/${header_name}
+    CONTENT "// Forwards to the source tree's header (CMakeLists.txt).\n#include \"${header}\"\n")
+endforeach()
+
 add_library(ringjump_sim
   sim/model.cpp
   sim/geometry.cpp
@@ -72,9 +97,11 @@ add_library(ringjump_sim
   sim/problem.cpp
   sim/stress.cpp
   sim/threads.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp)
-target_include_directories(ringjump_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ringjump>)
+  ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+add_dependencies(ringjump_sim ringjump_version_info)
+target_include_directories(ringjump_sim PUBLIC $<BUILD_INTERFACE:${RINGJUMP_INCLUDE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/sim)
 target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE Ceres::ceres ringjump_warnings)
 
@@ -87,8 +114,7 @@ add_library(ringjump_optim
   optim/calibration.cpp
   optim/sensitivity_methods.cpp
   optim/sensitivity.cpp)
-target_include_directories(ringjump_optim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/optim>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/ringjump>)
+target_include_directories(ringjump_optim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/optim)
 target_link_libraries(ringjump_optim PUBLIC ringjump_sim PRIVATE NLopt::nlopt_cxx Ceres::ceres OpenMP::OpenMP_CXX
   ringjump_warnings)
 
@@ -96,8 +122,16 @@ add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp t
   tools/calibrate.cpp tools/render.cpp tools/figures.cpp tools/fit_threads.cpp
   tools/sensitivity.cpp)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
+# The figure scripts the program runs, beside it as they are installed (tools/figures.cpp).
+set(figure_scripts tools/render.py tools/plot_calibration.py tools/plot_reproduction.py
+  tools/plot_sensitivity.py tools/plot_work_precision.py)
+foreach(script ${figure_scripts})
+  get_filename_component(script_name ${script} NAME)
+  configure_file(${script} ${CMAKE_CURRENT_BINARY_DIR}/share/ringjump/${script_name} COPYONLY)
+endforeach()
+install(TARGETS ringjump RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${figure_scripts} DESTINATION ${CMAKE_INSTALL_DATADIR}/ringjump)
 target_compile_definitions(ringjump PRIVATE
-  RINGJUMP_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   RINGJUMP_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   RINGJUMP_BUILD_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}}")
 target_link_libraries(ringjump PRIVATE ringjump_sim ringjump_optim CLI11::CLI11 nlohmann_json::nlohmann_json
@@ -114,7 +148,7 @@ install(TARGETS ringjump_sim ringjump_optim ringjump_warnings EXPORT ringjumpTar
 install(FILES
   sim/model.hpp sim/errors.hpp sim/points.hpp sim/state.hpp sim/ledger.hpp sim/contact_law.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
   sim/problem.hpp sim/threads.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
-  sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp
+  sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp sim/version.hpp
   optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
   optim/sensitivity.hpp
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump)
@@ -134,8 +168,9 @@ set_target_properties(ringjump_python PROPERTIES OUTPUT_NAME ringjump
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/python)
 target_link_libraries(ringjump_python PRIVATE ringjump_sim ringjump_optim OpenMP::OpenMP_CXX)
 
-enable_testing()
-add_subdirectory(tests)
-
-add_executable(ringjump_benchmarks tools/bench_kernels.cpp)
-target_link_libraries(ringjump_benchmarks PRIVATE ringjump_sim benchmark::benchmark ringjump_warnings)
+if(RINGJUMP_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+  add_executable(ringjump_benchmarks tools/bench_kernels.cpp)
+  target_link_libraries(ringjump_benchmarks PRIVATE ringjump_sim benchmark::benchmark ringjump_warnings)
+endif()

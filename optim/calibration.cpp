@@ -13,10 +13,10 @@
 #include <set>
 #include <sstream>
 
-#include "csv.hpp"
-#include "errors.hpp"
-#include "limits.hpp"
-#include "shapes.hpp"
+#include <ringjump/csv.hpp>
+#include <ringjump/errors.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/shapes.hpp>
 
 namespace ringjump::optim {
 

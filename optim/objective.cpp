@@ -5,7 +5,7 @@
 #include <regex>
 #include <sstream>
 
-#include "errors.hpp"
+#include <ringjump/errors.hpp>
 
 namespace ringjump::optim {
 

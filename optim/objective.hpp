@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "model.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
+#include <ringjump/model.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
 
 namespace ringjump::optim {
 

@@ -3,10 +3,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include "errors.hpp"
-#include "json_reader.hpp"
-#include "limits.hpp"
-#include "problem.hpp"
+#include <ringjump/errors.hpp>
+#include <ringjump/json_reader.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/problem.hpp>
 
 namespace ringjump::optim {
 

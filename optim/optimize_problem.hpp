@@ -6,7 +6,8 @@
 #include <optional>
 #include <string>
 
-#include "model.hpp"
+#include <ringjump/model.hpp>
+
 #include "objective.hpp"
 #include "search.hpp"
 

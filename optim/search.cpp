@@ -16,11 +16,12 @@
 #include <sstream>
 #include <utility>
 
+#include <ringjump/errors.hpp>
+#include <ringjump/json_reader.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/output.hpp>
+
 #include "cmaes.hpp"
-#include "errors.hpp"
-#include "json_reader.hpp"
-#include "limits.hpp"
-#include "output.hpp"
 
 namespace ringjump::optim {
 

@@ -15,16 +15,18 @@
 #include <map>
 #include <sstream>
 
-#include "errors.hpp"
-#include "csv.hpp"
-#include "json_reader.hpp"
-#include "limits.hpp"
-#include "output.hpp"
+#include <ringjump/csv.hpp>
+#include <ringjump/errors.hpp>
+#include <ringjump/json_reader.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
+#include <ringjump/version.hpp>
+
 #include "objective.hpp"
-#include "problem.hpp"
 #include "sensitivity_methods.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
 
 namespace ringjump::optim {
 
@@ -528,6 +530,7 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
 Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     const int k = static_cast<int>(study.parameters.size());
     Json j;
+    j["made_by"] = "ringjump sensitivity (" + provenance() + ")";
     j["study"] = study.name;
     j["method"] = study.method;
     j["shape"] = study.shape;

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "model.hpp"
-#include "problem.hpp"
-#include "simulate.hpp"
+#include <ringjump/model.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/simulate.hpp>
 
 namespace ringjump::optim {
 

@@ -12,17 +12,18 @@
 #include <string>
 #include <vector>
 
-#include "calibration.hpp"
-#include "errors.hpp"
-#include "json_reader.hpp"
-#include "limits.hpp"
-#include "model.hpp"
-#include "objective.hpp"
-#include "optimize_problem.hpp"
-#include "problem.hpp"
-#include "search.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
+#include <ringjump/calibration.hpp>
+#include <ringjump/errors.hpp>
+#include <ringjump/json_reader.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/model.hpp>
+#include <ringjump/objective.hpp>
+#include <ringjump/optimize_problem.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/search.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
+#include <ringjump/version.hpp>
 
 namespace py = pybind11;
 using namespace ringjump;
@@ -160,6 +161,7 @@ py::dict result(const Job& job) {
 PYBIND11_MODULE(ringjump, m) {
     m.doc() = "ringjump: simulate, optimise and calibrate the jump of an elastic ring "
               "(Matsuyama and Hirai's particle model).";
+    m.attr("__version__") = ringjump::version();  // the same as `ringjump --version`
     py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
     py::register_exception<IoError>(m, "OutputError", PyExc_OSError);
 

@@ -33,6 +33,14 @@ add_test(NAME package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJ
   ${PROJECT_SOURCE_DIR} $<TARGET_FILE:ringjump>)
 set_tests_properties(package PROPERTIES TIMEOUT 300)
 
+# pip install of the tree into a venv (README's install section), used from outside the tree.
+# Not in the sanitizer build: pip builds its own, uninstrumented copy.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize=address")
+  add_test(NAME pip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pip_test.sh ${PROJECT_SOURCE_DIR}
+    $<TARGET_FILE:ringjump>)
+  set_tests_properties(pip PROPERTIES TIMEOUT 900)
+endif()
+
 # The Python module's tests (pytest), against this build's module and program.
 add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q ${PROJECT_SOURCE_DIR}/python/tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -366,5 +366,14 @@ expect 2 'would have to push' simulate --shape "$work/push.json" --level 2
 echo '{"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1}, {"at": 0.5, "lenght": 1}]}}' > "$work/typo.json"
 expect 2 'shape.threads\[1\].lenght: unknown key' simulate --shape "$work/typo.json"
 
+# Issue 20: ringjump alone prints its help (and does not start the main job); --version gives
+# CMake's version and the commit; every command's help ends with examples.
+expect 0 "^  ringjump optimize +the main job"
+version=$(sed -n 's/^project(ringjump VERSION \([0-9.]*\).*/\1/p' "$(dirname "$0")/../CMakeLists.txt")
+expect 0 "^ringjump $version, commit [0-9a-f]{7}|^ringjump $version, commit unknown" --version
+for command in simulate reproduce fit-presets bench optimize calibrate render fit-threads sensitivity merge; do
+    expect 0 "^  ringjump $command( |$)" $command --help
+done
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

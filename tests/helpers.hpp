@@ -3,9 +3,9 @@
 
 #include <cmath>
 
-#include "model.hpp"
-#include "shapes.hpp"
-#include "state.hpp"
+#include <ringjump/model.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/state.hpp>
 
 namespace ringjump::testing {
 

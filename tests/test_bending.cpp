@@ -3,10 +3,11 @@
 #include <cmath>
 #include <vector>
 
-#include "bending.hpp"
-#include "geometry.hpp"
+#include <ringjump/bending.hpp>
+#include <ringjump/geometry.hpp>
+#include <ringjump/integrator.hpp>
+
 #include "helpers.hpp"
-#include "integrator.hpp"
 
 namespace ringjump {
 namespace {

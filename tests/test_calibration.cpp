@@ -10,8 +10,8 @@
 #include <iostream>
 #include <random>
 
-#include "calibration.hpp"
-#include "errors.hpp"
+#include <ringjump/calibration.hpp>
+#include <ringjump/errors.hpp>
 
 namespace ringjump::optim {
 namespace {

@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "cmaes.hpp"
+#include <ringjump/cmaes.hpp>
 
 using ringjump::optim::BatchCost;
 using ringjump::optim::cmaes_minimize;

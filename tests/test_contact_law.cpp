@@ -4,7 +4,8 @@
 
 #include <cmath>
 
-#include "contact_law.hpp"
+#include <ringjump/contact_law.hpp>
+
 #include "helpers.hpp"
 
 namespace ringjump {

@@ -2,7 +2,7 @@
 
 #include <Eigen/Dense>
 
-#include "cyclic_band.hpp"
+#include <ringjump/cyclic_band.hpp>
 
 namespace ringjump {
 namespace {

@@ -2,7 +2,8 @@
 
 #include <cmath>
 
-#include "geometry.hpp"
+#include <ringjump/geometry.hpp>
+
 #include "helpers.hpp"
 
 namespace ringjump {

@@ -7,11 +7,12 @@
 
 #include <cmath>
 
-#include "geometry.hpp"
+#include <ringjump/geometry.hpp>
+#include <ringjump/integrator.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+
 #include "helpers.hpp"
-#include "integrator.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
 
 namespace ringjump {
 namespace {

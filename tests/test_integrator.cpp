@@ -3,10 +3,11 @@
 #include <cmath>
 #include <iostream>
 
-#include "constraints.hpp"
-#include "geometry.hpp"
+#include <ringjump/constraints.hpp>
+#include <ringjump/geometry.hpp>
+#include <ringjump/integrator.hpp>
+
 #include "helpers.hpp"
-#include "integrator.hpp"
 
 namespace ringjump {
 namespace {

@@ -8,10 +8,10 @@
 #include <filesystem>
 #include <random>
 
-#include "errors.hpp"
-#include "objective.hpp"
-#include "optimize_problem.hpp"
-#include "search.hpp"
+#include <ringjump/errors.hpp>
+#include <ringjump/objective.hpp>
+#include <ringjump/optimize_problem.hpp>
+#include <ringjump/search.hpp>
 
 namespace ringjump::optim {
 namespace {

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "problem.hpp"
+#include <ringjump/problem.hpp>
 
 namespace ringjump {
 namespace {

@@ -10,20 +10,21 @@
 #include <fstream>
 #include <sstream>
 
-#include "calibration.hpp"
-#include "csv.hpp"
-#include "errors.hpp"
-#include "geometry.hpp"
+#include <ringjump/calibration.hpp>
+#include <ringjump/csv.hpp>
+#include <ringjump/errors.hpp>
+#include <ringjump/geometry.hpp>
+#include <ringjump/json_reader.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/optimize_problem.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/search.hpp>
+#include <ringjump/sensitivity.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
+
 #include "helpers.hpp"
-#include "json_reader.hpp"
-#include "limits.hpp"
-#include "optimize_problem.hpp"
-#include "output.hpp"
-#include "problem.hpp"
-#include "search.hpp"
-#include "sensitivity.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
 
 namespace ringjump {
 namespace {

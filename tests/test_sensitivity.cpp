@@ -6,8 +6,8 @@
 
 #include <filesystem>
 
-#include "errors.hpp"
-#include "sensitivity.hpp"
+#include <ringjump/errors.hpp>
+#include <ringjump/sensitivity.hpp>
 
 namespace ringjump::optim {
 namespace {

@@ -1,16 +1,17 @@
 #include <gtest/gtest.h>
 
-#include "simulate.hpp"
+#include <ringjump/simulate.hpp>
 
 #include <cmath>
 #include <random>
 
-#include "constraints.hpp"
-#include "errors.hpp"
-#include "geometry.hpp"
+#include <ringjump/constraints.hpp>
+#include <ringjump/errors.hpp>
+#include <ringjump/geometry.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+
 #include "helpers.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
 
 namespace ringjump {
 namespace {

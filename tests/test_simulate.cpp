@@ -2,12 +2,13 @@
 
 #include <cmath>
 
-#include "errors.hpp"
-#include "geometry.hpp"
+#include <ringjump/errors.hpp>
+#include <ringjump/geometry.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/simulate.hpp>
+#include <ringjump/stress.hpp>
+
 #include "helpers.hpp"
-#include "problem.hpp"
-#include "simulate.hpp"
-#include "stress.hpp"
 
 namespace ringjump {
 namespace {

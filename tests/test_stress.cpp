@@ -3,8 +3,9 @@
 
 #include <map>
 
+#include <ringjump/stress.hpp>
+
 #include "helpers.hpp"
-#include "stress.hpp"
 
 namespace ringjump {
 namespace {

@@ -4,13 +4,13 @@
 #include <Eigen/QR>
 #include <cmath>
 
-#include "bending.hpp"
-#include "errors.hpp"
-#include "geometry.hpp"
-#include "ground.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
-#include "threads.hpp"
+#include <ringjump/bending.hpp>
+#include <ringjump/errors.hpp>
+#include <ringjump/geometry.hpp>
+#include <ringjump/ground.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/threads.hpp>
 
 namespace ringjump {
 namespace {

@@ -2,12 +2,13 @@
 
 #include <Eigen/Dense>
 
-#include "bending.hpp"
-#include "geometry.hpp"
+#include <ringjump/bending.hpp>
+#include <ringjump/geometry.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/velocity_stage.hpp>
+
 #include "helpers.hpp"
-#include "shapes.hpp"
-#include "problem.hpp"
-#include "velocity_stage.hpp"
 
 namespace ringjump {
 namespace {

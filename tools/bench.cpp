@@ -15,14 +15,16 @@
 #include <thread>
 #include <vector>
 
+#include <ringjump/errors.hpp>
+#include <ringjump/explicit_integrator.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
+#include <ringjump/stress.hpp>
+#include <ringjump/version.hpp>
+
 #include "commands.hpp"
-#include "errors.hpp"
-#include "output.hpp"
-#include "explicit_integrator.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
-#include "stress.hpp"
 
 namespace ringjump::commands {
 
@@ -465,7 +467,8 @@ int work_precision(const BenchOptions& options) {
     const std::string csv_path = options.results_dir + "/work-precision.csv";
     {
         std::ostringstream csv;
-        csv << "# made by: ringjump bench" << (options.quick ? " --quick" : "") << "; machine: "
+        csv << "# made by: ringjump bench" << (options.quick ? " --quick" : "") << " (" << provenance()
+            << "); machine: "
             << machine_description() << "; build: " << build_description() << "\n"
             << "integrator,particles,dt_s,full_flight,scene,apex_height_m,reference_m,"
                "relative_error,wall_time_s,steps,unstable\n"
@@ -503,7 +506,8 @@ int work_precision(const BenchOptions& options) {
     std::ostringstream md;
     md << std::setprecision(3);
     md << "# Work against precision\n\n"
-       << "Made by `ringjump bench" << (options.quick ? " --quick" : "") << "` on " << machine_description()
+       << "Made by `ringjump bench" << (options.quick ? " --quick" : "") << "` (" << provenance()
+       << ") on " << machine_description()
        << "; build " << build_description() << ". One run at a time on one core; each time is the "
           "fastest of up to three runs of one evaluation (release to apex).\n\n"
        << "Error: relative apex error against a converged reference at the same particle count: "
@@ -649,7 +653,8 @@ int stress_suite(const BenchOptions& options) {
     std::ostringstream md;
     md << std::setprecision(3);
     md << "# Stability under stress\n\n"
-       << "Made by `ringjump bench --stress" << (options.quick ? " --quick" : "") << "` (seed "
+       << "Made by `ringjump bench --stress" << (options.quick ? " --quick" : "") << "` (" << provenance()
+       << ", seed "
        << options.seed << ") on " << machine_description() << ", in " << seconds << " s.\n\n"
        << "## Random cases\n\n"
        << runs << " cases: a random Fourier profile (modes 2-6) at 0.005-0.2 J (halved up to six "

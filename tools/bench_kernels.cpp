@@ -4,12 +4,12 @@
 
 #include <benchmark/benchmark.h>
 
-#include "cyclic_band.hpp"
-#include "explicit_integrator.hpp"
-#include "integrator.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
+#include <ringjump/cyclic_band.hpp>
+#include <ringjump/explicit_integrator.hpp>
+#include <ringjump/integrator.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
 
 namespace {
 

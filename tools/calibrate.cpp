@@ -12,12 +12,14 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "calibration.hpp"
+#include <ringjump/calibration.hpp>
+#include <ringjump/errors.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/version.hpp>
+
 #include "commands.hpp"
-#include "errors.hpp"
-#include "limits.hpp"
-#include "output.hpp"
-#include "problem.hpp"
 
 namespace ringjump::commands {
 
@@ -60,6 +62,7 @@ double relative(double ours, double measured) { return (ours - measured) / measu
 Json fit_json(const std::vector<Measurement>& data, const Fit& fit,
               const std::optional<CrossValidation>& cv, const std::vector<std::optional<double>>& before) {
     Json j;
+    j["made_by"] = "ringjump calibrate (" + provenance() + ")";
     Json values = Json::object(), deviations = Json::object(), relative_deviations = Json::object();
     for (std::size_t i = 0; i < fit.names.size(); ++i) {
         values[fit.names[i]] = fit.values[i];
@@ -149,7 +152,7 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
     double paper_rms = 0, paper_max = 0;
     paper_errors(paper_rms, paper_max);
     md << "# Calibration against measured heights\n\n"
-       << "Made by `ringjump calibrate --results " << dir << "` on " << data_name << " (N = "
+       << "Made by `ringjump calibrate --results " << dir << "` (" << provenance() << ") on " << data_name << " (N = "
        << setup.particles << ", dt = " << setup.run.dt_s.value_or(0) << " s; parameters "
        << json["parameters"].dump() << ", loss " << settings.loss << ", central differences in "
        << "ln p with relative step " << settings.relative_step << "; sigma "

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "problem.hpp"
-#include "simulate.hpp"
+#include <ringjump/problem.hpp>
+#include <ringjump/simulate.hpp>
 
 namespace ringjump::commands {
 

@@ -7,12 +7,13 @@
 #include <limits>
 #include <sstream>
 
+#include <ringjump/errors.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/threads.hpp>
+
 #include "commands.hpp"
-#include "errors.hpp"
-#include "output.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
-#include "threads.hpp"
 
 namespace ringjump::commands {
 

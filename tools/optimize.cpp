@@ -10,14 +10,16 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <ringjump/errors.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/optimize_problem.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/search.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/version.hpp>
+
 #include "commands.hpp"
-#include "errors.hpp"
-#include "limits.hpp"
-#include "output.hpp"
-#include "optimize_problem.hpp"
-#include "problem.hpp"
-#include "search.hpp"
-#include "shapes.hpp"
 
 namespace ringjump::commands {
 
@@ -111,7 +113,7 @@ Json shape_file(const OptimizeProblem& problem, const SearchResult& result, cons
                     {"evaluations_per_start", problem.search.evaluations},
                     {"starts", problem.search.starts}}},
         {"evaluations", result.evaluations},
-        {"made_by", "ringjump optimize"}};
+        {"made_by", "ringjump optimize (" + provenance() + ")"}};
     return file;
 }
 

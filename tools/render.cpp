@@ -7,13 +7,14 @@
 #include <iostream>
 #include <string>
 
+#include <ringjump/errors.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
+
 #include "commands.hpp"
-#include "errors.hpp"
-#include "limits.hpp"
-#include "output.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
 
 namespace ringjump::commands {
 

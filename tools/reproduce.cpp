@@ -13,14 +13,16 @@
 #include <sstream>
 #include <vector>
 
+#include <ringjump/errors.hpp>
+#include <ringjump/json_reader.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
+#include <ringjump/version.hpp>
+
 #include "commands.hpp"
-#include "errors.hpp"
-#include "json_reader.hpp"
-#include "limits.hpp"
-#include "output.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
 
 namespace ringjump::commands {
 
@@ -126,7 +128,7 @@ std::string preset_rule(const std::string& shape) {
 void write_results(const std::vector<Row>& rows, const Checks& c, const std::string& dir,
                    double dt_s) {
     std::ostringstream csv;
-    csv << "# made by: ringjump reproduce (dt = " << dt_s << " s, N = 64)\n"
+    csv << "# made by: ringjump reproduce (" << provenance() << "; dt = " << dt_s << " s, N = 64)\n"
         << "shape,level,stored_energy_J,apex_height_m,paper_simulation_m,experiment_m,"
            "error_vs_paper_simulation,error_vs_experiment,takeoff_time_s,observed_takeoff_s,"
            "conversion,conversion_paper,paper_conversion\n";
@@ -146,7 +148,7 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
     write_file_atomically(dir + "/reproduction.csv", csv.str());
     std::ostringstream md;
     md << "# Reproduction of the paper's Tables I and II\n\n"
-       << "Made by `ringjump reproduce` (N = 64, dt = " << dt_s << " s, the paper's constants; "
+       << "Made by `ringjump reproduce` (" << provenance() << "; N = 64, dt = " << dt_s << " s, the paper's constants; "
        << "presets from `problems/`). Heights are of the centre of gravity at the apex.\n\n"
        << "![heights](reproduction.png)\n\n"
        << "| shape | level | dU [J] | ours [mm] | paper sim. [mm] | experiment [mm] | vs paper sim. | "
@@ -386,7 +388,7 @@ int fit_presets(const FitPresetsOptions& options) {
         document["preset"] = {{"parameter", "width of the dents (fraction of the circumference)"},
                               {"rule", rule.str()},
                               {"level3_apex_mm", std::round(fits[i].height_m * 1e4) / 10},
-                              {"made_by", "ringjump fit-presets"}};
+                              {"made_by", "ringjump fit-presets (" + provenance() + ")"}};
         write_file_atomically(path, document.dump(2) + "\n");
         std::cout << shapes[i] << ": " << rule.str() << "\n";
     }

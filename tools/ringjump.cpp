@@ -13,15 +13,17 @@
 #include <optional>
 #include <sstream>
 
+#include <ringjump/errors.hpp>
+#include <ringjump/explicit_integrator.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/model.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
+#include <ringjump/version.hpp>
+
 #include "commands.hpp"
-#include "errors.hpp"
-#include "explicit_integrator.hpp"
-#include "limits.hpp"
-#include "model.hpp"
-#include "output.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
-#include "simulate.hpp"
 
 namespace {
 
@@ -154,8 +156,14 @@ int run_simulate(const SimulateOptions& o) {
 
 
 int main(int argc, char** argv) {
-    CLI::App app{"ringjump: simulate, optimise and calibrate the jump of an elastic ring"};
+    CLI::App app{"ringjump: simulate, optimise and calibrate the jump of an elastic ring", "ringjump"};
     app.require_subcommand(0, 1);
+    app.set_version_flag("--version", ringjump::provenance());
+    app.footer("Examples:\n"
+               "  ringjump optimize                          the main job: the best shape at level 3\n"
+               "  ringjump simulate --shape dish --level 3   one of the paper's shapes\n"
+               "  ringjump reproduce                         the paper's Tables I and II\n"
+               "Run 'ringjump COMMAND --help' for a command's options.");
 
     SimulateOptions sim;
     CLI::App* simulate = app.add_subcommand("simulate", "simulate one jump and report its outcome");
@@ -320,11 +328,39 @@ int main(int argc, char** argv) {
     merge_cmd->add_option("--results", mrg.results_dir, "output folder")->capture_default_str();
     merge_cmd->add_flag("--json", mrg.json, "print the analysis as JSON");
 
+    // Two or three examples at the end of each command's --help.
+    auto examples = [](CLI::App* command, std::initializer_list<const char*> lines) {
+        std::string text = "Examples:";
+        for (const char* line : lines) text.append("\n  ringjump ").append(line);
+        command->footer(text);
+    };
+    examples(simulate, {"simulate --shape dish --level 3",
+                        "simulate --shape my-profile.json --energy 0.05 --json",
+                        "simulate --shape my-traced-ring.csv --record out/"});
+    examples(reproduce_cmd, {"reproduce", "reproduce --json --results ''"});
+    examples(fit_cmd, {"fit-presets --problems problems"});
+    examples(bench_cmd, {"bench --quick", "bench --scenes dish:3,cap:1 --results bench-out",
+                         "bench --stress --runs 30"});
+    examples(optimize_cmd, {"optimize", "optimize --objective conversion --json",
+                            "optimize --problem optimize-threads-level3 --out best.json "
+                            "--checkpoint run.ckpt"});
+    examples(calibrate_cmd, {"calibrate", "calibrate --data my-heights.csv --params b_bend,k_ground",
+                             "calibrate --results results --quiet"});
+    examples(render_cmd, {"render --shape dish --level 3 --out dish-render",
+                          "render --shape results/optimal-level3.json --out best"});
+    examples(fit_threads_cmd, {"fit-threads --shape dish --level 3 --count 4",
+                               "fit-threads --shape results/optimal-level3.json --out held.json"});
+    examples(sensitivity_cmd, {"sensitivity --study study-dish-sweep",
+                               "sensitivity --study study-dish-sobol --shard 1/4 --results shards"});
+    examples(merge_cmd, {"merge shards/study-dish-sobol.shard-*-of-4.csv --results study"});
+
+    if (argc == 1) {  // nothing asked: say what can be asked
+        std::cout << app.help();
+        return 0;
+    }
     try {
         app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e);
-    } catch (const CLI::CallForAllHelp& e) {
+    } catch (const CLI::Success& e) {  // --help, --help-all, --version
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
         // CLI11's own words, said to be about the command line, with where to look.
@@ -344,7 +380,8 @@ int main(int argc, char** argv) {
         if (*fit_threads_cmd) return ringjump::commands::fit_threads(fth);
         if (*sensitivity_cmd) return ringjump::commands::sensitivity(sens);
         if (*merge_cmd) return ringjump::commands::merge(mrg);
-        return ringjump::commands::optimize(opt);  // the main job: the embedded default problem
+        std::cout << app.help();  // options of no command (none are): the help
+        return 0;
     } catch (const InputError& e) {
         return report(kExitBadInput, e.what());
     } catch (const ringjump::UnstableError& e) {

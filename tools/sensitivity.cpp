@@ -8,11 +8,12 @@
 #include <fstream>
 #include <iostream>
 
+#include <ringjump/errors.hpp>
+#include <ringjump/limits.hpp>
+#include <ringjump/output.hpp>
+#include <ringjump/sensitivity.hpp>
+
 #include "commands.hpp"
-#include "errors.hpp"
-#include "limits.hpp"
-#include "output.hpp"
-#include "sensitivity.hpp"
 
 namespace ringjump::commands {
 

@@ -1,5 +1,6 @@
 // Fuzz target: calibration data files (optim/calibration.cpp read_measurements).
-#include "calibration.hpp"
+#include <ringjump/calibration.hpp>
+
 #include "fuzz_target.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

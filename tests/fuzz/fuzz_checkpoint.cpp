@@ -3,9 +3,10 @@
 // time limit far below one evaluation makes the search stop as soon as the checkpoint's records
 // run out: the input is read and replayed, and only the final re-evaluation of the best point
 // is simulated.
+#include <ringjump/optimize_problem.hpp>
+#include <ringjump/search.hpp>
+
 #include "fuzz_target.hpp"
-#include "optimize_problem.hpp"
-#include "search.hpp"
 
 #ifndef RINGJUMP_FUZZ_CHECKPOINT_PROBLEM
 #error "RINGJUMP_FUZZ_CHECKPOINT_PROBLEM: the problem file the checkpoints belong to"

@@ -1,7 +1,8 @@
 // Fuzz target: optimisation problem files (optim/optimize_problem.cpp read_optimize_document,
 // parse_optimize_problem), the checkpoint fingerprint and the search settings' check.
+#include <ringjump/optimize_problem.hpp>
+
 #include "fuzz_target.hpp"
-#include "optimize_problem.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {

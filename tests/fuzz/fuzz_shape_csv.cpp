@@ -1,8 +1,9 @@
 // Fuzz target: files of particle coordinates (sim/shapes.cpp read_shape_csv), then the check
 // and projection of the traced shape (prepare_traced_shape) for a buildable particle count.
+#include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+
 #include "fuzz_target.hpp"
-#include "problem.hpp"
-#include "shapes.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {

@@ -1,7 +1,8 @@
 // Fuzz target: shape problem files (sim/problem.cpp load_shape_problem), then the shape they
 // describe built at level 3 (make_scene) when its particle count is a buildable one.
+#include <ringjump/problem.hpp>
+
 #include "fuzz_target.hpp"
-#include "problem.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {

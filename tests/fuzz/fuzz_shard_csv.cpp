@@ -4,8 +4,9 @@
 // fuzzer also mixes the parts of a study.
 #include <vector>
 
+#include <ringjump/sensitivity.hpp>
+
 #include "fuzz_target.hpp"
-#include "sensitivity.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {

@@ -1,7 +1,8 @@
 // Fuzz target: sensitivity study files (optim/sensitivity.cpp load_study), then the study's
 // design and base values when the design is of a size a study would run.
+#include <ringjump/sensitivity.hpp>
+
 #include "fuzz_target.hpp"
-#include "sensitivity.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {

@@ -12,7 +12,7 @@
 #include <typeinfo>
 #include <unistd.h>
 
-#include "errors.hpp"
+#include <ringjump/errors.hpp>
 
 namespace ringjump::fuzz {
 

@@ -1,11 +1,12 @@
 // Uses the installed library: the dish at level 3 simulated, and one evaluation of the default
-// optimisation problem's objective; prints both apex heights (m) on one line.
+// optimisation problem's objective; prints both apex heights (m) and the version on one line.
 #include <cstdio>
 
-#include "objective.hpp"
-#include "optimize_problem.hpp"
-#include "problem.hpp"
-#include "simulate.hpp"
+#include <ringjump/objective.hpp>
+#include <ringjump/optimize_problem.hpp>
+#include <ringjump/problem.hpp>
+#include <ringjump/simulate.hpp>
+#include <ringjump/version.hpp>
 
 int main() {
     ringjump::SceneRequest request;
@@ -17,6 +18,6 @@ int main() {
         ringjump::optim::read_optimize_document("optimize-level3"), "optimize-level3",
         ringjump::PhysicalConstants{});
     const ringjump::optim::Evaluation oval = ringjump::optim::evaluate(problem.objective, problem.objective.start());
-    std::printf("%.17g %.17g\n", dish.apex_height_m, oval.score);
+    std::printf("%.17g %.17g %s\n", dish.apex_height_m, oval.score, ringjump::version());
     return dish.status == ringjump::RunStatus::ok && oval.valid ? 0 : 1;
 }
