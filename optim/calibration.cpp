@@ -15,6 +15,7 @@
 
 #include <ringjump/csv.hpp>
 #include <ringjump/errors.hpp>
+#include <ringjump/input_file.hpp>
 #include <ringjump/limits.hpp>
 #include <ringjump/shapes.hpp>
 
@@ -209,7 +210,11 @@ std::vector<int> all_rows(std::size_t n) {
 }  // namespace
 
 std::vector<Measurement> read_measurements(const std::string& path) {
-    const std::vector<CsvRow> rows = read_csv_file(path, kMaxMeasurements, "the limit of measurements");
+    return parse_measurements(read_text_file(path, "CSV"), path);
+}
+
+std::vector<Measurement> parse_measurements(const std::string& text, const std::string& path) {
+    const std::vector<CsvRow> rows = parse_csv(text, path, kMaxMeasurements, "the limit of measurements");
     std::vector<std::string> header;
     std::vector<Measurement> data;
     auto where = [&](int line_number) { return path + ":" + std::to_string(line_number); };

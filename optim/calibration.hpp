@@ -37,6 +37,8 @@ constexpr std::size_t kMaxMeasurements = 10000;
 // starts a comment line. InputError naming the file, line and column for anything wrong (a
 // missing column, an unknown shape, a height that is not a positive number).
 std::vector<Measurement> read_measurements(const std::string& path);
+// The same from the text of such a file; `where` names it in messages (with the line).
+std::vector<Measurement> parse_measurements(const std::string& text, const std::string& where);
 // The paper's 12 measured heights (Table I, experiment), sigma by the default rule.
 std::vector<Measurement> paper_measurements();
 

@@ -19,6 +19,7 @@
 #include <ringjump/model.hpp>
 #include <ringjump/objective.hpp>
 #include <ringjump/optimize_problem.hpp>
+#include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
 #include <ringjump/search.hpp>
 #include <ringjump/shapes.hpp>
@@ -35,6 +36,77 @@ namespace {
 template <class Json>
 py::object to_python(const Json& j) {
     return py::module_::import("json").attr("loads")(j.dump());
+}
+
+// A Python dict (or list, number, string) as JSON, read as strictly as a file: InputError naming
+// `where` for what JSON cannot hold (numpy scalars are taken as their Python values).
+nlohmann::json json_from_python(const py::handle& value, const std::string& where) {
+    std::string text;
+    try {
+        // numpy arrays and scalars become lists and numbers; anything else is refused.
+        const py::cpp_function as_python([](const py::object& o) -> py::object {
+            if (py::hasattr(o, "tolist")) return o.attr("tolist")();
+            throw py::type_error(std::string(py::str(py::type::of(o).attr("__name__"))) + " is not JSON");
+        });
+        text = py::module_::import("json").attr("dumps")(value, py::arg("default") = as_python,
+                                                         py::arg("allow_nan") = false).cast<std::string>();
+    } catch (const py::error_already_set& e) {
+        throw InputError(where + ": cannot be read as JSON: " + std::string(e.what()));
+    }
+    return parse_json_strict(text, where);
+}
+
+// Measured heights given as columns (a dict of sequences, a DataFrame) as the text of a data file,
+// so that they are read and checked exactly as a file is (optim::parse_measurements).
+std::string columns_as_csv(const py::object& data) {
+    if (!py::hasattr(data, "items"))
+        throw InputError("data: expected None, a CSV file, or columns (a dict of sequences or a DataFrame)");
+    std::vector<std::string> names;
+    std::vector<std::vector<std::string>> cells;
+    std::size_t length = 0;
+    for (const py::handle& item : data.attr("items")()) {
+        const py::tuple pair = item.cast<py::tuple>();
+        const std::string name = py::str(pair[0]);
+        if (name.find_first_of(",\"\n\r") != std::string::npos)
+            throw InputError("data: column name '" + name + "' holds a comma, quote or line break");
+        std::vector<std::string> column;
+        for (const py::handle& value : py::iter(pair[1])) {
+            std::string cell;
+            if (value.is_none()) cell = "";
+            else if (py::isinstance<py::str>(value)) cell = value.cast<std::string>();
+            else if (!py::isinstance<py::bool_>(value) && py::hasattr(value, "__index__"))
+                cell = py::str(py::module_::import("operator").attr("index")(value));  // int, numpy int
+            else {
+                double number = 0;
+                try {
+                    number = value.cast<double>();
+                } catch (const py::cast_error&) {
+                    throw InputError("data: column " + name + ": " + std::string(py::str(py::repr(value))) +
+                                     " is not a number or a name");
+                }
+                // NaN is pandas' empty cell; a number keeps all its digits.
+                cell = std::isnan(number) ? "" : std::string(py::str(py::repr(py::float_(number))));
+            }
+            if (cell.find_first_of(",\"\n\r") != std::string::npos)
+                throw InputError("data: column " + name + ": '" + cell + "' holds a comma, quote or line break");
+            column.push_back(cell);
+        }
+        if (!names.empty() && column.size() != length)
+            throw InputError("data: column " + name + " has " + std::to_string(column.size()) +
+                             " values, column " + names[0] + " " + std::to_string(length));
+        length = column.size();
+        names.push_back(name);
+        cells.push_back(std::move(column));
+    }
+    if (names.empty()) throw InputError("data: no columns");
+    std::string text;
+    for (std::size_t c = 0; c < names.size(); ++c) text += (c ? "," : "") + names[c];
+    text += "\n";
+    for (std::size_t r = 0; r < length; ++r) {
+        for (std::size_t c = 0; c < names.size(); ++c) text += (c ? "," : "") + cells[c][r];
+        text += "\n";
+    }
+    return text;
 }
 
 py::array_t<double> points_array(const Points& x) {
@@ -74,17 +146,24 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
              const py::dict& constants) {
     Job job;
     const PhysicalConstants c = constants_from(constants);
-    if (py::isinstance<py::str>(shape)) {
-        SceneRequest request;
+    SceneRequest request;
+    request.level = level;
+    request.energy_J = energy;
+    request.particles = particles;
+    if (py::isinstance<py::dict>(shape)) {
+        // A profile ({'basis': ...}, a problem file's "shape") or a whole shape problem
+        // ({'shape': {...}, 'validity': {...}, ...}), read as strictly as a file.
+        nlohmann::json document = json_from_python(shape, "shape");
+        if (!document.contains("shape")) document = nlohmann::json{{"shape", document}};
+        request.shape = "the shape dict";
+        job.scene = make_scene(parse_shape_problem(document, "shape (dict)"), request, c);
+    } else if (py::isinstance<py::str>(shape)) {
         request.shape = shape.cast<std::string>();
-        request.level = level;
-        request.energy_J = energy;
-        request.particles = particles;
         job.scene = make_scene(request, c);
     } else {
         const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(shape);
         if (!a || a.ndim() != 2 || a.shape(1) != 2)
-            throw InputError("shape: expected a name, a file, or an (N, 2) array of coordinates");
+            throw InputError("shape: expected a name, a file, a profile dict, or an (N, 2) array of coordinates");
         if (level || energy) throw InputError("an array of coordinates fixes its own stored energy; drop the energy/level");
         if (a.shape(0) < 8) throw InputError("a ring needs at least 8 particles");
         if (a.shape(0) > kMaxParticles)
@@ -182,8 +261,10 @@ PYBIND11_MODULE(ringjump, m) {
           R"(Simulates one jump and returns its outcome as a dict (the keys of `ringjump simulate --json`,
 with apex_height_m, takeoff_time_s, conversion, ...). Needs numpy only for arrays in or out.
 
-shape: 'oval', a preset ('cap', 'cup', 'peanut', 'dish'), a shape file (.json or .csv), or an
-    (N, 2) numpy array of particle coordinates in metres, counterclockwise.
+shape: 'oval', a preset ('cap', 'cup', 'peanut', 'dish'), a shape file (.json or .csv), a
+    profile dict ({'basis': 'fourier', 'cosines': [-1, 0.2], 'sines': [0, 0]}: a problem file's
+    "shape"), a whole shape problem dict ({'shape': {...}, 'validity': {...}}), or an (N, 2)
+    numpy array of particle coordinates in metres, counterclockwise.
 level / energy: the paper's level 1, 2, 3 or a stored energy in J (not for coordinates).
 particles: N for shapes built from a profile; dt: time step [s] (default: 1.5e-5 s, less for a
     nearly undamped ring, as the command line); full: no shortcuts.
@@ -193,70 +274,107 @@ Further keywords override constants: k_bend, b_bend (at N = 64), k_ground, b_gro
 Raises InputError (a ValueError) with the command line's message for bad input, RuntimeError if unstable.)");
 
     m.def("simulate_many",
-          [](const py::list& scenes, int threads) {
-              std::vector<Job> jobs;
+          [](const py::list& scenes, int threads, const std::string& errors) {
+              if (errors != "raise" && errors != "return")
+                  throw InputError("errors '" + errors + "': expected 'raise' or 'return'");
+              if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
+              // Each scene's error, kept with its kind; with errors='return' it becomes that scene's
+              // entry, otherwise the first is raised naming its scene.
+              struct Failure {
+                  std::string kind, message;
+              };
+              std::vector<std::optional<Job>> jobs;
+              std::vector<std::optional<Failure>> failures;
               std::size_t index = 0;
               for (const py::handle& h : scenes) {
                   const std::size_t i = index++;
-                  if (!py::isinstance<py::dict>(h))
-                      throw InputError("scenes[" + std::to_string(i) + "]: expected a dict of simulate()'s arguments");
-                  const py::dict d = h.cast<py::dict>();
-                  py::dict constants;
-                  std::optional<int> level, particles;
-                  std::optional<double> energy;
-                  std::optional<double> dt;
-                  bool full = false;
-                  py::object shape = py::str("oval");
-                  for (const auto& [k, v] : d) {
-                      const std::string key = py::str(k);
-                      if (key == "shape") shape = py::reinterpret_borrow<py::object>(v);
-                      else if (key == "level") level = scene_value<int>(v, i, key);
-                      else if (key == "energy") energy = scene_value<double>(v, i, key);
-                      else if (key == "particles") particles = scene_value<int>(v, i, key);
-                      else if (key == "dt") dt = scene_value<double>(v, i, key);
-                      else if (key == "full") full = scene_value<bool>(v, i, key);
-                      else constants[k] = v;
-                  }
+                  failures.emplace_back();
+                  jobs.emplace_back();
                   try {
-                      jobs.push_back(make_job(shape, level, energy, particles, dt, full, false, constants));
+                      if (!py::isinstance<py::dict>(h))
+                          throw InputError("expected a dict of simulate()'s arguments");
+                      const py::dict d = h.cast<py::dict>();
+                      py::dict constants;
+                      std::optional<int> level, particles;
+                      std::optional<double> energy;
+                      std::optional<double> dt;
+                      bool full = false;
+                      py::object shape = py::str("oval");
+                      for (const auto& [k, v] : d) {
+                          const std::string key = py::str(k);
+                          if (key == "shape") shape = py::reinterpret_borrow<py::object>(v);
+                          else if (key == "level") level = scene_value<int>(v, i, key);
+                          else if (key == "energy") energy = scene_value<double>(v, i, key);
+                          else if (key == "particles") particles = scene_value<int>(v, i, key);
+                          else if (key == "dt") dt = scene_value<double>(v, i, key);
+                          else if (key == "full") full = scene_value<bool>(v, i, key);
+                          else constants[k] = v;
+                      }
+                      jobs.back() = make_job(shape, level, energy, particles, dt, full, false, constants);
                   } catch (const InputError& e) {
-                      throw InputError("scenes[" + std::to_string(i) + "]: " + e.what());
+                      const std::string what = e.what();
+                      const std::string prefix = "scenes[" + std::to_string(i) + "]";
+                      failures.back() = Failure{"InputError", what.rfind(prefix, 0) == 0 ? what : prefix + ": " + what};
                   } catch (const py::cast_error&) {
-                      throw InputError("scenes[" + std::to_string(i) + "]: a constant is not a number");
+                      failures.back() = Failure{"InputError", "scenes[" + std::to_string(i) + "]: a constant is not a number"};
                   }
+                  if (failures.back() && errors == "raise") throw InputError(failures.back()->message);
               }
-              if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
               // No exception may leave the parallel loop (it would end the interpreter): each
-              // scene's is kept and the first raised after the loop, naming its scene.
-              std::vector<std::exception_ptr> errors(jobs.size());
+              // scene's is kept and dealt with after the loop.
+              std::vector<std::exception_ptr> thrown(jobs.size());
               {
                   py::gil_scoped_release release;
                   const int count = static_cast<int>(jobs.size());
 #pragma omp parallel for schedule(dynamic) num_threads(threads > 0 ? capped_threads(threads) : omp_get_max_threads())
                   for (int i = 0; i < count; ++i) {
+                      if (!jobs[i]) continue;
                       try {
-                          run(jobs[i]);
+                          run(*jobs[i]);
                       } catch (...) {
-                          errors[i] = std::current_exception();
+                          thrown[i] = std::current_exception();
                       }
                   }
               }
-              for (std::size_t i = 0; i < errors.size(); ++i) {
-                  if (!errors[i]) continue;
-                  try {
-                      std::rethrow_exception(errors[i]);
-                  } catch (const InputError& e) {
-                      throw InputError("scenes[" + std::to_string(i) + "]: " + e.what());
+              for (std::size_t i = 0; i < jobs.size(); ++i) {
+                  const std::string prefix = "scenes[" + std::to_string(i) + "]: ";
+                  if (thrown[i]) {
+                      try {
+                          std::rethrow_exception(thrown[i]);
+                      } catch (const InputError& e) {
+                          failures[i] = Failure{"InputError", prefix + e.what()};
+                      } catch (const std::exception& e) {
+                          failures[i] = Failure{"RuntimeError", prefix + e.what()};
+                      }
+                  } else if (jobs[i] && jobs[i]->outcome.status != RunStatus::ok) {
+                      failures[i] = Failure{"RuntimeError", prefix + "unstable: " + jobs[i]->outcome.message};
+                  }
+                  if (failures[i] && errors == "raise") {
+                      if (failures[i]->kind == "InputError") throw InputError(failures[i]->message);
+                      throw std::runtime_error(failures[i]->message);
                   }
               }
               py::list out;
-              for (const Job& job : jobs) out.append(result(job));
+              for (std::size_t i = 0; i < jobs.size(); ++i) {
+                  if (failures[i]) {
+                      py::dict entry;
+                      entry["scene"] = i;
+                      entry["error"] = failures[i]->kind;
+                      entry["message"] = failures[i]->message;
+                      out.append(entry);
+                  } else {
+                      out.append(result(*jobs[i]));
+                  }
+              }
               return out;
           },
-          py::arg("scenes"), py::arg("threads") = 0,
+          py::arg("scenes"), py::arg("threads") = 0, py::arg("errors") = "raise",
           R"(Simulates a list of scenes in parallel (OpenMP, the GIL released) and returns their outcomes
 in order. Each scene is a dict of simulate()'s arguments, e.g. {'shape': 'dish', 'level': 3}.
-threads: 0 for all cores. The same numbers on any thread count.)");
+threads: 0 for all cores. The same numbers on any thread count.
+errors: 'raise' (default) raises the first failing scene's error, naming it ('scenes[3]: ...');
+'return' runs every scene that can run and puts, in place of each one that cannot, a dict
+{'scene': index, 'error': 'InputError' or 'RuntimeError' (unstable), 'message': ...}.)");
 
     m.def("shape",
           [](const py::dict& profile, std::optional<int> level, std::optional<double> energy, int particles) {
@@ -290,26 +408,61 @@ coordinates (N x 2, on the ground) and its validity numbers (valid, problems, se
 strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbers, not raised.)");
 
     m.def("optimize",
-          [](const std::string& problem_name, const py::kwargs& overrides) {
-              nlohmann::json document = optim::read_optimize_document(problem_name);
+          [](const py::object& problem_arg, const py::kwargs& overrides) {
+              // A problem name or file, or the problem as a dict (a problem file's content).
+              std::string name;
+              nlohmann::json document;
+              if (py::isinstance<py::dict>(problem_arg)) {
+                  name = "problem (dict)";
+                  document = json_from_python(problem_arg, name);
+              } else if (py::isinstance<py::str>(problem_arg)) {
+                  name = problem_arg.cast<std::string>();
+                  document = optim::read_optimize_document(name);
+              } else {
+                  throw InputError("problem: expected a problem name, a file or a dict");
+              }
+              if (!document.is_object()) throw InputError(name + ": expected a JSON object");
+              if (document.contains("search") && !document["search"].is_object())
+                  throw InputError(name + ": search: expected an object");
+              std::optional<double> time_limit, target;
+              std::string checkpoint;
+              int threads = 0;
               for (const auto& [k, v] : overrides) {
                   const std::string key = py::str(k);
-                  const nlohmann::json value = parse_json_strict(
-                      py::module_::import("json").attr("dumps")(v).cast<std::string>(), "optimize(): " + key);
+                  const nlohmann::json value = json_from_python(v, "optimize(): " + key);
+                  auto number = [&] {
+                      if (!value.is_number()) throw InputError("optimize(): " + key + ": expected a number");
+                      return value.get<double>();
+                  };
                   if (key == "objective") document["objective"] = value;
-                  else if (document.contains("search") && !document["search"].is_object())
-                      throw InputError(problem_name + ": search: expected an object");
                   else if (key == "algorithm") document["search"]["global"] = value;
                   else if (key == "local") document["search"]["local"] = value;
                   else if (key == "evals") document["search"]["evaluations"] = value;
-                  else if (key == "starts" || key == "seed" || key == "threads") document["search"][key] = value;
-                  else throw InputError("optimize: unknown option '" + key + "' (objective, algorithm, local, evals, starts, seed, threads)");
+                  else if (key == "starts" || key == "seed") document["search"][key] = value;
+                  else if (key == "threads") threads = static_cast<int>(number());
+                  else if (key == "time_limit") time_limit = number();
+                  else if (key == "target") target = number();
+                  else if (key == "checkpoint") {
+                      if (!value.is_string()) throw InputError("optimize(): checkpoint: expected a path");
+                      checkpoint = value.get<std::string>();
+                  } else
+                      throw InputError("optimize: unknown option '" + key + "' (objective, algorithm, local, "
+                                       "evals, starts, seed, threads, time_limit, target, checkpoint)");
               }
-              optim::OptimizeProblem problem = optim::parse_optimize_problem(document, problem_name, PhysicalConstants{});
+              optim::OptimizeProblem problem = optim::parse_optimize_problem(document, name, PhysicalConstants{});
+              optim::SearchSettings& settings = problem.search;
+              if (threads < 0) throw InputError("optimize(): threads: must be 0 (all cores) or more");
+              settings.threads = capped_threads(threads);
+              if (time_limit && !(*time_limit > 0)) throw InputError("optimize(): time_limit: must be positive");
+              settings.time_limit_s = time_limit;
+              settings.target = target;
+              settings.checkpoint_path = checkpoint;
+              optim::validate(settings);
+              prepare_output_file(checkpoint, "checkpoint");
               optim::SearchResult r;
               {
                   py::gil_scoped_release release;
-                  r = optim::search(problem.objective, problem.search);
+                  r = optim::search(problem.objective, settings);
               }
               py::dict d;
               py::dict parameters;
@@ -320,27 +473,49 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
               d["shape"] = to_python(profile_to_json(problem.objective.spec_at(r.best_x).profile));
               d["outcome"] = to_python(outcome_json(r.best.outcome));
               d["evaluations"] = r.evaluations;
+              d["new_evaluations"] = r.new_evaluations;
+              d["interrupted"] = r.interrupted;
               d["wall_time_s"] = r.wall_time_s;
               return d;
           },
           py::arg("problem") = "optimize-level3",
-          R"(Runs `ringjump optimize` on a problem file or embedded problem (default optimize-level3);
-keyword overrides: objective, algorithm, local, evals, starts, seed, threads. Returns best_score,
-best_parameters, shape (the profile), outcome, evaluations, wall_time_s.)");
+          R"(Runs `ringjump optimize` on a problem: an embedded name (default optimize-level3), a problem
+file, or the problem itself as a dict (what a problem file holds). Keywords, as the command
+line's options: objective, algorithm, local, evals, starts, seed, threads, time_limit [s],
+target, checkpoint (a path: saved as it goes, resumed from when it exists). Returns best_score,
+best_parameters, shape (the profile), outcome, evaluations, new_evaluations, interrupted,
+wall_time_s.)");
 
     m.def("calibrate",
-          [](const std::optional<std::string>& data, const std::optional<std::vector<std::string>>& params,
-             const std::string& loss, bool cross_validate) {
-              const std::vector<optim::Measurement> rows = data ? optim::read_measurements(*data) : optim::paper_measurements();
+          [](const py::object& data, const std::optional<std::vector<std::string>>& params,
+             const std::string& loss, bool cross_validate, double relative_step, int max_iterations,
+             int particles, double dt, int threads) {
+              std::vector<optim::Measurement> rows;
+              if (data.is_none()) rows = optim::paper_measurements();
+              else if (py::isinstance<py::str>(data)) rows = optim::read_measurements(data.cast<std::string>());
+              else rows = optim::parse_measurements(columns_as_csv(data), "data (as a CSV: line 1 the header, line 2 row 0)");
               optim::CalibrationSettings settings;
               if (params) settings.parameters = *params;
               settings.loss = loss;
-              const optim::ModelSetup setup = optim::make_setup(rows, 64, kDefaultTimeStep_s);
+              settings.relative_step = relative_step;
+              settings.max_iterations = max_iterations;
+              if (particles < 8 || particles > kMaxParticles)
+                  throw InputError("particles " + std::to_string(particles) + ": must be from 8 to " +
+                                   std::to_string(kMaxParticles));
+              if (!(dt > 0 && dt <= 1e-3)) throw InputError("dt: must be in (0, 1e-3] s");
+              if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
+              const optim::ModelSetup setup = optim::make_setup(rows, particles, dt);
               py::dict d;
               optim::Fit fit;
               std::optional<optim::CrossValidation> cv;
               {
                   py::gil_scoped_release release;
+                  const int before = omp_get_max_threads();
+                  if (threads > 0) omp_set_num_threads(capped_threads(threads));
+                  struct Restore {
+                      int count;
+                      ~Restore() { omp_set_num_threads(count); }
+                  } restore{before};
                   fit = optim::calibrate(setup, rows, settings);
                   if (cross_validate) cv = optim::cross_validate(setup, fit, rows, settings);
               }
@@ -360,8 +535,14 @@ best_parameters, shape (the profile), outcome, evaluations, wall_time_s.)");
               return d;
           },
           py::arg("data") = py::none(), py::arg("params") = py::none(), py::arg("loss") = "none",
-          py::arg("cross_validate") = false,
+          py::arg("cross_validate") = false, py::arg("relative_step") = 0.05,
+          py::arg("max_iterations") = 40, py::arg("particles") = 64,
+          py::arg("dt") = kDefaultTimeStep_s, py::arg("threads") = 0,
           R"(Runs `ringjump calibrate`: fits params (default b_bend, b_ground and the presets' widths) to
-the measurements in a CSV data file (default: the paper's Table I). Returns fitted, std_dev,
+measured heights. data: None (the paper's Table I), a CSV file, or columns: a dict of equal-length
+sequences (or a pandas DataFrame, or anything with .items() of columns) named as the CSV's
+header: shape, level or stored_energy_J, height_mm or height_m, and optionally sigma_mm or
+sigma_m (None or NaN for an empty cell). Keywords as the command line's options: loss,
+relative_step, max_iterations, particles, dt, threads, cross_validate. Returns fitted, std_dev,
 simulated_m, rms_relative_error, max_relative_error, cv_* (with cross_validate=True), summary.)");
 }

@@ -233,7 +233,11 @@ double level_energy(int level) {
 
 namespace ringjump {
 
-Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants) {
+namespace {
+
+// The energy a request asks for (its energy, its level, else level 3), checked against the
+// limits a user's request has: InputError otherwise.
+double requested_energy(const SceneRequest& request) {
     if (request.energy_J && request.level) throw InputError("give an energy or a level, not both");
     // A request's energy (the command line's --energy, Python's energy=): below the floor the
     // rise is rounding and the conversion a ratio of noise (limits.hpp). The library's own
@@ -247,33 +251,41 @@ Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants
     }
     if (request.energy_J && *request.energy_J > 100)
         throw InputError("energy " + std::to_string(*request.energy_J) + " J: above the limit of 100 J");
-    auto energy = [&] {
-        if (request.energy_J) return *request.energy_J;
-        return level_energy(request.level.value_or(3));
-    };
+    return request.energy_J ? *request.energy_J : level_energy(request.level.value_or(3));
+}
+
+}  // namespace
+
+Scene make_scene(const ShapeProblem& problem, const SceneRequest& request,
+                 const PhysicalConstants& constants) {
+    const double energy = requested_energy(request);
+    const Model model = make_model(constants, request.particles.value_or(problem.particles));
+    ShapeSpec spec = problem.spec;
+    spec.stored_energy_J =
+        request.energy_J || request.level ? energy : problem.stored_energy_J.value_or(energy);
+    std::ostringstream what;
+    what << "'" << request.shape << "' at " << spec.stored_energy_J << " J";
+    ShapeResult built = build_shape(model, spec);
+    if (!built.validity.valid())
+        throw InputError(what.str() + " cannot be built: " + built.validity.problems());
+    Scene scene{model, std::move(built.position), {}};
+    if (built.hold) scene.hold = hold_json(*built.hold);
+    return scene;
+}
+
+Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants) {
+    const double energy = requested_energy(request);  // checked before any work, whatever the shape
     const std::string& shape = request.shape;
     if (shape == "oval") {
         const Model model = make_model(constants, request.particles.value_or(64));
-        return {model, oval_shape(model, energy())};
+        return {model, oval_shape(model, energy)};
     }
     std::error_code error;
     if (std::filesystem::is_directory(shape, error))
         throw InputError("shape '" + shape + "' is a folder; give a shape name or file");
     const bool is_file = std::filesystem::exists(shape, error);
     if (is_preset(shape) || (is_file && shape.size() > 5 && shape.substr(shape.size() - 5) == ".json")) {
-        const ShapeProblem problem = is_file ? load_shape_problem(shape) : preset_problem(shape);
-        const Model model = make_model(constants, request.particles.value_or(problem.particles));
-        ShapeSpec spec = problem.spec;
-        spec.stored_energy_J =
-            request.energy_J || request.level ? energy() : problem.stored_energy_J.value_or(energy());
-        std::ostringstream what;
-        what << "'" << shape << "' at " << spec.stored_energy_J << " J";
-        ShapeResult built = build_shape(model, spec);
-        if (!built.validity.valid())
-            throw InputError(what.str() + " cannot be built: " + built.validity.problems());
-        Scene scene{model, std::move(built.position), {}};
-        if (built.hold) scene.hold = hold_json(*built.hold);
-        return scene;
+        return make_scene(is_file ? load_shape_problem(shape) : preset_problem(shape), request, constants);
     }
     if (!is_file) {
         const bool looks_like_path =

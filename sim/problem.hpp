@@ -71,5 +71,10 @@ struct SceneRequest {
 
 // Builds the scene, or throws InputError saying what is wrong with the request or the shape.
 Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants);
+// The scene of a shape problem already read (a file's, a preset's, a Python dict's), at the
+// request's energy or level, else the problem's own energy, else level 3; request.shape names it
+// in messages.
+Scene make_scene(const ShapeProblem& problem, const SceneRequest& request,
+                 const PhysicalConstants& constants);
 
 }  // namespace ringjump

@@ -1,0 +1,105 @@
+"""Every command-line input has its Python form: profile and problem dicts, data as columns, the
+commands' options as keywords; and simulate_many can return each failing scene's error in its
+place. Each Python form is checked against the file form it stands for."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import ringjump
+
+RINGJUMP = os.environ.get("RINGJUMP_BIN", "build/ringjump")
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+PROFILE = {"basis": "fourier", "cosines": [-1, 0.2], "sines": [0, 0.1]}
+
+
+def cli(*args):
+    return json.loads(subprocess.run([RINGJUMP, *args], check=True, capture_output=True,
+                                     text=True).stdout)
+
+
+def test_a_profile_dict_jumps_as_its_shape_file(tmp_path):
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"shape": PROFILE}))
+    theirs = cli("simulate", "--shape", str(path), "--level", "2", "--json")
+    bare = ringjump.simulate(PROFILE, level=2)
+    whole = ringjump.simulate({"shape": PROFILE, "particles": 64}, level=2)
+    from_numpy = ringjump.simulate({"basis": "fourier", "cosines": np.array([-1, 0.2]),
+                                    "sines": [np.float64(0), 0.1]}, level=2)
+    assert bare["apex_height_m"] == theirs["apex_height_m"]
+    assert whole["apex_height_m"] == theirs["apex_height_m"]
+    assert from_numpy["apex_height_m"] == theirs["apex_height_m"]
+
+
+def test_a_profile_dict_is_read_as_strictly_as_a_file():
+    with pytest.raises(ringjump.InputError, match="cosine: unknown key|unknown key"):
+        ringjump.simulate({"basis": "fourier", "cosine": [-1], "sines": [0]})
+    with pytest.raises(ringjump.InputError, match="not JSON"):
+        ringjump.simulate({"basis": "fourier", "cosines": [object()], "sines": [0]})
+
+
+def test_simulate_many_returns_each_failure_in_its_place():
+    scenes = [{"shape": "dish", "level": 1}, {"shape": "bowl"}, {"shape": "cap", "level": 1},
+              {"shape": "dish", "b_bend": "soft"}, "not a dict"]
+    out = ringjump.simulate_many(scenes, errors="return")
+    assert len(out) == 5
+    assert out[0]["apex_height_m"] == ringjump.simulate("dish", level=1)["apex_height_m"]
+    assert out[2]["apex_height_m"] == ringjump.simulate("cap", level=1)["apex_height_m"]
+    assert out[1]["scene"] == 1 and out[1]["error"] == "InputError"
+    assert "scenes[1]" in out[1]["message"] and "unknown shape 'bowl'" in out[1]["message"]
+    assert out[3]["scene"] == 3 and out[3]["error"] == "InputError"
+    assert out[4]["scene"] == 4 and "expected a dict" in out[4]["message"]
+    with pytest.raises(ringjump.InputError, match=r"scenes\[1\]"):
+        ringjump.simulate_many(scenes)
+    with pytest.raises(ringjump.InputError, match="errors 'ignore'"):
+        ringjump.simulate_many(scenes, errors="ignore")
+
+
+def test_optimize_takes_the_problem_as_a_dict():
+    with open(os.path.join(ROOT, "problems", "optimize-level1.json"), encoding="utf-8") as f:
+        problem = json.load(f)
+    by_name = ringjump.optimize("optimize-level1", evals=20, starts=1, threads=1)
+    by_dict = ringjump.optimize(problem, evals=20, starts=1, threads=1)
+    assert by_dict["best_score"] == by_name["best_score"]
+    assert by_dict["best_parameters"] == by_name["best_parameters"]
+    with pytest.raises(ringjump.InputError, match="unknown option 'budget'"):
+        ringjump.optimize(problem, budget=10)
+    with pytest.raises(ringjump.InputError, match="time_limit"):
+        ringjump.optimize(problem, time_limit=-1)
+
+
+def test_optimize_saves_and_resumes_a_checkpoint(tmp_path):
+    checkpoint = str(tmp_path / "run.ckpt")
+    first = ringjump.optimize("optimize-level1", evals=20, starts=1, threads=1, checkpoint=checkpoint)
+    assert os.path.exists(checkpoint) and first["new_evaluations"] == first["evaluations"]
+    again = ringjump.optimize("optimize-level1", evals=20, starts=1, threads=1, checkpoint=checkpoint)
+    assert again["best_score"] == first["best_score"] and again["new_evaluations"] == 0
+
+
+def test_calibrate_takes_columns_as_it_takes_a_file(tmp_path):
+    columns = {"shape": ["dish", "cap"], "level": [1, 3], "height_mm": [560.0, 470.0],
+               "sigma_mm": [20, None]}
+    path = tmp_path / "mine.csv"
+    path.write_text("shape,level,height_mm,sigma_mm\ndish,1,560,20\ncap,3,470,\n")
+    options = {"params": ["b_bend"], "max_iterations": 2, "threads": 1}
+    from_file = ringjump.calibrate(data=str(path), **options)
+    from_columns = ringjump.calibrate(data=columns, **options)
+    from_numpy = ringjump.calibrate(data={"shape": np.array(["dish", "cap"]),
+                                          "level": np.array([1, 3]),
+                                          "height_mm": np.array([560.0, 470.0]),
+                                          "sigma_mm": np.array([20.0, np.nan])}, **options)
+    assert from_columns["fitted"] == from_file["fitted"]
+    assert from_numpy["fitted"] == from_file["fitted"]
+    assert from_columns["simulated_m"] == from_file["simulated_m"]
+
+
+def test_calibrate_refuses_bad_columns_as_it_refuses_a_bad_file():
+    with pytest.raises(ringjump.InputError, match="column level has 1 values"):
+        ringjump.calibrate(data={"shape": ["dish", "cap"], "level": [1], "height_mm": [560, 470]})
+    with pytest.raises(ringjump.InputError, match=r"line 2 row 0\):3: the measured height must be positive"):
+        ringjump.calibrate(data={"shape": ["dish", "cap"], "level": [1, 3], "height_mm": [560, -4]})
+    with pytest.raises(ringjump.InputError, match="particles 2"):
+        ringjump.calibrate(particles=2)
