@@ -338,7 +338,7 @@ int main(int argc, char** argv) {
                         "simulate --shape my-profile.json --energy 0.05 --json",
                         "simulate --shape my-traced-ring.csv --record out/"});
     examples(reproduce_cmd, {"reproduce", "reproduce --json --results ''"});
-    examples(fit_cmd, {"fit-presets --problems problems"});
+    examples(fit_cmd, {"fit-presets --problems problems", "fit-presets --problems my-problems --threads 2"});
     examples(bench_cmd, {"bench --quick", "bench --scenes dish:3,cap:1 --results bench-out",
                          "bench --stress --runs 30"});
     examples(optimize_cmd, {"optimize", "optimize --objective conversion --json",
