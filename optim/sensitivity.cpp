@@ -527,6 +527,20 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
     return out;
 }
 
+void require_some_run(const std::vector<StudyRow>& rows, const std::string& what) {
+    if (rows.empty()) return;
+    bool all_unstable = true;
+    for (const StudyRow& r : rows) {
+        if (r.outputs.ok) return;
+        all_unstable = all_unstable && r.outputs.failure.rfind("unstable", 0) == 0;
+    }
+    const std::string message = what + ": all " + std::to_string(rows.size()) +
+                                " runs failed; the first: row " + std::to_string(rows[0].index) +
+                                ": " + rows[0].outputs.failure;
+    if (all_unstable) throw UnstableError(message);
+    throw InputError(message);
+}
+
 Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     const int k = static_cast<int>(study.parameters.size());
     Json j;

@@ -87,5 +87,9 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
 // The analysis of a complete set of rows, as JSON (the indices with their intervals, the sweeps,
 // the elasticities, the correlation of peak force and height across the runs).
 nlohmann::json analyse(const Study& study, const std::vector<StudyRow>& rows);
+// A study none of whose runs gave a height has nothing to analyse (its statistics would be made
+// up): UnstableError when every run went unstable, else InputError (the ranges or the scene are
+// at fault), naming the first failure. Rows with some height pass.
+void require_some_run(const std::vector<StudyRow>& rows, const std::string& what);
 
 }  // namespace ringjump::optim

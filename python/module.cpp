@@ -22,6 +22,7 @@
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
 #include <ringjump/search.hpp>
+#include <ringjump/sensitivity.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
 #include <ringjump/version.hpp>
@@ -485,6 +486,53 @@ line's options: objective, algorithm, local, evals, starts, seed, threads, time_
 target, checkpoint (a path: saved as it goes, resumed from when it exists). Returns best_score,
 best_parameters, shape (the profile), outcome, evaluations, new_evaluations, interrupted,
 wall_time_s.)");
+
+    m.def("sensitivity",
+          [](const py::object& study_arg, int threads) {
+              // An embedded study name, a study file, or the study as a dict.
+              const optim::Study study =
+                  py::isinstance<py::dict>(study_arg)
+                      ? optim::parse_study(json_from_python(study_arg, "study"), "study")
+                      : optim::load_study(py::str(study_arg).cast<std::string>());
+              if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
+              optim::validate_scene(study);
+              std::vector<optim::StudyRow> rows;
+              {
+                  py::gil_scoped_release release;
+                  const int before = omp_get_max_threads();
+                  if (threads > 0) omp_set_num_threads(capped_threads(threads));
+                  struct Restore {
+                      int count;
+                      ~Restore() { omp_set_num_threads(count); }
+                  } restore{before};
+                  rows = optim::run_shard(study, 0, 1, false);
+              }
+              try {
+                  optim::require_some_run(rows, study.name);
+              } catch (const UnstableError& e) {
+                  throw std::runtime_error(std::string("unstable: ") + e.what());
+              }
+              py::dict d = to_python(optim::analyse(study, rows));
+              // The runs themselves, as SALib's X and Y: the design's values (runs x parameters)
+              // and the apex heights (NaN where a run failed).
+              const auto runs = static_cast<py::ssize_t>(rows.size());
+              const auto k = static_cast<py::ssize_t>(study.parameters.size());
+              py::array_t<double> x({runs, k}), y(runs);
+              auto xm = x.mutable_unchecked<2>();
+              auto ym = y.mutable_unchecked<1>();
+              for (py::ssize_t r = 0; r < runs; ++r) {
+                  for (py::ssize_t p = 0; p < k; ++p) xm(r, p) = rows[r].values(p);
+                  ym(r) = rows[r].outputs.ok ? rows[r].outputs.apex_height_m : std::nan("");
+              }
+              d["X"] = x;
+              d["Y"] = y;
+              return d;
+          },
+          py::arg("study"), py::arg("threads") = 0,
+          R"(Runs `ringjump sensitivity` on a study: an embedded name (study-dish-sweep, ...), a study file,
+or the study as a dict (what a study file holds). threads: 0 for all cores; the same numbers on
+any thread count. Returns the analysis (the keys of the command's JSON) with the runs as numpy
+arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN for a failed run).)");
 
     m.def("calibrate",
           [](const py::object& data, const std::optional<std::vector<std::string>>& params,

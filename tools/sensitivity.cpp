@@ -39,22 +39,6 @@ void parse_shard(const std::string& text, int& shard, int& shards) {
     shards = n;
 }
 
-// A study none of whose runs gave a height has nothing to analyse: its statistics would be
-// made up. Unstable runs only: exit 3; otherwise the ranges or the scene are at fault (exit 2).
-void require_some_run(const std::vector<StudyRow>& rows, const std::string& what) {
-    if (rows.empty()) return;
-    bool all_unstable = true;
-    for (const StudyRow& r : rows) {
-        if (r.outputs.ok) return;
-        all_unstable = all_unstable && r.outputs.failure.rfind("unstable", 0) == 0;
-    }
-    const std::string message = what + ": all " + std::to_string(rows.size()) +
-                                " runs failed; the first: row " + std::to_string(rows[0].index) +
-                                ": " + rows[0].outputs.failure;
-    if (all_unstable) throw UnstableError(message);
-    throw InputError(message);
-}
-
 void print_summary(const Study& study, const nlohmann::json& a) {
     std::printf("study        %s (%s of the apex height, %s): %s\n", study.name.c_str(),
                 study.method.c_str(), study.shape.c_str(), study.description.c_str());

@@ -103,3 +103,17 @@ def test_calibrate_refuses_bad_columns_as_it_refuses_a_bad_file():
         ringjump.calibrate(data={"shape": ["dish", "cap"], "level": [1, 3], "height_mm": [560, -4]})
     with pytest.raises(ringjump.InputError, match="particles 2"):
         ringjump.calibrate(particles=2)
+
+
+def test_sensitivity_takes_a_study_as_a_dict_and_gives_the_command_lines_analysis(tmp_path):
+    study = {"shape": "dish", "level": 1, "method": "sweep", "points": 3,
+             "parameters": [{"name": "b_bend", "lower": 1e-5, "upper": 4e-5}]}
+    path = tmp_path / "study-mine.json"
+    path.write_text(json.dumps(study))
+    ours = ringjump.sensitivity(study, threads=2)
+    theirs = cli("sensitivity", "--study", str(path), "--results", str(tmp_path / "out"), "--json", "--quiet")
+    assert ours["sweeps"] == theirs["sweeps"]
+    assert ours["X"].shape == (3, 1) and np.allclose(ours["X"][:, 0], [1e-5, 2.5e-5, 4e-5], rtol=1e-12)
+    assert list(ours["Y"]) == [h for h in theirs["sweeps"][0]["apex_height_m"]]
+    with pytest.raises(ringjump.InputError, match="unknown key"):
+        ringjump.sensitivity({**study, "pointz": 3})
