@@ -62,6 +62,18 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
 
 Json vector_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
+// A matrix as nested arrays, row by row (SALib's S2[i][l]), NaN as null (JSON has no NaN).
+Json matrix_json(const Eigen::MatrixXd& m) {
+    Json rows = Json::array();
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+        Json row = Json::array();
+        for (Eigen::Index l = 0; l < m.cols(); ++l)
+            row.push_back(std::isnan(m(i, l)) ? Json(nullptr) : Json(m(i, l)));
+        rows.push_back(row);
+    }
+    return rows;
+}
+
 }  // namespace
 
 namespace {
@@ -83,7 +95,7 @@ long design_rows(const Study& s) {
     if (s.method == "sweep") return k * s.points;
     if (s.method == "local") return 1 + 2 * k * static_cast<long>(s.relative_steps.size());
     if (s.method == "morris") return static_cast<long>(s.trajectories) * (k + 1);
-    return static_cast<long>(s.base_samples) * (k + 2);
+    return static_cast<long>(s.base_samples) * (s.second_order ? 2 * k + 2 : k + 2);
 }
 
 }  // namespace
@@ -113,6 +125,7 @@ Study parse_study(const Json& document, const std::string& where) {
         } else if (key == "trajectories") s.trajectories = static_cast<int>(read.whole_in(value, key, 2, 100000));
         else if (key == "levels") s.levels = static_cast<int>(read.whole_in(value, key, 2, 1000));
         else if (key == "base_samples") s.base_samples = static_cast<int>(read.whole_in(value, key, 2, 1000000));
+        else if (key == "second_order") s.second_order = read.flag(value, key);
         else if (key == "bootstrap") s.bootstrap = static_cast<int>(read.whole_in(value, key, 0, 100000));
         else if (key == "seed") s.seed = static_cast<std::uint64_t>(read.whole_in(value, key, 0, 1L << 52));
         else if (key == "parameters") {
@@ -245,7 +258,7 @@ Eigen::MatrixXd study_design(const Study& study) {
     }
     const Eigen::MatrixXd unit = study.method == "morris"
                                      ? morris_design(k, study.trajectories, study.levels, study.seed)
-                                     : saltelli_design(k, study.base_samples, study.seed);
+                                     : saltelli_design(k, study.base_samples, study.seed, study.second_order);
     Eigen::MatrixXd d(unit.rows(), k);
     for (Eigen::Index r = 0; r < unit.rows(); ++r)
         d.row(r) = unit_to_values(study, unit.row(r).transpose()).transpose();
@@ -537,6 +550,7 @@ Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     j["dt_s"] = study.dt_s;  // the base step (a dt_s parameter varies it)
     j["parameters"] = Json::array();
     for (const StudyParameter& p : study.parameters) j["parameters"].push_back(p.name);
+    j["names"] = j["parameters"];  // as SALib's results carry them
     std::vector<double> heights, forces;
     Json failures = Json::array();
     for (const StudyRow& r : rows) {
@@ -597,19 +611,32 @@ Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     for (std::size_t i = 0; i < rows.size(); ++i) y(static_cast<Eigen::Index>(i)) = rows[i].outputs.apex_height_m;
     if (study.method == "morris") {
         Eigen::MatrixXd unit = morris_design(k, study.trajectories, study.levels, study.seed);
-        const MorrisIndices m = morris_indices(unit, y, k, study.trajectories);
-        j["mu_m"] = vector_json(m.mu);
-        j["mu_star_m"] = vector_json(m.mu_star);
-        j["sigma_m"] = vector_json(m.sigma);
+        const MorrisIndices m = morris_indices(unit, y, k, study.trajectories, study.bootstrap, study.seed);
+        // SALib's names; in metres of apex height per whole range of the parameter.
+        j["mu"] = vector_json(m.mu);
+        j["mu_star"] = vector_json(m.mu_star);
+        j["sigma"] = vector_json(m.sigma);
+        j["mu_star_conf"] = vector_json(m.mu_star_conf);
         return j;
     }
-    const SobolIndices s = sobol_indices(y, k, study.base_samples, study.bootstrap, study.seed);
+    const SobolIndices s = sobol_indices(y, k, study.base_samples, study.bootstrap, study.seed, 0.95,
+                                         study.second_order);
+    // SALib's names and shapes (S2 and S2_conf k x k, null where SALib has NaN), and the
+    // percentile intervals besides.
     j["S1"] = vector_json(s.S1);
+    j["S1_conf"] = vector_json(s.S1_conf);
     j["S1_low"] = vector_json(s.S1_low);
     j["S1_high"] = vector_json(s.S1_high);
     j["ST"] = vector_json(s.ST);
+    j["ST_conf"] = vector_json(s.ST_conf);
     j["ST_low"] = vector_json(s.ST_low);
     j["ST_high"] = vector_json(s.ST_high);
+    if (study.second_order) {
+        j["S2"] = matrix_json(s.S2);
+        j["S2_conf"] = matrix_json(s.S2_conf);
+        j["S2_low"] = matrix_json(s.S2_low);
+        j["S2_high"] = matrix_json(s.S2_high);
+    }
     j["mean_apex_height_m"] = s.mean;
     j["std_apex_height_m"] = std::sqrt(s.variance);
     return j;

@@ -35,7 +35,8 @@ struct Study {
     int points = 9;          // sweep: grid points per parameter
     std::vector<double> relative_steps = {0.01, 0.05};  // local: central steps in ln p
     int trajectories = 20, levels = 4;  // morris
-    int base_samples = 256;  // sobol: N of the Saltelli design (rows N (k + 2))
+    int base_samples = 256;  // sobol: N of the Saltelli design (rows N (2k + 2), or N (k + 2))
+    bool second_order = true;  // sobol: the BA rows and S2 (SALib's calc_second_order)
     int bootstrap = 200;
     std::uint64_t seed = 1;
     nlohmann::json document;     // as read

@@ -94,39 +94,68 @@ void require_finite_outputs(const Eigen::VectorXd& outputs, const char* where) {
     }
 }
 
+// The outputs of a Saltelli design, taken apart by block: fA[j], fB[j], fAB(j, i), fBA(j, i).
+struct SaltelliOutputs {
+    Eigen::VectorXd fA, fB;
+    Eigen::MatrixXd fAB, fBA;  // N x k; fBA empty without second order
+};
+
 // The estimators on the base rows `rows` (indices into 0..N-1, repeats allowed).
 struct SobolEstimate {
     Eigen::VectorXd S1, ST;
+    Eigen::MatrixXd S2;  // upper triangle only; empty without second order
     double mean = 0, variance = 0;
 };
 
-SobolEstimate estimate_sobol(const Eigen::VectorXd& fA, const Eigen::VectorXd& fB,
-                             const Eigen::MatrixXd& fAB, const std::vector<int>& rows) {
-    const int k = static_cast<int>(fAB.cols());
+SobolEstimate estimate_sobol(const SaltelliOutputs& f, const std::vector<int>& rows) {
+    const int k = static_cast<int>(f.fAB.cols());
+    const bool second_order = f.fBA.size() > 0;
     const double N = static_cast<double>(rows.size());
     SobolEstimate e;
     double sum = 0;
-    for (int j : rows) sum += fA[j] + fB[j];
+    for (int j : rows) sum += f.fA[j] + f.fB[j];
     e.mean = sum / (2 * N);
+    const double m = e.mean;
     double squares = 0;
-    for (int j : rows) {
-        squares += (fA[j] - e.mean) * (fA[j] - e.mean) + (fB[j] - e.mean) * (fB[j] - e.mean);
-    }
+    for (int j : rows) squares += (f.fA[j] - m) * (f.fA[j] - m) + (f.fB[j] - m) * (f.fB[j] - m);
     e.variance = squares / (2 * N - 1);
     e.S1 = Eigen::VectorXd::Zero(k);
     e.ST = Eigen::VectorXd::Zero(k);
+    if (second_order) e.S2 = Eigen::MatrixXd::Constant(k, k, kNaN);
     if (!(e.variance > 0)) return e;
     for (int i = 0; i < k; ++i) {
         double Vi = 0, VTi = 0;
         for (int j : rows) {
-            const double d = fAB(j, i) - fA[j];
-            Vi += (fB[j] - e.mean) * d;
+            const double d = f.fAB(j, i) - f.fA[j];
+            Vi += (f.fB[j] - m) * d;
             VTi += d * d;
         }
         e.S1[i] = Vi / N / e.variance;
         e.ST[i] = VTi / (2 * N) / e.variance;
     }
+    if (!second_order) return e;
+    // Closed index of (i, l): BA_i and AB_l share columns i and l (from A) and differ in all
+    // others, so mean g(BA_i) g(AB_l) - g(A) g(B) estimates V_i + V_l + V_il.
+    for (int i = 0; i < k; ++i) {
+        for (int l = i + 1; l < k; ++l) {
+            double Vil = 0;
+            for (int j : rows)
+                Vil += (f.fBA(j, i) - m) * (f.fAB(j, l) - m) - (f.fA[j] - m) * (f.fB[j] - m);
+            e.S2(i, l) = Vil / N / e.variance - e.S1[i] - e.S1[l];
+        }
+    }
     return e;
+}
+
+// The sample standard deviation (divisor n - 1), as numpy's std(ddof=1); NaN for n < 2.
+double standard_deviation(const std::vector<double>& v) {
+    if (v.size() < 2) return kNaN;
+    const double n = static_cast<double>(v.size());
+    double mean = 0;
+    for (double x : v) mean += x / n;
+    double squares = 0;
+    for (double x : v) squares += (x - mean) * (x - mean);
+    return std::sqrt(squares / (n - 1));
 }
 
 // The q-quantile of sorted values, linearly interpolated between order statistics.
@@ -171,18 +200,18 @@ Eigen::VectorXd to_range(const Eigen::VectorXd& unit, const Eigen::VectorXd& low
     return x;
 }
 
-long saltelli_rows(int k, int n_base) {
+long saltelli_rows(int k, int n_base, bool second_order) {
     require(k >= 1, "saltelli_rows", "k must be at least 1");
     require(n_base >= 2, "saltelli_rows", "n_base must be at least 2");
-    return static_cast<long>(n_base) * (k + 2);
+    return static_cast<long>(n_base) * (second_order ? 2 * k + 2 : k + 2);
 }
 
-Eigen::MatrixXd saltelli_design(int k, int n_base, std::uint64_t seed) {
+Eigen::MatrixXd saltelli_design(int k, int n_base, std::uint64_t seed, bool second_order) {
     const char* where = "saltelli_design";
     require(k >= 1, where, "k must be at least 1");
     require(n_base >= 2, where, "n_base must be at least 2");
-    const long rows = saltelli_rows(k, n_base);
-    require(rows <= std::numeric_limits<int>::max(), where, "n_base (k + 2) too large");
+    const long rows = saltelli_rows(k, n_base, second_order);
+    require(rows <= std::numeric_limits<int>::max(), where, "n_base (2k + 2) too large");
 
     std::mt19937_64 rng(seed);
     const std::vector<int> bases = first_primes(2 * k);
@@ -190,80 +219,127 @@ Eigen::MatrixXd saltelli_design(int k, int n_base, std::uint64_t seed) {
     coordinate.reserve(bases.size());
     for (int b : bases) coordinate.emplace_back(b, rng);
 
-    const Eigen::Index N = n_base;
+    const Eigen::Index block = second_order ? 2 * k + 2 : k + 2;
     Eigen::MatrixXd design(rows, k);
-    for (Eigen::Index j = 0; j < N; ++j) {
+    Eigen::RowVectorXd A(k), B(k);
+    for (Eigen::Index j = 0; j < n_base; ++j) {
         for (int i = 0; i < k; ++i) {
-            design(j, i) = coordinate[i](static_cast<std::uint64_t>(j));          // A
-            design(N + j, i) = coordinate[k + i](static_cast<std::uint64_t>(j));  // B
+            A[i] = coordinate[i](static_cast<std::uint64_t>(j));
+            B[i] = coordinate[k + i](static_cast<std::uint64_t>(j));
         }
-    }
-    for (int i = 0; i < k; ++i) {
-        auto AB_i = design.middleRows((2 + i) * N, N);
-        AB_i = design.topRows(N);
-        AB_i.col(i) = design.middleRows(N, N).col(i);
+        const Eigen::Index first = j * block;
+        design.row(first) = A;
+        for (int i = 0; i < k; ++i) {
+            design.row(first + 1 + i) = A;  // AB^(i)
+            design(first + 1 + i, i) = B[i];
+            if (second_order) {
+                design.row(first + 1 + k + i) = B;  // BA^(i)
+                design(first + 1 + k + i, i) = A[i];
+            }
+        }
+        design.row(first + block - 1) = B;
     }
     return design;
 }
 
 SobolIndices sobol_indices(const Eigen::VectorXd& outputs, int k, int n_base, int bootstrap,
-                           std::uint64_t seed, double confidence) {
+                           std::uint64_t seed, double confidence, bool second_order) {
     const char* where = "sobol_indices";
     require(k >= 1, where, "k must be at least 1");
     require(n_base >= 2, where, "n_base must be at least 2");
     require(bootstrap >= 0, where, "bootstrap must be non-negative");
     require(confidence > 0 && confidence < 1, where, "confidence must lie in (0, 1)");
-    const long rows = saltelli_rows(k, n_base);
+    const long rows = saltelli_rows(k, n_base, second_order);
     require(outputs.size() == rows, where,
-            "expected n_base (k + 2) = " + std::to_string(rows) + " outputs, got " +
-                std::to_string(outputs.size()));
+            std::string("expected n_base ") + (second_order ? "(2k + 2)" : "(k + 2)") + " = " +
+                std::to_string(rows) + " outputs, got " + std::to_string(outputs.size()));
     require_finite_outputs(outputs, where);
 
-    const Eigen::Index N = n_base;
-    const Eigen::VectorXd fA = outputs.segment(0, N);
-    const Eigen::VectorXd fB = outputs.segment(N, N);
-    const Eigen::MatrixXd fAB = outputs.segment(2 * N, k * N).reshaped(N, k);
+    // Take the blocks apart (SALib's separate_output_values).
+    const Eigen::Index N = n_base, block = second_order ? 2 * k + 2 : k + 2;
+    SaltelliOutputs f;
+    f.fA.resize(N);
+    f.fB.resize(N);
+    f.fAB.resize(N, k);
+    if (second_order) f.fBA.resize(N, k);
+    for (Eigen::Index j = 0; j < N; ++j) {
+        const Eigen::Index first = j * block;
+        f.fA[j] = outputs[first];
+        f.fB[j] = outputs[first + block - 1];
+        for (int i = 0; i < k; ++i) {
+            f.fAB(j, i) = outputs[first + 1 + i];
+            if (second_order) f.fBA(j, i) = outputs[first + 1 + k + i];
+        }
+    }
 
     std::vector<int> all(n_base);
     std::iota(all.begin(), all.end(), 0);
-    const SobolEstimate full = estimate_sobol(fA, fB, fAB, all);
+    const SobolEstimate full = estimate_sobol(f, all);
     require(full.variance > 0, where, "the outputs of A and B do not vary (V = 0)");
 
     SobolIndices result;
     result.S1 = full.S1;
     result.ST = full.ST;
+    result.S2 = full.S2;
     result.mean = full.mean;
     result.variance = full.variance;
 
-    std::vector<std::vector<double>> S1_boot(k), ST_boot(k);
+    // Bootstrap estimates of each index: S1 and ST by parameter, S2 by pair (i, l), i < l.
+    std::vector<std::vector<double>> S1_boot(k), ST_boot(k), S2_boot(second_order ? k * k : 0);
     std::mt19937_64 rng(seed);
     std::vector<int> resample(n_base);
     for (int b = 0; b < bootstrap; ++b) {
         for (int& j : resample) j = static_cast<int>(uniform_below(rng, n_base));
-        const SobolEstimate e = estimate_sobol(fA, fB, fAB, resample);
+        const SobolEstimate e = estimate_sobol(f, resample);
         // A resample drawing only rows of equal output has V = 0 and says nothing of the indices.
         if (!(e.variance > 0)) continue;
         for (int i = 0; i < k; ++i) {
             S1_boot[i].push_back(e.S1[i]);
             ST_boot[i].push_back(e.ST[i]);
+            if (second_order)
+                for (int l = i + 1; l < k; ++l) S2_boot[i * k + l].push_back(e.S2(i, l));
         }
     }
     result.bootstrap_used = static_cast<int>(S1_boot[0].size());
 
-    result.S1_low = result.S1_high = result.ST_low = result.ST_high =
-        Eigen::VectorXd::Constant(k, kNaN);
-    if (result.bootstrap_used > 0) {
-        const double alpha = 1 - confidence;
-        for (int i = 0; i < k; ++i) {
-            std::sort(S1_boot[i].begin(), S1_boot[i].end());
-            std::sort(ST_boot[i].begin(), ST_boot[i].end());
-            result.S1_low[i] = quantile(S1_boot[i], alpha / 2);
-            result.S1_high[i] = quantile(S1_boot[i], 1 - alpha / 2);
-            result.ST_low[i] = quantile(ST_boot[i], alpha / 2);
-            result.ST_high[i] = quantile(ST_boot[i], 1 - alpha / 2);
-        }
+    const double z = normal_quantile(0.5 + confidence / 2);
+    const double alpha = 1 - confidence;
+    // The half-width and the percentile interval of one index from its bootstrap estimates.
+    auto interval = [&](std::vector<double>& boot, double& conf, double& low, double& high) {
+        conf = z * standard_deviation(boot);
+        low = high = kNaN;
+        if (boot.empty()) return;
+        std::sort(boot.begin(), boot.end());
+        low = quantile(boot, alpha / 2);
+        high = quantile(boot, 1 - alpha / 2);
+    };
+    result.S1_conf = result.S1_low = result.S1_high = Eigen::VectorXd::Constant(k, kNaN);
+    result.ST_conf = result.ST_low = result.ST_high = Eigen::VectorXd::Constant(k, kNaN);
+    for (int i = 0; i < k; ++i) {
+        interval(S1_boot[i], result.S1_conf[i], result.S1_low[i], result.S1_high[i]);
+        interval(ST_boot[i], result.ST_conf[i], result.ST_low[i], result.ST_high[i]);
+    }
+    if (second_order) {
+        result.S2_conf = result.S2_low = result.S2_high = Eigen::MatrixXd::Constant(k, k, kNaN);
+        for (int i = 0; i < k; ++i)
+            for (int l = i + 1; l < k; ++l)
+                interval(S2_boot[i * k + l], result.S2_conf(i, l), result.S2_low(i, l),
+                         result.S2_high(i, l));
     }
     return result;
+}
+
+double normal_quantile(double p) {
+    require(p > 0 && p < 1, "normal_quantile", "p must lie in (0, 1)");
+    // Bisection on Phi(x) = erfc(-x / sqrt 2) / 2, monotone; 200 halvings of [-40, 40] reach
+    // the spacing of doubles. Called once per analysis, so speed does not matter.
+    double lo = -40, hi = 40;
+    for (int it = 0; it < 200 && hi - lo > 0; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (mid == lo || mid == hi) break;
+        (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
 }
 
 double morris_delta(int levels) {
@@ -314,10 +390,13 @@ Eigen::MatrixXd morris_design(int k, int trajectories, int levels, std::uint64_t
 }
 
 MorrisIndices morris_indices(const Eigen::MatrixXd& design, const Eigen::VectorXd& outputs, int k,
-                             int trajectories) {
+                             int trajectories, int bootstrap, std::uint64_t seed,
+                             double confidence) {
     const char* where = "morris_indices";
     require(k >= 1, where, "k must be at least 1");
     require(trajectories >= 1, where, "trajectories must be at least 1");
+    require(bootstrap >= 0, where, "bootstrap must be non-negative");
+    require(confidence > 0 && confidence < 1, where, "confidence must lie in (0, 1)");
     const long rows = static_cast<long>(trajectories) * (k + 1);
     require(design.rows() == rows && design.cols() == k, where,
             "the design must have trajectories (k + 1) = " + std::to_string(rows) +
@@ -367,6 +446,22 @@ MorrisIndices morris_indices(const Eigen::MatrixXd& design, const Eigen::VectorX
                 : std::sqrt((result.effects.col(i).array() - result.mu[i]).square().sum() /
                             (R - 1));
     }
+
+    // mu_star over resamples of the trajectories, with replacement (SALib draws them the same
+    // way, per parameter; here one draw serves all parameters).
+    std::vector<std::vector<double>> mu_star_boot(k);
+    std::mt19937_64 rng(seed);
+    for (int b = 0; b < bootstrap; ++b) {
+        Eigen::VectorXd sum = Eigen::VectorXd::Zero(k);
+        for (int t = 0; t < trajectories; ++t)
+            sum += result.effects.row(static_cast<Eigen::Index>(uniform_below(rng, trajectories)))
+                       .cwiseAbs()
+                       .transpose();
+        for (int i = 0; i < k; ++i) mu_star_boot[i].push_back(sum[i] / R);
+    }
+    const double z = normal_quantile(0.5 + confidence / 2);
+    result.mu_star_conf.resize(k);
+    for (int i = 0; i < k; ++i) result.mu_star_conf[i] = z * standard_deviation(mu_star_boot[i]);
     return result;
 }
 

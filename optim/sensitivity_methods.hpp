@@ -23,46 +23,62 @@ Eigen::VectorXd to_range(const Eigen::VectorXd& unit, const Eigen::VectorXd& low
 
 // ---- Sobol indices ----------------------------------------------------------------------------
 
-// Rows of the Saltelli design, N = n_base, in blocks of N rows:
-//   rows [0, N)                 A
-//   rows [N, 2N)                B
-//   rows [(2 + i) N, (3 + i) N) AB_i = A with column i taken from B, i = 0 .. k-1
-// so n_base (k + 2) rows in all (saltelli_rows). A and B are the first and last k coordinates of
-// a 2k-dimensional randomised Halton sequence (Owen's random digit permutations: an independent
-// random permutation of the digits 0..b-1 at every digit position of every coordinate), points
-// 0 .. N-1. Each row is then uniform on the cube, so the estimators' numerators stay unbiased,
-// while the sample fills the cube more evenly than independent uniforms (the errors at N = 2048
-// on the Ishigami function are a third of plain Monte Carlo's); the permutations also break up the
-// striped projections plain Halton shows in its high bases. The permutations depend only on
-// (k, seed), so A and B for a larger n_base begin with A and B for a smaller one.
-// Coordinates lie in [0, 1).
-Eigen::MatrixXd saltelli_design(int k, int n_base, std::uint64_t seed);
+// Rows of the Saltelli design in SALib's layout (SALib.sample.saltelli), N = n_base base samples
+// j = 0 .. N-1, each a block of consecutive rows:
+//   A_j, AB_j^(0), .., AB_j^(k-1), [BA_j^(0), .., BA_j^(k-1),] B_j
+// with AB^(i) = A with column i taken from B and BA^(i) = B with column i taken from A; the BA rows
+// only when second_order (SALib's calc_second_order, default true there and here). So a block
+// has 2k + 2 rows, or k + 2 without second order, and a file of these rows can be analysed by
+// SALib's sobol.analyze as well as by sobol_indices (saltelli_rows counts them).
+// A and B are the first and last k coordinates of a 2k-dimensional randomised Halton sequence
+// (Owen's random digit permutations: an independent random permutation of the digits 0..b-1 at
+// every digit position of every coordinate), points 0 .. N-1. Each row is then uniform on the
+// cube, so the estimators' numerators stay unbiased, while the sample fills the cube more evenly
+// than independent uniforms (the errors at N = 2048 on the Ishigami function are a third of plain
+// Monte Carlo's); the permutations also break up the striped projections plain Halton shows in
+// its high bases. The permutations depend only on (k, seed), so A and B for a larger n_base begin
+// with A and B for a smaller one. Coordinates lie in [0, 1).
+Eigen::MatrixXd saltelli_design(int k, int n_base, std::uint64_t seed, bool second_order = true);
 
-// n_base (k + 2), the number of rows of saltelli_design(k, n_base, seed).
-long saltelli_rows(int k, int n_base);
+// n_base (2k + 2), or n_base (k + 2) without second order: the rows of saltelli_design.
+long saltelli_rows(int k, int n_base, bool second_order = true);
 
 struct SobolIndices {
-    Eigen::VectorXd S1, S1_low, S1_high;  // first-order indices and their confidence interval
-    Eigen::VectorXd ST, ST_low, ST_high;  // total-effect indices and their confidence interval
+    // SALib's names. *_conf: half-widths of a normal interval, z sd(bootstrap estimates) with z
+    // the normal quantile at 0.5 + confidence / 2 (as SALib's sobol.analyze); *_low, *_high:
+    // the percentile interval of the same bootstrap estimates, which needs no normality.
+    Eigen::VectorXd S1, S1_conf, S1_low, S1_high;  // first-order indices
+    Eigen::VectorXd ST, ST_conf, ST_low, ST_high;  // total-effect indices
+    // Second-order indices S2(i, l), i < l, k x k; NaN on and below the diagonal, as SALib leaves
+    // them. Empty (0 x 0) without second order.
+    Eigen::MatrixXd S2, S2_conf, S2_low, S2_high;
     double variance = 0;  // V, of the pooled f(A), f(B) (2N values, divisor 2N - 1)
     double mean = 0;      // of the pooled f(A), f(B)
     int bootstrap_used = 0;  // resamples behind the intervals (those with V = 0 are dropped)
 };
 
-// Sobol indices from the outputs f at the rows of saltelli_design(k, n_base, seed), in row order
-// (the design itself is not needed). With V the variance of the pooled f(A), f(B) and m their mean:
-//   S1_i = 1/N sum_j (f(B)_j - m) (f(AB_i)_j - f(A)_j) / V  (Saltelli et al. 2010)
-//   ST_i = 1/(2N) sum_j (f(A)_j - f(AB_i)_j)^2 / V         (Jansen 1999)
-// Centring f(B) by m leaves the estimator consistent and removes a term m mean(f(AB_i) - f(A)),
-// zero on average but with a spread that grows with m^2 (a jump height's mean is large next to
-// its variation). Neither estimator is confined to [0, 1]: small negative S1 are noise.
-// Intervals: percentile bootstrap, `bootstrap` resamples (seeded by `seed`) of the N base rows
-// j with replacement, each re-estimating V, m and all indices; `confidence` their coverage.
+// Sobol indices from the outputs f at the rows of saltelli_design(k, n_base, seed, second_order),
+// in row order (the design itself is not needed, so the outputs of SALib's sampler's rows serve
+// as well). With V the variance of the pooled f(A), f(B), m their mean and g = f - m:
+//   S1_i    = 1/N sum_j g(B)_j (g(AB_i)_j - g(A)_j) / V                    (Saltelli et al. 2010)
+//   ST_i    = 1/(2N) sum_j (g(A)_j - g(AB_i)_j)^2 / V                      (Jansen 1999)
+//   S2_il   = 1/N sum_j (g(BA_i)_j g(AB_l)_j - g(A)_j g(B)_j) / V - S1_i - S1_l  (Saltelli 2002)
+// SALib computes the same on outputs standardised to mean 0 (its variance has divisor 2N).
+// Centring by m leaves the estimators consistent and removes terms such as m mean(f(AB_i) -
+// f(A)), zero on average but with a spread that grows with m^2 (a jump height's mean is large
+// next to its variation). No estimator is confined to [0, 1]: small negative values are noise.
+// Intervals: bootstrap, `bootstrap` resamples (seeded by `seed`) of the N base rows j with
+// replacement, each re-estimating V, m and all indices; `confidence` their coverage.
 // The bootstrap treats the base rows as independent, so for the quasi-random design the intervals
 // are those of plain Monte Carlo, conservative (the actual error is usually smaller). With
-// bootstrap = 0 the intervals are NaN. Throws if outputs are not finite or all equal (V = 0).
+// bootstrap = 0 the intervals are NaN (and the *_conf with fewer than 2 resamples). Throws if
+// outputs are not finite or all equal (V = 0).
 SobolIndices sobol_indices(const Eigen::VectorXd& outputs, int k, int n_base, int bootstrap = 200,
-                           std::uint64_t seed = 1, double confidence = 0.95);
+                           std::uint64_t seed = 1, double confidence = 0.95,
+                           bool second_order = true);
+
+// The quantile of the standard normal distribution at p in (0, 1) (z = 1.95996 at 0.975).
+double normal_quantile(double p);
 
 // ---- Morris elementary effects ----------------------------------------------------------------
 
@@ -81,6 +97,9 @@ struct MorrisIndices {
     Eigen::VectorXd mu;       // mean elementary effect
     Eigen::VectorXd mu_star;  // mean absolute elementary effect (Campolongo et al. 2007)
     Eigen::VectorXd sigma;    // standard deviation of the effects (divisor r - 1; NaN for r = 1)
+    // Half-width of mu_star's interval, as SALib's morris.analyze: z sd of mu_star over bootstrap
+    // resamples of the trajectories (NaN with fewer than 2 resamples).
+    Eigen::VectorXd mu_star_conf;
     Eigen::MatrixXd effects;  // the elementary effects, trajectories x k
 };
 
@@ -88,7 +107,9 @@ struct MorrisIndices {
 // (a morris_design, in row order), dx the signed change of coordinate i as read from the design,
 // so the effects are per unit of the unit cube (of the parameter's whole range). Throws unless
 // every step of every trajectory moves exactly one coordinate and each coordinate once.
+// mu_star_conf: `bootstrap` resamples of the trajectories (seeded by `seed`), at `confidence`.
 MorrisIndices morris_indices(const Eigen::MatrixXd& design, const Eigen::VectorXd& outputs, int k,
-                             int trajectories);
+                             int trajectories, int bootstrap = 100, std::uint64_t seed = 1,
+                             double confidence = 0.95);
 
 }  // namespace ringjump::optim

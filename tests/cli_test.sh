@@ -216,7 +216,16 @@ cat > "$work/study-small.json" <<'JSON'
  "parameters": [{"name": "b_bend", "lower": 1e-5, "upper": 4e-5, "log": true},
                 {"name": "bumps[0].width", "lower": 0.05, "upper": 0.06}]}
 JSON
-expect 0 "mu\* \[mm\]" sensitivity --study "$work/study-small.json" --results "$work/sens" --quiet
+expect 0 "mu\* \[mm\] +mu\*_conf \[mm\]" sensitivity --study "$work/study-small.json" --results "$work/sens" --quiet
+# The analysis carries SALib's names (morris.analyze's mu, mu_star, sigma, mu_star_conf; names).
+if python3 - "$work/sens/study-small.json" <<'PY'
+import json, sys
+a = json.load(open(sys.argv[1]))
+assert a["names"] == ["b_bend", "bumps[0].width"], a["names"]
+assert all(len(a[key]) == 2 for key in ("mu", "mu_star", "sigma", "mu_star_conf"))
+assert not any(key in a for key in ("mu_m", "mu_star_m", "sigma_m"))
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: sensitivity JSON lacks SALib's Morris names"; fi
 if "$ringjump" sensitivity --study "$work/study-small.json" --results "$work/shards" --shard 1/2 --quiet >/dev/null &&
    "$ringjump" sensitivity --study "$work/study-small.json" --results "$work/shards" --shard 2/2 --quiet >/dev/null &&
    "$ringjump" merge "$work"/shards/study-small.shard-*-of-2.csv --results "$work/merged" >/dev/null &&

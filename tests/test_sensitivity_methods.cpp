@@ -60,6 +60,9 @@ bool identical(const SobolIndices& a, const SobolIndices& b) {
     return identical(a.S1, b.S1) && identical(a.S1_low, b.S1_low) &&
            identical(a.S1_high, b.S1_high) && identical(a.ST, b.ST) &&
            identical(a.ST_low, b.ST_low) && identical(a.ST_high, b.ST_high) &&
+           identical(a.S1_conf, b.S1_conf) && identical(a.ST_conf, b.ST_conf) &&
+           identical(a.S2, b.S2) && identical(a.S2_conf, b.S2_conf) &&
+           identical(a.S2_low, b.S2_low) && identical(a.S2_high, b.S2_high) &&
            a.variance == b.variance && a.mean == b.mean && a.bootstrap_used == b.bootstrap_used;
 }
 
@@ -110,27 +113,60 @@ TEST(SensitivityMethods, ToRangeRejectsBadInput) {
 
 // ---- Saltelli design and Sobol indices --------------------------------------------------------
 
-TEST(SensitivityMethods, SaltelliDesignHasTheDocumentedBlocks) {
-    const int k = 4, N = 64;
-    const MatrixXd d = saltelli_design(k, N, 3);
-    ASSERT_EQ(d.rows(), N * (k + 2));
-    ASSERT_EQ(d.rows(), saltelli_rows(k, N));
-    ASSERT_EQ(d.cols(), k);
-    EXPECT_GE(d.minCoeff(), 0);
-    EXPECT_LT(d.maxCoeff(), 1);
+// The base samples A and B of a Saltelli design in SALib's layout: the first and last row of
+// each block of 2k + 2 (or k + 2) rows.
+struct BaseSamples {
+    MatrixXd A, B;
+};
+BaseSamples base_samples(const MatrixXd& design, int k, int N, bool second_order = true) {
+    const int block = second_order ? 2 * k + 2 : k + 2;
+    BaseSamples s{MatrixXd(N, k), MatrixXd(N, k)};
+    for (int j = 0; j < N; ++j) {
+        s.A.row(j) = design.row(j * block);
+        s.B.row(j) = design.row(j * block + block - 1);
+    }
+    return s;
+}
 
-    const MatrixXd A = d.topRows(N), B = d.middleRows(N, N);
-    EXPECT_FALSE(identical(A, B));
-    for (int i = 0; i < k; ++i) {
-        MatrixXd expected = A;
-        expected.col(i) = B.col(i);
-        EXPECT_TRUE(identical(d.middleRows((2 + i) * N, N), expected)) << "AB_" << i;
+TEST(SensitivityMethods, SaltelliDesignHasSALibsBlocks) {
+    const int k = 4, N = 64;
+    for (const bool second_order : {true, false}) {
+        SCOPED_TRACE(second_order ? "second order" : "first order only");
+        const int block = second_order ? 2 * k + 2 : k + 2;
+        const MatrixXd d = saltelli_design(k, N, 3, second_order);
+        ASSERT_EQ(d.rows(), N * block);
+        ASSERT_EQ(d.rows(), saltelli_rows(k, N, second_order));
+        ASSERT_EQ(d.cols(), k);
+        EXPECT_GE(d.minCoeff(), 0);
+        EXPECT_LT(d.maxCoeff(), 1);
+
+        const BaseSamples s = base_samples(d, k, N, second_order);
+        EXPECT_FALSE(identical(s.A, s.B));
+        for (int j = 0; j < N; ++j) {
+            const MatrixXd A = s.A.row(j), B = s.B.row(j);
+            for (int i = 0; i < k; ++i) {
+                // AB^(i): A with column i from B; BA^(i): B with column i from A.
+                MatrixXd AB = A, BA = B;
+                AB(0, i) = B(0, i);
+                BA(0, i) = A(0, i);
+                ASSERT_TRUE(identical(d.row(j * block + 1 + i), AB)) << "AB_" << j << "^" << i;
+                if (second_order) {
+                    ASSERT_TRUE(identical(d.row(j * block + 1 + k + i), BA)) << "BA_" << j << "^" << i;
+                }
+            }
+        }
+        // With or without second order, the same A and B.
+        const BaseSamples other = base_samples(saltelli_design(k, N, 3, !second_order), k, N, !second_order);
+        EXPECT_TRUE(identical(other.A, s.A));
+        EXPECT_TRUE(identical(other.B, s.B));
     }
 
+    const BaseSamples s = base_samples(saltelli_design(k, N, 3), k, N);
+    const MatrixXd& A = s.A;
     // A larger n_base extends the base samples of a smaller one.
-    const MatrixXd bigger = saltelli_design(k, 2 * N, 3);
-    EXPECT_TRUE(identical(bigger.topRows(N), A));
-    EXPECT_TRUE(identical(bigger.middleRows(2 * N, N), B));
+    const BaseSamples bigger = base_samples(saltelli_design(k, 2 * N, 3), k, 2 * N);
+    EXPECT_TRUE(identical(bigger.A.topRows(N), A));
+    EXPECT_TRUE(identical(bigger.B.topRows(N), s.B));
 
     // The base-2 coordinate puts 4 of the 64 points in each sixteenth of [0, 1), as plain Halton
     // does (the permutations map distinct 6-digit prefixes to distinct ones). No value repeats.
@@ -146,18 +182,30 @@ TEST(SensitivityMethods, SaltelliDesignHasTheDocumentedBlocks) {
     }
 }
 
-TEST(SensitivityMethods, IshigamiIndicesMatchTheAnalyticValues) {
-    // Analytic indices (Ishigami & Homma 1990; Sobol' & Levitan 1999), a = 7, b = 0.1.
+// The Ishigami function's analytic indices (Ishigami & Homma 1990; Sobol' & Levitan 1999), a = 7,
+// b = 0.1; its only interaction is x1 with x3.
+struct IshigamiIndices {
+    double V, S1[3], ST[3], S13;
+};
+IshigamiIndices ishigami_indices() {
     constexpr double a = 7, b = 0.1;
     const double pi4 = std::pow(kPi, 4), pi8 = std::pow(kPi, 8);
     const double V1 = 0.5 * std::pow(1 + b * pi4 / 5, 2);
     const double V2 = a * a / 8;
     const double V13 = b * b * pi8 * (1.0 / 18 - 1.0 / 50);
     const double V = V1 + V2 + V13;
-    const double S1[3] = {V1 / V, V2 / V, 0};
-    const double ST[3] = {(V1 + V13) / V, V2 / V, V13 / V};
+    return {V, {V1 / V, V2 / V, 0}, {(V1 + V13) / V, V2 / V, V13 / V}, V13 / V};
+}
+
+TEST(SensitivityMethods, IshigamiIndicesMatchTheAnalyticValues) {
+    constexpr double a = 7;
+    const IshigamiIndices exact = ishigami_indices();
+    const double V = exact.V;
+    const double* S1 = exact.S1;
+    const double* ST = exact.ST;
     ASSERT_NEAR(S1[0], 0.3139, 1e-4);
     ASSERT_NEAR(ST[2], 0.2437, 1e-4);
+    ASSERT_NEAR(exact.S13, 0.2437, 1e-4);
 
     const int k = 3, N = 8192;
     const MatrixXd design = saltelli_design(k, N, 1);
@@ -179,7 +227,48 @@ TEST(SensitivityMethods, IshigamiIndicesMatchTheAnalyticValues) {
         // The intervals are informative: a few hundredths wide at this N, not the whole [0, 1].
         EXPECT_LT(s.S1_high[i] - s.S1_low[i], 0.15);
         EXPECT_LT(s.ST_high[i] - s.ST_low[i], 0.15);
+        // SALib's half-widths: within the published values too, and about half the percentile
+        // interval's width (the bootstrap estimates are close to normal here).
+        EXPECT_LE(std::abs(s.S1[i] - S1[i]), s.S1_conf[i]) << "S1_conf of x" << i + 1;
+        EXPECT_LE(std::abs(s.ST[i] - ST[i]), s.ST_conf[i]) << "ST_conf of x" << i + 1;
+        EXPECT_NEAR(s.S1_conf[i], (s.S1_high[i] - s.S1_low[i]) / 2, 0.3 * s.S1_conf[i]);
+        EXPECT_NEAR(s.ST_conf[i], (s.ST_high[i] - s.ST_low[i]) / 2, 0.3 * s.ST_conf[i]);
     }
+
+    // Second order: S2_13 = V13 / V, the others 0; NaN on and below the diagonal, as SALib.
+    ASSERT_EQ(s.S2.rows(), k);
+    ASSERT_EQ(s.S2.cols(), k);
+    const double S2[3][3] = {{0, 0, exact.S13}, {0, 0, 0}, {0, 0, 0}};
+    for (int i = 0; i < k; ++i) {
+        for (int l = 0; l < k; ++l) {
+            if (l <= i) {
+                EXPECT_TRUE(std::isnan(s.S2(i, l)) && std::isnan(s.S2_conf(i, l))) << i << l;
+                continue;
+            }
+            std::printf("  S2 x%d x%d: %.4f +- %.4f [%.4f, %.4f] (analytic %.4f)\n", i + 1, l + 1,
+                        s.S2(i, l), s.S2_conf(i, l), s.S2_low(i, l), s.S2_high(i, l), S2[i][l]);
+            EXPECT_NEAR(s.S2(i, l), S2[i][l], 0.05) << "S2 of x" << i + 1 << " x" << l + 1;
+            EXPECT_LE(std::abs(s.S2(i, l) - S2[i][l]), s.S2_conf(i, l)) << i << l;
+            EXPECT_LE(s.S2_low(i, l), S2[i][l]) << i << l;
+            EXPECT_GE(s.S2_high(i, l), S2[i][l]) << i << l;
+            EXPECT_LT(s.S2_conf(i, l), 0.1);
+        }
+    }
+
+    // Without second order: the same S1 and ST from the first k + 2 rows of each block.
+    const MatrixXd first = saltelli_design(k, N, 1, false);
+    const SobolIndices f = sobol_indices(evaluate(first, ishigami), k, N, 200, 1, 0.95, false);
+    EXPECT_TRUE(identical(f.S1, s.S1));
+    EXPECT_TRUE(identical(f.ST, s.ST));
+    EXPECT_TRUE(identical(f.S1_conf, s.S1_conf));
+    EXPECT_EQ(f.S2.size(), 0);
+}
+
+TEST(SensitivityMethods, NormalQuantileIsTheInverseOfPhi) {
+    EXPECT_NEAR(ringjump::optim::normal_quantile(0.975), 1.959963984540054, 1e-12);
+    EXPECT_NEAR(ringjump::optim::normal_quantile(0.5), 0, 1e-15);
+    EXPECT_NEAR(ringjump::optim::normal_quantile(0.05), -1.6448536269514722, 1e-12);
+    EXPECT_THROW(ringjump::optim::normal_quantile(1), std::invalid_argument);
 }
 
 TEST(SensitivityMethods, LinearFunctionIndicesAreTheSquaredCoefficientShares) {
@@ -203,6 +292,12 @@ TEST(SensitivityMethods, LinearFunctionIndicesAreTheSquaredCoefficientShares) {
     EXPECT_EQ(s.ST[3], 0);
     EXPECT_EQ(s.ST_low[3], 0);
     EXPECT_EQ(s.ST_high[3], 0);
+    // An additive function has no interactions.
+    for (int i = 0; i < k; ++i) {
+        for (int l = i + 1; l < k; ++l) {
+            EXPECT_NEAR(s.S2(i, l), 0, 0.02) << i << l;
+        }
+    }
 }
 
 TEST(SensitivityMethods, FunctionOfOneVariableGetsAllTheVariance) {
@@ -219,7 +314,17 @@ TEST(SensitivityMethods, FunctionOfOneVariableGetsAllTheVariance) {
         EXPECT_EQ(s.ST[i], 0) << i;
         EXPECT_EQ(s.S1_low[i], 0) << i;
         EXPECT_EQ(s.S1_high[i], 0) << i;
+        EXPECT_EQ(s.S1_conf[i], 0) << i;
+        // A pair without x3: f(BA_i) = f(B) and f(AB_l) = f(A), so S2 is zero exactly.
+        for (int l = i + 1; l < k; ++l) {
+            if (l != 2) {
+                EXPECT_EQ(s.S2(i, l), 0) << i << l;
+            }
+        }
     }
+    // A pair with x3: no interaction of a function of x3 alone.
+    EXPECT_NEAR(s.S2(1, 2), 0, 0.02);
+    EXPECT_NEAR(s.S2(2, 4), 0, 0.02);
 }
 
 TEST(SensitivityMethods, SobolIndicesRejectBadInput) {
@@ -257,7 +362,7 @@ TEST(SensitivityMethods, DesignsDependOnlyOnTheirArguments) {
     // Unrelated work in between changes nothing.
     (void)saltelli_design(5, 300, 7);
     (void)morris_design(6, 10, 6, 7);
-    (void)sobol_indices(VectorXd::LinSpaced(500, 0, 1), 3, 100, 50, 9);
+    (void)sobol_indices(VectorXd::LinSpaced(800, 0, 1), 3, 100, 50, 9);
     EXPECT_TRUE(identical(saltelli_design(3, 100, 42), s1));
     EXPECT_TRUE(identical(morris_design(3, 20, 4, 42), m1));
 
@@ -272,8 +377,13 @@ TEST(SensitivityMethods, DesignsDependOnlyOnTheirArguments) {
     const MatrixXd golden = saltelli_design(2, 4, 1);
     EXPECT_EQ(golden(0, 0), 0.98001589171498737);
     EXPECT_EQ(golden(0, 1), 0.3789905955916395);
-    EXPECT_EQ(golden(5, 0), 0.042076735853834285);
-    EXPECT_EQ(golden(5, 1), 0.40883062623162525);
+    // B_1: the last row of the second block of 2k + 2 = 6 rows (row 5 when B was a block of N).
+    EXPECT_EQ(golden(11, 0), 0.042076735853834285);
+    EXPECT_EQ(golden(11, 1), 0.40883062623162525);
+    // Without second order the block has k + 2 = 4 rows; A and B are the same points.
+    const MatrixXd golden_first = saltelli_design(2, 4, 1, false);
+    EXPECT_EQ(golden_first(0, 0), 0.98001589171498737);
+    EXPECT_EQ(golden_first(7, 1), 0.40883062623162525);
     const MatrixXd morris_golden = morris_design(3, 2, 4, 2);
     const int levels[24] = {2, 0, 0, 0, 2, 2, 0, 0, 1, 1, 1, 3,
                             0, 2, 2, 2, 3, 3, 1, 1, 0, 0, 0, 2};  // column-major, times p - 1
@@ -375,6 +485,18 @@ TEST(SensitivityMethods, MorrisRanksAKnownFunction) {
     EXPECT_GT(m.sigma[0], 0.5);  // the interaction spreads the effects of x1 and x4
     EXPECT_GT(m.sigma[3], 0.5);
     EXPECT_DOUBLE_EQ(m.mu[0], m.mu_star[0]);  // all positive
+
+    // SALib's mu_star_conf: z sd(mean |EE| over resampled trajectories) ~ z sd(|EE|) / sqrt(r);
+    // the effects of x1 are all positive, so sd(|EE_1|) = sigma_1. Constant effects: zero.
+    const double z = 1.959963984540054;
+    EXPECT_NEAR(m.mu_star_conf[0], z * m.sigma[0] / std::sqrt(r), 0.25 * m.mu_star_conf[0]);
+    EXPECT_NEAR(m.mu_star_conf[1], 0, 1e-12);
+    EXPECT_EQ(m.mu_star_conf[2], 0);
+    // The bootstrap is seeded; at 90 % the half-width is narrower.
+    const MorrisIndices again = morris_indices(d, evaluate(d, f), k, r);
+    EXPECT_EQ(again.mu_star_conf[0], m.mu_star_conf[0]);
+    EXPECT_LT(morris_indices(d, evaluate(d, f), k, r, 100, 1, 0.9).mu_star_conf[0], m.mu_star_conf[0]);
+    EXPECT_TRUE(std::isnan(morris_indices(d, evaluate(d, f), k, r, 1).mu_star_conf[0]));
 }
 
 TEST(SensitivityMethods, MorrisEffectsOfALinearFunctionAreItsCoefficients) {

@@ -79,8 +79,12 @@ def main(json_path, png_path):
         fig = bars(a, f"{a['study']}: local elasticities of the apex ({a['shape']})", series,
                    "d ln(apex) / d ln(p)")
     elif method == "morris":
-        series = [("mu*", [v * 1e3 for v in a["mu_star_m"]], None, None),
-                  ("sigma", [v * 1e3 for v in a["sigma_m"]], None, None)]
+        # mu* with SALib's half-width mu_star_conf (null with fewer than 2 resamples).
+        mu_star = [v * 1e3 for v in a["mu_star"]]
+        conf = [0.0 if c is None else c * 1e3 for c in a["mu_star_conf"]]
+        series = [("mu*", mu_star, [m - c for m, c in zip(mu_star, conf)],
+                   [m + c for m, c in zip(mu_star, conf)]),
+                  ("sigma", [v * 1e3 for v in a["sigma"]], None, None)]
         fig = bars(a, f"{a['study']}: Morris elementary effects ({a['shape']})", series,
                    "effect on the apex over the range [mm]")
     else:

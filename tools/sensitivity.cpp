@@ -3,6 +3,7 @@
 
 #include <omp.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -72,12 +73,24 @@ void print_summary(const Study& study, const nlohmann::json& a) {
             std::printf("  %-16s %6.3f [%6.3f, %6.3f]   %6.3f [%6.3f, %6.3f]\n", names[i].get<std::string>().c_str(),
                         a["S1"][i].get<double>(), a["S1_low"][i].get<double>(), a["S1_high"][i].get<double>(),
                         a["ST"][i].get<double>(), a["ST_low"][i].get<double>(), a["ST_high"][i].get<double>());
+        // Second order, as SALib prints it: each pair once, with its half-width.
+        if (a.contains("S2")) {
+            std::printf("  pair                               S2 +- S2_conf\n");
+            for (std::size_t i = 0; i < names.size(); ++i)
+                for (std::size_t l = i + 1; l < names.size(); ++l) {
+                    const auto& conf = a["S2_conf"][i][l];  // null with fewer than 2 resamples
+                    std::printf("  %-16s %-16s %6.3f +- %.3f\n", names[i].get<std::string>().c_str(),
+                                names[l].get<std::string>().c_str(), a["S2"][i][l].get<double>(),
+                                conf.is_null() ? NAN : conf.get<double>());
+                }
+        }
     }
     if (study.method == "morris") {
-        std::printf("  parameter          mu* [mm]   sigma [mm]\n");
+        std::printf("  parameter          mu* [mm]   mu*_conf [mm]   sigma [mm]\n");
+        auto mm = [](const nlohmann::json& v) { return v.is_null() ? NAN : v.get<double>() * 1e3; };
         for (std::size_t i = 0; i < names.size(); ++i)
-            std::printf("  %-16s %9.2f  %9.2f\n", names[i].get<std::string>().c_str(),
-                        a["mu_star_m"][i].get<double>() * 1e3, a["sigma_m"][i].get<double>() * 1e3);
+            std::printf("  %-16s %9.2f  %13.2f  %11.2f\n", names[i].get<std::string>().c_str(),
+                        mm(a["mu_star"][i]), mm(a["mu_star_conf"][i]), mm(a["sigma"][i]));
     }
     if (study.method == "sweep")
         for (const auto& s : a["sweeps"]) {

@@ -42,6 +42,15 @@ def sobol_table(add, study, label):
             f"{study['S1_high'][i]:.3f}] | {study['ST'][i]:.3f} | [{study['ST_low'][i]:.3f}, "
             f"{study['ST_high'][i]:.3f}] |")
     add("")
+    # Second order (SALib's S2, S2_conf; absent in studies run with "second_order": false).
+    if "S2" in study:
+        names = study["parameters"]
+        pairs = [(study["S2"][i][l], study["S2_conf"][i][l], names[i], names[l])
+                 for i in range(len(names)) for l in range(i + 1, len(names))]
+        if pairs:
+            s2, conf, a, b = max(pairs, key=lambda p: abs(p[0]))
+            conf_text = "" if conf is None else f" +- {conf:.3f}"
+            add(f"Largest second-order index: {a} with {b}, S2 = {s2:.3f}{conf_text}.\n")
 
 
 def sweep_lines(add, study, label):
