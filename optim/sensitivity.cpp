@@ -107,6 +107,22 @@ Study parse_study(const Json& document, const std::string& where) {
     s.document = document;
     s.name = std::filesystem::path(where).stem().string();
     if (document.contains("method")) s.method = read.text(document.at("method"), "method");
+    if (document.contains("parameters") && document.contains("problem"))
+        read.fail("(top)", "give 'parameters' or a SALib 'problem', not both");
+    // The checks of one parameter, the same in both forms; `path` names it in messages.
+    auto add_parameter = [&](const StudyParameter& p, const std::string& path, const std::string& name_path) {
+        for (const StudyParameter& q : s.parameters)
+            if (q.name == p.name) read.fail(name_path, "'" + p.name + "' is listed twice");
+        const bool ranged = s.method != "local";
+        if (!(p.lower < p.upper)) read.fail(path, "lower must be below upper");
+        if (p.log_scale && !(p.lower > 0)) read.fail(path, "a log range needs lower > 0");
+        // The numerics have ranges of their own: a step that cannot run, a ring too small.
+        if (ranged && p.name == "particles" && !(p.lower >= 8 && p.upper <= kMaxParticles))
+            read.fail(path, "particles must stay from 8 to " + std::to_string(kMaxParticles));
+        if (ranged && p.name == "dt_s" && !(p.lower >= 1e-9 && p.upper <= 1e-3))
+            read.fail(path, "dt_s must stay from 1e-9 to 1e-3 s");
+        s.parameters.push_back(p);
+    };
     for (const auto& [key, value] : document.items()) {
         if (key == "description") s.description = read.text(value, key);
         else if (key == "shape") s.shape = read.text(value, key);
@@ -136,25 +152,53 @@ Study parse_study(const Json& document, const std::string& where) {
                 read.only_keys(value[i], path, {"name", "lower", "upper", "log"});
                 StudyParameter p;
                 p.name = read.text(read.member(value[i], path, "name"), path + ".name");
-                for (const StudyParameter& q : s.parameters)
-                    if (q.name == p.name) read.fail(path + ".name", "'" + p.name + "' is listed twice");
                 // A local study steps about the scene's own values: it needs no range.
                 const bool ranged = s.method != "local";
                 p.lower = ranged ? read.number(read.member(value[i], path, "lower"), path + ".lower") : 0;
                 p.upper = ranged ? read.number(read.member(value[i], path, "upper"), path + ".upper") : 1;
                 if (value[i].contains("log")) p.log_scale = read.flag(value[i]["log"], path + ".log");
-                if (!(p.lower < p.upper)) read.fail(path, "lower must be below upper");
-                if (p.log_scale && !(p.lower > 0)) read.fail(path, "a log range needs lower > 0");
-                // The numerics have ranges of their own: a step that cannot run, a ring too small.
-                if (ranged && p.name == "particles" && !(p.lower >= 8 && p.upper <= kMaxParticles))
-                    read.fail(path, "particles must stay from 8 to " + std::to_string(kMaxParticles));
-                if (ranged && p.name == "dt_s" && !(p.lower >= 1e-9 && p.upper <= 1e-3))
-                    read.fail(path, "dt_s must stay from 1e-9 to 1e-3 s");
-                s.parameters.push_back(p);
+                add_parameter(p, path, path + ".name");
+            }
+        } else if (key == "problem") {
+            // SALib's problem dict: {"num_vars": D, "names": [...], "bounds": [[lo, hi], ...]},
+            // each parameter uniform on its bounds. Groups and other distributions change what
+            // the design and the indices mean; they are refused rather than ignored.
+            read.only_keys(value, key, {"num_vars", "names", "bounds", "groups", "dists"});
+            if (value.contains("groups") && !value["groups"].is_null())
+                read.fail("problem.groups", "groups are not supported: each parameter is its own factor "
+                                            "(remove 'groups')");
+            const long n = read.whole_in(read.member(value, key, "num_vars"), "problem.num_vars", 1, 100);
+            const Json& names = read.array(read.member(value, key, "names"), "problem.names");
+            const Json& bounds = read.array(read.member(value, key, "bounds"), "problem.bounds");
+            if (static_cast<long>(names.size()) != n)
+                read.fail("problem.names", std::to_string(names.size()) + " names, but num_vars is " + std::to_string(n));
+            if (static_cast<long>(bounds.size()) != n)
+                read.fail("problem.bounds", std::to_string(bounds.size()) + " bounds, but num_vars is " + std::to_string(n));
+            if (value.contains("dists")) {
+                const Json& dists = read.array(value["dists"], "problem.dists");
+                if (static_cast<long>(dists.size()) != n)
+                    read.fail("problem.dists", std::to_string(dists.size()) + " dists, but num_vars is " + std::to_string(n));
+                for (std::size_t i = 0; i < dists.size(); ++i) {
+                    const std::string path = "problem.dists[" + std::to_string(i) + "]";
+                    const std::string d = read.text(dists[i], path);
+                    if (d != "unif")
+                        read.fail(path, "'" + d + "': only uniform distributions ('unif') are supported");
+                }
+            }
+            for (std::size_t i = 0; i < names.size(); ++i) {
+                const std::string path = "problem.bounds[" + std::to_string(i) + "]";
+                StudyParameter p;
+                p.name = read.text(names[i], "problem.names[" + std::to_string(i) + "]");
+                const std::vector<double> range = read.numbers(bounds[i], path);
+                if (range.size() != 2) read.fail(path, "expected [lower, upper]");
+                p.lower = range[0];
+                p.upper = range[1];
+                add_parameter(p, path, "problem.names[" + std::to_string(i) + "]");
             }
         } else read.fail(key, "unknown key");
     }
-    if (s.parameters.empty()) read.fail("(top)", "missing key 'parameters'");
+    if (s.parameters.empty()) read.fail("(top)", "missing key 'parameters' (or a SALib 'problem')");
+    const std::string parameters_key = document.contains("problem") ? "problem" : "parameters";
     if (s.method != "sweep" && s.method != "local" && s.method != "morris" && s.method != "sobol")
         read.fail("method", "'" + s.method + "' is not sweep, local, morris or sobol");
     if (s.level && s.stored_energy_J) read.fail("(top)", "give a level or a stored_energy_J, not both");
@@ -173,10 +217,10 @@ Study parse_study(const Json& document, const std::string& where) {
         const Eigen::VectorXd base = base_values(s);
         for (std::size_t i = 0; i < s.parameters.size(); ++i)
             if (s.method == "local" && !(base(static_cast<Eigen::Index>(i)) > 0))
-                read.fail("parameters[" + std::to_string(i) + "]", "a local elasticity needs a positive base value");
+                read.fail(parameters_key + "[" + std::to_string(i) + "]", "a local elasticity needs a positive base value");
     } catch (const InputError& e) {
         if (std::string(e.what()).rfind(where, 0) == 0) throw;
-        read.fail("parameters", e.what());
+        read.fail(parameters_key, e.what());
     }
     return s;
 }

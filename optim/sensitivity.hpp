@@ -44,6 +44,8 @@ struct Study {
 };
 
 // Reads a study file (or an embedded problems/study-*.json by name); InputError saying where.
+// The parameters come as "parameters" ([{"name", "lower", "upper", "log"}, ...]) or as SALib's
+// problem dict, "problem": {"num_vars", "names", "bounds"} (uniform; no groups), not both.
 Study load_study(const std::string& name_or_path);
 Study parse_study(const nlohmann::json& document, const std::string& where);
 

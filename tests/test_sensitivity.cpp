@@ -78,4 +78,61 @@ TEST(Sensitivity, BadStudiesSayWhatAndWhere) {
 }
 
 }  // namespace
+
+// SALib's problem dict in place of "parameters": the same study, the same design.
+TEST(Sensitivity, ASALibProblemDictIsTheParametersForm) {
+    nlohmann::json d = small_study("sobol").document;
+    d.erase("parameters");
+    d["problem"] = nlohmann::json::parse(R"({"num_vars": 2, "names": ["k_bend", "bumps[0].width"],
+                                             "bounds": [[0.5, 2.0], [0.05, 0.06]],
+                                             "dists": ["unif", "unif"], "groups": null})");
+    const Study from_problem = parse_study(d, "problem-form");
+    nlohmann::json e = small_study("sobol").document;
+    e["parameters"] = nlohmann::json::parse(R"([{"name": "k_bend", "lower": 0.5, "upper": 2.0},
+                                                {"name": "bumps[0].width", "lower": 0.05, "upper": 0.06}])");
+    const Study from_parameters = parse_study(e, "parameters-form");
+    ASSERT_EQ(from_problem.parameters.size(), 2u);
+    for (std::size_t i = 0; i < 2; ++i) {
+        EXPECT_EQ(from_problem.parameters[i].name, from_parameters.parameters[i].name);
+        EXPECT_EQ(from_problem.parameters[i].lower, from_parameters.parameters[i].lower);
+        EXPECT_EQ(from_problem.parameters[i].upper, from_parameters.parameters[i].upper);
+        EXPECT_FALSE(from_problem.parameters[i].log_scale);
+    }
+    EXPECT_EQ(study_design(from_problem), study_design(from_parameters));
+}
+
+TEST(Sensitivity, BadProblemDictsSayWhatAndWhere) {
+    auto fails = [](const std::string& problem, const std::string& fragment, bool keep_parameters = false) {
+        nlohmann::json d = small_study("sobol").document;
+        if (!keep_parameters) d.erase("parameters");
+        d["problem"] = nlohmann::json::parse(problem);
+        try {
+            parse_study(d, "bad");
+            ADD_FAILURE() << "no error for " << fragment;
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+        }
+    };
+    const std::string good = R"("names": ["k_bend", "b_bend"], "bounds": [[0.5, 2], [1e-5, 4e-5]])";
+    fails(R"({"num_vars": 2, )" + good + "}", "bad: (top): give 'parameters' or a SALib 'problem', not both", true);
+    fails(R"({"num_vars": 3, )" + good + "}", "problem.names: 2 names, but num_vars is 3");
+    fails(R"({"num_vars": 2, "names": ["k_bend", "b_bend"], "bounds": [[0.5, 2]]})", "problem.bounds: 1 bounds");
+    fails(R"({"num_vars": 2, "groups": ["g", "g"], )" + good + "}", "problem.groups: groups are not supported");
+    fails(R"({"num_vars": 2, "dists": ["unif", "norm"], )" + good + "}",
+          "problem.dists[1]: 'norm': only uniform distributions ('unif')");
+    fails(R"({"num_vars": 2, "names": ["k_bend", "stiffness"], "bounds": [[0.5, 2], [1, 2]]})", "stiffness");
+    fails(R"({"num_vars": 2, "names": ["k_bend", "k_bend"], "bounds": [[0.5, 2], [1, 2]]})",
+          "problem.names[1]: 'k_bend' is listed twice");
+    fails(R"({"num_vars": 2, "names": ["k_bend", "b_bend"], "bounds": [[0.5, 2], [4e-5, 1e-5]]})",
+          "problem.bounds[1]: lower must be below upper");
+    fails(R"({"num_vars": 2, "names": ["k_bend", "b_bend"], "bounds": [[0.5, 2], [1e-5]]})",
+          "problem.bounds[1]: expected [lower, upper]");
+    fails(R"({"num_vars": 1, "names": ["particles"], "bounds": [[3, 64]]})", "particles must stay from 8");
+    fails(R"({"num_vars": 2, "colour": 1, )" + good + "}", "problem.colour: unknown key");
+    fails(R"({"num_vars": "2", )" + good + "}", "problem.num_vars");
+    nlohmann::json neither = small_study("sobol").document;
+    neither.erase("parameters");
+    EXPECT_THROW(parse_study(neither, "bad"), InputError);
+}
+
 }  // namespace ringjump::optim
