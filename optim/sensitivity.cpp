@@ -17,6 +17,7 @@
 
 #include <ringjump/csv.hpp>
 #include <ringjump/errors.hpp>
+#include <ringjump/input_file.hpp>
 #include <ringjump/json_reader.hpp>
 #include <ringjump/limits.hpp>
 #include <ringjump/output.hpp>
@@ -100,6 +101,67 @@ long design_rows(const Study& s) {
 
 }  // namespace
 
+namespace {
+
+// The unit-cube coordinates of an imported design's rows (linear in the bounds: such a study
+// has no log-scale parameter), so that Morris effects are per whole range as for a native one.
+Eigen::MatrixXd imported_unit_design(const Study& s) {
+    Eigen::MatrixXd unit = s.imported_design;
+    for (std::size_t i = 0; i < s.parameters.size(); ++i) {
+        const StudyParameter& p = s.parameters[i];
+        auto column = unit.col(static_cast<Eigen::Index>(i));
+        column = (column.array() - p.lower) / (p.upper - p.lower);
+    }
+    return unit;
+}
+
+// Reads the study's "design" file and sets N from its rows: InputError (naming the study, the
+// key and the file) unless the rows fit the method's layout.
+void import_design(Study& s, const Json& document, const JsonReader& read, const std::string& parameters_key) {
+    if (s.method != "sobol" && s.method != "morris")
+        read.fail("design", "a design file serves the sobol and morris methods only");
+    for (const char* sized : {"base_samples", "trajectories"})
+        if (document.contains(sized)) read.fail(sized, "set by the rows of the design file; remove it");
+    const auto k = static_cast<Eigen::Index>(s.parameters.size());
+    Eigen::VectorXd lower(k), upper(k);
+    for (Eigen::Index i = 0; i < k; ++i) {
+        const StudyParameter& p = s.parameters[static_cast<std::size_t>(i)];
+        if (p.log_scale)
+            read.fail(parameters_key, "'" + p.name + "': a design file holds the values themselves; drop 'log'");
+        lower(i) = p.lower;
+        upper(i) = p.upper;
+    }
+    try {
+        s.imported_design = read_design_file(s.design_file, lower, upper);
+    } catch (const InputError& e) {
+        read.fail("design", e.what());
+    }
+    const long rows = s.imported_design.rows();
+    const std::string file = s.design_file + ": ";
+    if (s.method == "sobol") {
+        const long block = s.second_order ? 2 * k + 2 : k + 2;
+        if (rows % block != 0 || rows / block < 2)
+            read.fail("design", file + std::to_string(rows) + " rows: not N (" +
+                                    (s.second_order ? "2k + 2" : "k + 2") + ") = N " + std::to_string(block) +
+                                    " with N >= 2 (second_order " + (s.second_order ? "true" : "false") +
+                                    ", as SALib's calc_second_order)");
+        s.base_samples = static_cast<int>(rows / block);
+        return;
+    }
+    if (rows % (k + 1) != 0 || rows / (k + 1) < 2)
+        read.fail("design", file + std::to_string(rows) + " rows: not r (k + 1) = r " + std::to_string(k + 1) +
+                                " with r >= 2 trajectories");
+    s.trajectories = static_cast<int>(rows / (k + 1));
+    try {  // the trajectories' structure: each step moves one coordinate, each coordinate once
+        (void)morris_indices(imported_unit_design(s), Eigen::VectorXd::Zero(rows), static_cast<int>(k),
+                             s.trajectories, 0);
+    } catch (const std::invalid_argument& e) {
+        read.fail("design", file + e.what() + " (rows counted from 0, comment lines left out)");
+    }
+}
+
+}  // namespace
+
 Study parse_study(const Json& document, const std::string& where) {
     const JsonReader read{where};
     read.object(document, "(top)");
@@ -142,6 +204,14 @@ Study parse_study(const Json& document, const std::string& where) {
         else if (key == "levels") s.levels = static_cast<int>(read.whole_in(value, key, 2, 1000));
         else if (key == "base_samples") s.base_samples = static_cast<int>(read.whole_in(value, key, 2, 1000000));
         else if (key == "second_order") s.second_order = read.flag(value, key);
+        else if (key == "design") {
+            const std::filesystem::path file = read.text(value, key);
+            // Relative to the study file's folder, then absolute (see Study::design_file).
+            const std::filesystem::path full =
+                file.is_absolute() ? file : std::filesystem::path(where).parent_path() / file;
+            s.design_file = std::filesystem::absolute(full).lexically_normal().string();
+            s.document["design"] = s.design_file;
+        }
         else if (key == "bootstrap") s.bootstrap = static_cast<int>(read.whole_in(value, key, 0, 100000));
         else if (key == "seed") s.seed = static_cast<std::uint64_t>(read.whole_in(value, key, 0, 1L << 52));
         else if (key == "parameters") {
@@ -202,6 +272,7 @@ Study parse_study(const Json& document, const std::string& where) {
     if (s.method != "sweep" && s.method != "local" && s.method != "morris" && s.method != "sobol")
         read.fail("method", "'" + s.method + "' is not sweep, local, morris or sobol");
     if (s.level && s.stored_energy_J) read.fail("(top)", "give a level or a stored_energy_J, not both");
+    if (!s.design_file.empty()) import_design(s, document, read, parameters_key);
     if (design_rows(s) > kMaxStudyRows)
         read.fail("(top)", "the design has " + std::to_string(design_rows(s)) +
                                " runs, above the limit of " + std::to_string(kMaxStudyRows));
@@ -223,6 +294,64 @@ Study parse_study(const Json& document, const std::string& where) {
         read.fail(parameters_key, e.what());
     }
     return s;
+}
+
+void write_design_file(const std::string& path, const std::vector<std::string>& names,
+                       const Eigen::MatrixXd& design) {
+    std::ostringstream out;
+    out << "#";
+    for (const std::string& n : names) out << " " << n;
+    out << "\n";
+    char number[40];
+    for (Eigen::Index r = 0; r < design.rows(); ++r) {
+        for (Eigen::Index c = 0; c < design.cols(); ++c) {
+            // numpy.savetxt's default format; 19 significant digits give every double back.
+            std::snprintf(number, sizeof number, "%s%.18e", c ? " " : "", design(r, c));
+            out << number;
+        }
+        out << "\n";
+    }
+    write_file_atomically(path, out.str());
+}
+
+Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd& lower,
+                                 const Eigen::VectorXd& upper) {
+    const std::string text = read_text_file(path, "design");
+    const Eigen::Index k = lower.size();
+    std::vector<double> values;
+    std::istringstream in(text);
+    std::string line;
+    for (long number = 1; std::getline(in, line); ++number) {
+        const std::string t = trim_blanks(line);
+        if (t.empty() || t[0] == '#') continue;
+        const std::string where = path + ":" + std::to_string(number);
+        std::istringstream fields(t);
+        std::string field;
+        Eigen::Index c = 0;
+        for (; fields >> field; ++c) {
+            if (c == k)
+                throw InputError(where + ": more than " + std::to_string(k) + " values (one per parameter)");
+            const auto v = parse_finite_number(field);
+            if (!v)
+                throw InputError(where + ": value " + std::to_string(c + 1) + ": '" + field +
+                                 "' is not a finite number (values are separated by spaces)");
+            if (!(*v >= lower(c) && *v <= upper(c)))
+                throw InputError(where + ": value " + std::to_string(c + 1) + ": " + field + " is outside its bounds [" +
+                                 JsonReader::readable(lower(c)) + ", " + JsonReader::readable(upper(c)) + "]");
+            values.push_back(*v);
+        }
+        if (c < k)
+            throw InputError(where + ": " + std::to_string(c) + " values, expected " + std::to_string(k) +
+                             " (one per parameter)");
+        if (static_cast<long>(values.size()) / k > kMaxStudyRows)
+            throw InputError(where + ": more rows than the limit of " + std::to_string(kMaxStudyRows) + " runs");
+    }
+    if (values.empty()) throw InputError(path + ": no rows");
+    const auto rows = static_cast<Eigen::Index>(values.size()) / k;
+    Eigen::MatrixXd design(rows, k);
+    for (Eigen::Index r = 0; r < rows; ++r)
+        for (Eigen::Index c = 0; c < k; ++c) design(r, c) = values[static_cast<std::size_t>(r * k + c)];
+    return design;
 }
 
 void validate_scene(const Study& study) {
@@ -271,6 +400,7 @@ Eigen::VectorXd base_values(const Study& study) {
 }
 
 Eigen::MatrixXd study_design(const Study& study) {
+    if (!study.design_file.empty()) return study.imported_design;
     const int k = static_cast<int>(study.parameters.size());
     const Eigen::VectorXd base = base_values(study);
     if (study.method == "sweep") {
@@ -654,7 +784,9 @@ Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
     for (std::size_t i = 0; i < rows.size(); ++i) y(static_cast<Eigen::Index>(i)) = rows[i].outputs.apex_height_m;
     if (study.method == "morris") {
-        Eigen::MatrixXd unit = morris_design(k, study.trajectories, study.levels, study.seed);
+        const Eigen::MatrixXd unit = study.design_file.empty()
+                                         ? morris_design(k, study.trajectories, study.levels, study.seed)
+                                         : imported_unit_design(study);
         const MorrisIndices m = morris_indices(unit, y, k, study.trajectories, study.bootstrap, study.seed);
         // SALib's names; in metres of apex height per whole range of the parameter.
         j["mu"] = vector_json(m.mu);

@@ -39,7 +39,12 @@ struct Study {
     bool second_order = true;  // sobol: the BA rows and S2 (SALib's calc_second_order)
     int bootstrap = 200;
     std::uint64_t seed = 1;
-    nlohmann::json document;     // as read
+    // "design": the rows of a design made elsewhere (SALib's sampler, saved by numpy.savetxt),
+    // sobol and morris only; their count sets base_samples or trajectories. The path is kept
+    // absolute (in `document` too), so that merge finds the same file from any folder.
+    std::string design_file;
+    Eigen::MatrixXd imported_design;  // its rows, physical values
+    nlohmann::json document;     // as read (the design's path made absolute)
     ShapeProblem shape_problem;  // `shape`, read once
 };
 
@@ -79,6 +84,15 @@ std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool 
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows);
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows,
                 int shard, int shards);
+// Design files in SALib's layout, as numpy.savetxt writes them: one row per run, the parameters'
+// physical values separated by spaces at full precision, after a '# ' line of the names.
+void write_design_file(const std::string& path, const std::vector<std::string>& names,
+                       const Eigen::MatrixXd& design);
+// Reads one (blank lines and '#' lines skipped, as numpy.loadtxt does); InputError naming the file
+// and line unless every row holds lower.size() finite numbers, each within [lower, upper].
+Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd& lower,
+                                 const Eigen::VectorXd& upper);
+
 // Checks that the study's scene can run at its base values (the model, the shape at its
 // energy): InputError naming the study, before any run is made.
 void validate_scene(const Study& study);

@@ -237,6 +237,31 @@ else
     failed=$((failed + 1)); echo "FAIL: sensitivity shards merged differ from the whole study"
 fi
 expect 2 "a part is missing" merge "$work/shards/study-small.shard-1-of-2.csv" --results "$work/merged2"
+# A design exported in SALib's layout and run back as a study's "design" (relative to the study
+# file, from another folder) gives the same runs and the same indices.
+python3 - "$work/study-small.json" "$work" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+del d["parameters"][0]["log"]
+json.dump(d, open(f"{sys.argv[2]}/study-lin.json", "w"))
+del d["trajectories"]
+d["design"] = "lin-design.txt"
+json.dump(d, open(f"{sys.argv[2]}/study-imp.json", "w"))
+PY
+expect 0 "wrote the 9 rows of the design of study-lin" sensitivity --study "$work/study-lin.json" --export-design "$work/lin-design.txt"
+if [[ ! -e "$work/study-lin.csv" ]] && head -1 "$work/lin-design.txt" | grep -qx "# b_bend bumps\[0\].width" &&
+   "$ringjump" sensitivity --study "$work/study-lin.json" --results "$work/lin" --quiet >/dev/null &&
+   (cd / && "$ringjump" sensitivity --study "$work/study-imp.json" --results "$work/imp" --quiet >/dev/null) &&
+   python3 - "$work/lin/study-lin.json" "$work/imp/study-imp.json" <<'PY'
+import json, math, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:])
+assert a["runs"] == b["runs"] == 9
+for key in ("mu", "mu_star", "sigma"):
+    assert all(math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12) for x, y in zip(a[key], b[key])), key
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: an exported design run back differs"; fi
+printf '# b_bend bumps[0].width\n2e-5 0.055\n2e-5 0.07\n' > "$work/lin-design.txt"
+expect 2 "study-imp.json: design: .*lin-design.txt:3: value 2: 0.07 is outside its bounds" sensitivity --study "$work/study-imp.json" --results "$work/x" --quiet
 expect 2 "expected I/N" sensitivity --study "$work/study-small.json" --shard 3 --results "$work/x"
 expect 2 "no such file or embedded study" sensitivity --study nothing-here
 

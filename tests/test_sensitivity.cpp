@@ -5,6 +5,9 @@
 #include <omp.h>
 
 #include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
 
 #include <ringjump/errors.hpp>
 #include <ringjump/sensitivity.hpp>
@@ -78,6 +81,158 @@ TEST(Sensitivity, BadStudiesSayWhatAndWhere) {
 }
 
 }  // namespace
+
+namespace {
+
+// A scratch folder, emptied first.
+std::filesystem::path scratch(const std::string& name) {
+    const auto dir = std::filesystem::temp_directory_path() / ("ringjump-test-" + name);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+void write_text(const std::filesystem::path& path, const std::string& text) {
+    std::ofstream(path, std::ios::binary) << text;
+}
+
+std::vector<std::string> names_of(const Study& study) {
+    std::vector<std::string> names;
+    for (const StudyParameter& p : study.parameters) names.push_back(p.name);
+    return names;
+}
+
+// `study`'s document with "design": FILE (the design's sizes come from the file), parsed as a
+// study file in `dir`.
+Study with_design(const Study& study, const std::filesystem::path& dir, const std::string& file,
+                  const std::string& patch = "[]") {
+    nlohmann::json d = study.document.patch(nlohmann::json::parse(patch));
+    d.erase("base_samples");
+    d.erase("trajectories");
+    d["design"] = file;
+    return parse_study(d, (dir / "study-imported.json").string());
+}
+
+void expect_input_error(const std::function<void()>& f, const std::vector<std::string>& fragments) {
+    try {
+        f();
+        ADD_FAILURE() << "no error for " << fragments.back();
+    } catch (const InputError& e) {
+        for (const std::string& fragment : fragments)
+            EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+}
+
+}  // namespace
+
+// A study's design exported and imported back is the same design, bitwise; sharded runs of the
+// imported study merge, and its analysis is that of the native one.
+TEST(Sensitivity, AnExportedDesignImportsAsTheSameStudy) {
+    const auto dir = scratch("design");
+    const Study native = small_study("sobol");
+    const Eigen::MatrixXd design = study_design(native);
+    write_design_file((dir / "design.txt").string(), names_of(native), design);
+    std::ifstream in(dir / "design.txt");
+    std::string header;
+    std::getline(in, header);
+    EXPECT_EQ(header, "# b_bend bumps[0].width");
+
+    // Relative to the study file's folder, wherever the program runs.
+    const Study imported = with_design(native, dir, "design.txt", R"([{"op": "remove", "path": "/parameters/0/log"}])");
+    EXPECT_EQ(imported.base_samples, native.base_samples);
+    EXPECT_EQ(study_design(imported), design);
+    EXPECT_EQ(imported.document["design"], (dir / "design.txt").string());
+
+    std::vector<std::string> parts;
+    for (int shard = 0; shard < 2; ++shard) {
+        parts.push_back((dir / ("part" + std::to_string(shard) + ".csv")).string());
+        write_rows(parts.back(), imported, run_shard(imported, shard, 2, false), shard, 2);
+    }
+    Study merged_study;
+    const std::vector<StudyRow> merged = merge_rows(parts, merged_study);
+    EXPECT_EQ(merged_study.design_file, imported.design_file);
+    ASSERT_EQ(merged.size(), static_cast<std::size_t>(design.rows()));
+    const nlohmann::json a = analyse(merged_study, merged), b = analyse(native, merged);
+    for (const char* key : {"S1", "S1_conf", "ST", "ST_conf", "S2", "S2_conf"}) EXPECT_EQ(a[key], b[key]) << key;
+
+    // A design file changed after the runs no longer matches their rows.
+    std::string text;
+    {
+        std::ifstream again(dir / "design.txt");
+        std::ostringstream whole;
+        whole << again.rdbuf();
+        text = whole.str();
+    }
+    const auto first = text.find('\n') + 1;
+    text[first + 2] = text[first + 2] == '1' ? '2' : '1';  // a digit of row 0, value 1
+    write_text(dir / "design.txt", text);
+    EXPECT_THROW(merge_rows(parts, merged_study), InputError);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(Sensitivity, BadDesignFilesNameTheFileAndLine) {
+    const auto dir = scratch("bad-design");
+    const Study native = small_study("sobol");  // 2 parameters, 4 base samples
+    const std::string linear = R"([{"op": "remove", "path": "/parameters/0/log"}])";
+    const std::string file = (dir / "d.txt").string();
+    auto rows = [](int n, const std::string& row) {
+        std::string t = "# b_bend bumps[0].width\n";
+        for (int i = 0; i < n; ++i) t += row + "\n";
+        return t;
+    };
+    const std::string ok = "2e-05 0.055";
+    write_text(file, rows(12, ok));  // N = 2 at 2k + 2 = 6 rows a block
+    EXPECT_EQ(with_design(native, dir, "d.txt", linear).base_samples, 2);
+    write_text(file, rows(8, ok));  // N = 2 at k + 2 = 4 without second order
+    EXPECT_EQ(with_design(native, dir, "d.txt",
+                          R"([{"op": "remove", "path": "/parameters/0/log"}, {"op": "add", "path": "/second_order", "value": false}])")
+                  .base_samples,
+              2);
+    auto fails = [&](const std::string& text, const std::vector<std::string>& fragments,
+                     const std::string& patch = "") {
+        write_text(file, text);
+        expect_input_error([&] { with_design(native, dir, "d.txt", patch.empty() ? linear : patch); }, fragments);
+    };
+    fails(rows(8, ok), {"design: ", file, "8 rows: not N (2k + 2) = N 6"});
+    fails(rows(11, ok) + "2e-05 0.07\n", {file + ":13: value 2: 0.07 is outside its bounds [0.05, 0.06]"});
+    fails(rows(3, ok) + "2e-05 x\n", {file + ":5: value 2: 'x' is not a finite number"});
+    fails(rows(3, ok) + "2e-05\n", {file + ":5: 1 values, expected 2"});
+    fails(rows(3, ok) + "2e-05 0.055 1\n", {file + ":5: more than 2 values"});
+    fails("# nothing\n", {file + ": no rows"});
+    fails(rows(12, ok), {"a design file holds the values themselves; drop 'log'"}, "[]");
+    fails(rows(12, ok), {"design: a design file serves the sobol and morris methods only"},
+          R"([{"op": "remove", "path": "/parameters/0/log"}, {"op": "replace", "path": "/method", "value": "sweep"}])");
+    expect_input_error([&] { parse_study(native.document.patch(nlohmann::json::parse(R"([{"op": "add", "path": "/design", "value": "d.txt"}, {"op": "remove", "path": "/parameters/0/log"}])")),
+                                         (dir / "s.json").string()); },
+                       {"base_samples: set by the rows of the design file"});
+    expect_input_error([&] { with_design(native, dir, "no-such.txt", linear); }, {"design: ", "no-such.txt"});
+    std::filesystem::remove_all(dir);
+}
+
+// A Morris design imports with its trajectories checked: a step moving two coordinates is refused,
+// naming the file.
+TEST(Sensitivity, AnImportedMorrisDesignMustBeTrajectories) {
+    const auto dir = scratch("morris-design");
+    nlohmann::json d = small_study("morris").document;
+    d["parameters"][0].erase("log");
+    d["trajectories"] = 3;
+    const Study native = parse_study(d, "small-morris");
+    const Eigen::MatrixXd design = study_design(native);
+    const std::string file = (dir / "m.txt").string();
+    write_design_file(file, names_of(native), design);
+    const Study imported = with_design(native, dir, "m.txt");
+    EXPECT_EQ(imported.trajectories, 3);
+    EXPECT_EQ(study_design(imported), design);
+
+    Eigen::MatrixXd broken = design;
+    broken(1, 0) = broken(0, 0) == native.parameters[0].lower ? native.parameters[0].upper : native.parameters[0].lower;
+    broken(1, 1) = broken(0, 1) == native.parameters[1].lower ? native.parameters[1].upper : native.parameters[1].lower;
+    write_design_file(file, names_of(native), broken);
+    expect_input_error([&] { with_design(native, dir, "m.txt"); }, {"design: ", file, "not a Morris design"});
+    write_design_file(file, names_of(native), design.topRows(8));
+    expect_input_error([&] { with_design(native, dir, "m.txt"); }, {file, "8 rows: not r (k + 1) = r 3"});
+    std::filesystem::remove_all(dir);
+}
 
 // SALib's problem dict in place of "parameters": the same study, the same design.
 TEST(Sensitivity, ASALibProblemDictIsTheParametersForm) {

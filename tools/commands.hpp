@@ -108,6 +108,7 @@ namespace ringjump::commands {
 struct SensitivityOptions {
     std::string study;               // a study file or an embedded study-* name
     std::string shard;               // "I/N": run part I of N and write it; empty: everything
+    std::string export_design;       // write the design (SALib's layout) to this file, run nothing
     std::string results_dir = "results";
     int threads = 0;
     bool json = false;

@@ -317,6 +317,9 @@ int main(int argc, char** argv) {
     sensitivity_cmd->add_option("--study", sens.study, "study file, or an embedded problems/study-*.json name")
         ->required();
     sensitivity_cmd->add_option("--shard", sens.shard, "I/N: run part I of N and write it (join with merge)");
+    sensitivity_cmd->add_option("--export-design", sens.export_design,
+                                "write the study's design to FILE (SALib's row order, numpy.savetxt's text) "
+                                "and run nothing");
     sensitivity_cmd->add_option("--results", sens.results_dir, "output folder")->capture_default_str();
     sensitivity_cmd->add_option("--threads", sens.threads, "OpenMP threads (0: all cores)");
     sensitivity_cmd->add_flag("--json", sens.json, "print the analysis as JSON");

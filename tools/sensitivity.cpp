@@ -123,6 +123,16 @@ int sensitivity(const SensitivityOptions& o) {
     if (!o.shard.empty()) parse_shard(o.shard, shard, shards);
     const Study study = load_study(o.study);
     validate_scene(study);
+    if (!o.export_design.empty()) {
+        // For SALib's analysers, or for runs elsewhere: the rows as the study would run them.
+        std::vector<std::string> names;
+        for (const StudyParameter& p : study.parameters) names.push_back(p.name);
+        const Eigen::MatrixXd design = study_design(study);
+        write_design_file(o.export_design, names, design);
+        std::cout << "sensitivity: wrote the " << design.rows() << " rows of the design of " << study.name
+                  << " to " << o.export_design << "\n";
+        return 0;
+    }
     prepare_output_folder(o.results_dir, "--results");
     if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     const std::vector<StudyRow> rows = run_shard(study, shard, shards, !o.quiet);
