@@ -1,16 +1,21 @@
 // Sensitivity studies: a sharded study merged is exactly the unsharded one; designs and
-// analyses do not depend on the thread count; bad study files are refused.
+// analyses do not depend on the thread count; bad study files are refused; SALib's problem dict
+// and design files (export, import, the Ishigami round trip) work as SALib's users expect.
 
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <random>
 #include <sstream>
 
 #include <ringjump/errors.hpp>
 #include <ringjump/sensitivity.hpp>
+#include <ringjump/sensitivity_methods.hpp>
 
 namespace ringjump::optim {
 namespace {
@@ -231,6 +236,99 @@ TEST(Sensitivity, AnImportedMorrisDesignMustBeTrajectories) {
     expect_input_error([&] { with_design(native, dir, "m.txt"); }, {"design: ", file, "not a Morris design"});
     write_design_file(file, names_of(native), design.topRows(8));
     expect_input_error([&] { with_design(native, dir, "m.txt"); }, {file, "8 rows: not r (k + 1) = r 3"});
+    std::filesystem::remove_all(dir);
+}
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The Ishigami function, a = 7, b = 0.1, of physical values on [-pi, pi]^3.
+double ishigami(const Eigen::VectorXd& x) {
+    const double s1 = std::sin(x[0]), s2 = std::sin(x[1]);
+    return s1 + 7 * s2 * s2 + 0.1 * std::pow(x[2], 4) * s1;
+}
+
+// Published indices (Ishigami & Homma 1990; Sobol' & Levitan 1999).
+constexpr double kIshigamiS1[3] = {0.3139, 0.4424, 0};
+constexpr double kIshigamiST[3] = {0.5576, 0.4424, 0.2437};
+constexpr double kIshigamiS13 = 0.2437;
+
+// The indices from a design file of the Ishigami function's inputs, as a user of SALib would get
+// them: read the rows, evaluate, analyse.
+SobolIndices analyse_ishigami_file(const std::string& path, int n_base) {
+    const Eigen::MatrixXd x =
+        read_design_file(path, Eigen::VectorXd::Constant(3, -kPi), Eigen::VectorXd::Constant(3, kPi));
+    EXPECT_EQ(x.rows(), saltelli_rows(3, n_base));
+    Eigen::VectorXd y(x.rows());
+    for (Eigen::Index r = 0; r < x.rows(); ++r) y[r] = ishigami(x.row(r).transpose());
+    return sobol_indices(y, 3, static_cast<int>(x.rows() / 8), 200, 1);
+}
+
+// Within SALib's half-widths (a little more: the published values are rounded to 1e-4).
+void expect_published_ishigami(const SobolIndices& s) {
+    for (int i = 0; i < 3; ++i) {
+        EXPECT_LE(std::abs(s.S1[i] - kIshigamiS1[i]), s.S1_conf[i] + 1e-4) << "S1 of x" << i + 1 << ": " << s.S1[i];
+        EXPECT_LE(std::abs(s.ST[i] - kIshigamiST[i]), s.ST_conf[i] + 1e-4) << "ST of x" << i + 1 << ": " << s.ST[i];
+        EXPECT_LT(s.S1_conf[i], 0.1);
+        EXPECT_LT(s.ST_conf[i], 0.1);
+        for (int l = i + 1; l < 3; ++l) {
+            const double published = i == 0 && l == 2 ? kIshigamiS13 : 0;
+            EXPECT_LE(std::abs(s.S2(i, l) - published), s.S2_conf(i, l) + 1e-4)
+                << "S2 of x" << i + 1 << " x" << l + 1 << ": " << s.S2(i, l);
+            EXPECT_LT(s.S2_conf(i, l), 0.15);
+        }
+    }
+}
+
+}  // namespace
+
+// The round trip on Ishigami: ringjump's design exported in SALib's layout, evaluated elsewhere,
+// read back and analysed, gives the published indices within the reported intervals.
+TEST(Sensitivity, IshigamiRoundTripThroughADesignFile) {
+    const auto dir = scratch("ishigami");
+    const int N = 4096;
+    const Eigen::MatrixXd unit = saltelli_design(3, N, 1);
+    Eigen::MatrixXd x = (2 * kPi) * unit.array() - kPi;
+    write_design_file((dir / "ishigami.txt").string(), {"x1", "x2", "x3"}, x);
+    // Every value comes back bitwise.
+    EXPECT_EQ(read_design_file((dir / "ishigami.txt").string(), Eigen::VectorXd::Constant(3, -kPi),
+                               Eigen::VectorXd::Constant(3, kPi)),
+              x);
+    expect_published_ishigami(analyse_ishigami_file((dir / "ishigami.txt").string(), N));
+    std::filesystem::remove_all(dir);
+}
+
+// A design made elsewhere: plain uniform A and B laid out as SALib's sampler lays them out
+// (A, AB^(1..D), BA^(1..D), B for each base sample) and saved as numpy.savetxt saves them.
+TEST(Sensitivity, IshigamiFromADesignMadeElsewhere) {
+    const auto dir = scratch("ishigami-elsewhere");
+    const int N = 8192, D = 3;
+    std::mt19937_64 rng(20);
+    auto uniform = [&rng] { return -kPi + 2 * kPi * (static_cast<double>(rng() >> 11) * 0x1p-53); };
+    std::FILE* f = std::fopen((dir / "salib.txt").string().c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fprintf(f, "# x1 x2 x3\n");
+    auto row = [f](const double* v) { std::fprintf(f, "%.18e %.18e %.18e\n", v[0], v[1], v[2]); };
+    for (int j = 0; j < N; ++j) {
+        double A[D], B[D];
+        for (double& a : A) a = uniform();
+        for (double& b : B) b = uniform();
+        row(A);
+        for (int i = 0; i < D; ++i) {
+            double AB[D] = {A[0], A[1], A[2]};
+            AB[i] = B[i];
+            row(AB);
+        }
+        for (int i = 0; i < D; ++i) {
+            double BA[D] = {B[0], B[1], B[2]};
+            BA[i] = A[i];
+            row(BA);
+        }
+        row(B);
+    }
+    std::fclose(f);
+    expect_published_ishigami(analyse_ishigami_file((dir / "salib.txt").string(), N));
     std::filesystem::remove_all(dir);
 }
 
