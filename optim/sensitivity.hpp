@@ -63,7 +63,8 @@ struct StudyOutputs {
 };
 
 // The study's design: row r holds the parameter values of run r (physical units), in an order
-// fixed by the study alone, so that any subset of rows can be run anywhere.
+// fixed by the study alone (and its "design" file, if any), so that any subset of rows can be run
+// anywhere. Sobol and Morris rows are in SALib's order (see saltelli_design, morris_design).
 Eigen::MatrixXd study_design(const Study& study);
 // The base values (the scene's own) of the parameters.
 Eigen::VectorXd base_values(const Study& study);
