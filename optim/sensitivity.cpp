@@ -322,8 +322,10 @@ Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd&
     std::istringstream in(text);
     std::string line;
     for (long number = 1; std::getline(in, line); ++number) {
-        const std::string t = trim_blanks(line);
-        if (t.empty() || t[0] == '#') continue;
+        // As numpy.loadtxt: '#' starts a comment anywhere, a line of blanks holds no row; a
+        // Windows line end is a blank.
+        const std::string t = trim_blanks(line.substr(0, line.find('#')));
+        if (t.find_first_not_of(" \t\r") == std::string::npos) continue;
         const std::string where = path + ":" + std::to_string(number);
         std::istringstream fields(t);
         std::string field;

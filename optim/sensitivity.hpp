@@ -89,8 +89,9 @@ void write_rows(const std::string& path, const Study& study, const std::vector<S
 // physical values separated by spaces at full precision, after a '# ' line of the names.
 void write_design_file(const std::string& path, const std::vector<std::string>& names,
                        const Eigen::MatrixXd& design);
-// Reads one (blank lines and '#' lines skipped, as numpy.loadtxt does); InputError naming the file
-// and line unless every row holds lower.size() finite numbers, each within [lower, upper].
+// Reads one (blank lines and comments from a '#' on skipped, as numpy.loadtxt does); InputError
+// naming the file and line unless every row holds lower.size() finite numbers, each within
+// [lower, upper].
 Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd& lower,
                                  const Eigen::VectorXd& upper);
 

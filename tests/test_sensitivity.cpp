@@ -188,6 +188,9 @@ TEST(Sensitivity, BadDesignFilesNameTheFileAndLine) {
     const std::string ok = "2e-05 0.055";
     write_text(file, rows(12, ok));  // N = 2 at 2k + 2 = 6 rows a block
     EXPECT_EQ(with_design(native, dir, "d.txt", linear).base_samples, 2);
+    // Comments after the values, Windows line ends and blank lines, as numpy.loadtxt takes them.
+    write_text(file, rows(11, ok) + "2e-05 0.055 # last\r\n\r\n  \n");
+    EXPECT_EQ(with_design(native, dir, "d.txt", linear).base_samples, 2);
     write_text(file, rows(8, ok));  // N = 2 at k + 2 = 4 without second order
     EXPECT_EQ(with_design(native, dir, "d.txt",
                           R"([{"op": "remove", "path": "/parameters/0/log"}, {"op": "add", "path": "/second_order", "value": false}])")
