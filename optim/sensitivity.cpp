@@ -99,10 +99,6 @@ long design_rows(const Study& s) {
     return static_cast<long>(s.base_samples) * (s.second_order ? 2 * k + 2 : k + 2);
 }
 
-}  // namespace
-
-namespace {
-
 // The unit-cube coordinates of an imported design's rows (linear in the bounds: such a study
 // has no log-scale parameter), so that Morris effects are per whole range as for a native one.
 Eigen::MatrixXd imported_unit_design(const Study& s) {

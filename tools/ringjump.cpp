@@ -354,7 +354,8 @@ int main(int argc, char** argv) {
     examples(fit_threads_cmd, {"fit-threads --shape dish --level 3 --count 4",
                                "fit-threads --shape results/optimal-level3.json --out held.json"});
     examples(sensitivity_cmd, {"sensitivity --study study-dish-sweep",
-                               "sensitivity --study study-dish-sobol --shard 1/4 --results shards"});
+                               "sensitivity --study study-dish-sobol --shard 1/4 --results shards",
+                               "sensitivity --study study-dish-sobol --export-design dish-sobol.txt"});
     examples(merge_cmd, {"merge shards/study-dish-sobol.shard-*-of-4.csv --results study"});
 
     if (argc == 1) {  // nothing asked: say what can be asked
