@@ -335,6 +335,44 @@ TEST(Sensitivity, IshigamiFromADesignMadeElsewhere) {
     std::filesystem::remove_all(dir);
 }
 
+// "second_order" sets SALib's layout: without it, N (k + 2) rows, the same A and AB rows, and an
+// analysis without S2; with it (the default), S2 and S2_conf as k x k nested arrays, null on and
+// below the diagonal. Made-up heights stand in for runs.
+TEST(Sensitivity, SecondOrderSetsTheLayoutAndTheAnalysis) {
+    const Study with = small_study("sobol");
+    nlohmann::json d = with.document;
+    d["second_order"] = false;
+    const Study without = parse_study(d, "first-order");
+    const Eigen::MatrixXd full = study_design(with), first = study_design(without);
+    ASSERT_EQ(full.rows(), 4 * 6);
+    ASSERT_EQ(first.rows(), 4 * 4);
+    for (int j = 0; j < 4; ++j) {
+        EXPECT_EQ(first.middleRows(4 * j, 3), full.middleRows(6 * j, 3)) << j;  // A, AB^(1), AB^(2)
+        EXPECT_EQ(first.row(4 * j + 3), full.row(6 * j + 5)) << j;            // B
+    }
+    auto rows_of = [](const Eigen::MatrixXd& design) {
+        std::vector<StudyRow> rows;
+        for (Eigen::Index r = 0; r < design.rows(); ++r) {
+            StudyRow row{static_cast<long>(r), design.row(r).transpose(), {}};
+            row.outputs.ok = true;
+            row.outputs.apex_height_m = 0.3 + 1e3 * row.values(0) * row.values(1) + row.values(1);
+            rows.push_back(row);
+        }
+        return rows;
+    };
+    const nlohmann::json a = analyse(with, rows_of(full)), b = analyse(without, rows_of(first));
+    EXPECT_EQ(a["names"], nlohmann::json({"b_bend", "bumps[0].width"}));
+    EXPECT_EQ(a["S1"], b["S1"]);
+    EXPECT_EQ(a["ST_conf"].size(), 2u);
+    EXPECT_FALSE(b.contains("S2"));
+    ASSERT_TRUE(a.contains("S2") && a.contains("S2_conf"));
+    for (const char* key : {"S2", "S2_conf"}) {
+        ASSERT_EQ(a[key].size(), 2u) << key;
+        EXPECT_TRUE(a[key][0][0].is_null() && a[key][1][0].is_null() && a[key][1][1].is_null()) << key;
+        EXPECT_TRUE(a[key][0][1].is_number()) << key;
+    }
+}
+
 // SALib's problem dict in place of "parameters": the same study, the same design.
 TEST(Sensitivity, ASALibProblemDictIsTheParametersForm) {
     nlohmann::json d = small_study("sobol").document;
