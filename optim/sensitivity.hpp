@@ -1,5 +1,6 @@
 // Sensitivity studies of a jump: one-at-a-time sweeps, local elasticities, Morris and Sobol, over
-// physical constants, shape parameters and the numerics (dt, N); sharded runs and their merge.
+// physical constants, shape parameters and the numerics (dt, N); sharded runs and their merge;
+// SALib's problem dicts and design files, so that SALib's sampler and analyser work with them.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,5 +1,6 @@
-// Global sensitivity analysis (Sobol indices by the Saltelli scheme, Morris elementary effects),
-// with the sample design separated from the analysis so that evaluations can be sharded.
+// Global sensitivity analysis (Sobol indices by the Saltelli scheme, Morris elementary effects)
+// in SALib's layout and names, with the sample design separated from the analysis so that
+// evaluations can be sharded.
 #pragma once
 
 #include <Eigen/Core>
