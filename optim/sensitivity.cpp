@@ -17,6 +17,7 @@
 
 #include <ringjump/csv.hpp>
 #include <ringjump/errors.hpp>
+#include <ringjump/input_file.hpp>
 #include <ringjump/json_reader.hpp>
 #include <ringjump/limits.hpp>
 #include <ringjump/output.hpp>
@@ -62,6 +63,18 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
 
 Json vector_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
+// A matrix as nested arrays, row by row (SALib's S2[i][l]), NaN as null (JSON has no NaN).
+Json matrix_json(const Eigen::MatrixXd& m) {
+    Json rows = Json::array();
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+        Json row = Json::array();
+        for (Eigen::Index l = 0; l < m.cols(); ++l)
+            row.push_back(std::isnan(m(i, l)) ? Json(nullptr) : Json(m(i, l)));
+        rows.push_back(row);
+    }
+    return rows;
+}
+
 }  // namespace
 
 namespace {
@@ -83,7 +96,64 @@ long design_rows(const Study& s) {
     if (s.method == "sweep") return k * s.points;
     if (s.method == "local") return 1 + 2 * k * static_cast<long>(s.relative_steps.size());
     if (s.method == "morris") return static_cast<long>(s.trajectories) * (k + 1);
-    return static_cast<long>(s.base_samples) * (k + 2);
+    return static_cast<long>(s.base_samples) * (s.second_order ? 2 * k + 2 : k + 2);
+}
+
+// The unit-cube coordinates of an imported design's rows (linear in the bounds: such a study
+// has no log-scale parameter), so that Morris effects are per whole range as for a native one.
+Eigen::MatrixXd imported_unit_design(const Study& s) {
+    Eigen::MatrixXd unit = s.imported_design;
+    for (std::size_t i = 0; i < s.parameters.size(); ++i) {
+        const StudyParameter& p = s.parameters[i];
+        auto column = unit.col(static_cast<Eigen::Index>(i));
+        column = (column.array() - p.lower) / (p.upper - p.lower);
+    }
+    return unit;
+}
+
+// Reads the study's "design" file and sets N from its rows: InputError (naming the study, the
+// key and the file) unless the rows fit the method's layout.
+void import_design(Study& s, const Json& document, const JsonReader& read, const std::string& parameters_key) {
+    if (s.method != "sobol" && s.method != "morris")
+        read.fail("design", "a design file serves the sobol and morris methods only");
+    for (const char* sized : {"base_samples", "trajectories"})
+        if (document.contains(sized)) read.fail(sized, "set by the rows of the design file; remove it");
+    const auto k = static_cast<Eigen::Index>(s.parameters.size());
+    Eigen::VectorXd lower(k), upper(k);
+    for (Eigen::Index i = 0; i < k; ++i) {
+        const StudyParameter& p = s.parameters[static_cast<std::size_t>(i)];
+        if (p.log_scale)
+            read.fail(parameters_key, "'" + p.name + "': a design file holds the values themselves; drop 'log'");
+        lower(i) = p.lower;
+        upper(i) = p.upper;
+    }
+    try {
+        s.imported_design = read_design_file(s.design_file, lower, upper);
+    } catch (const InputError& e) {
+        read.fail("design", e.what());
+    }
+    const long rows = s.imported_design.rows();
+    const std::string file = s.design_file + ": ";
+    if (s.method == "sobol") {
+        const long block = s.second_order ? 2 * k + 2 : k + 2;
+        if (rows % block != 0 || rows / block < 2)
+            read.fail("design", file + std::to_string(rows) + " rows: not N (" +
+                                    (s.second_order ? "2k + 2" : "k + 2") + ") = N " + std::to_string(block) +
+                                    " with N >= 2 (second_order " + (s.second_order ? "true" : "false") +
+                                    ", as SALib's calc_second_order)");
+        s.base_samples = static_cast<int>(rows / block);
+        return;
+    }
+    if (rows % (k + 1) != 0 || rows / (k + 1) < 2)
+        read.fail("design", file + std::to_string(rows) + " rows: not r (k + 1) = r " + std::to_string(k + 1) +
+                                " with r >= 2 trajectories");
+    s.trajectories = static_cast<int>(rows / (k + 1));
+    try {  // the trajectories' structure: each step moves one coordinate, each coordinate once
+        (void)morris_indices(imported_unit_design(s), Eigen::VectorXd::Zero(rows), static_cast<int>(k),
+                             s.trajectories, 0);
+    } catch (const std::invalid_argument& e) {
+        read.fail("design", file + e.what() + " (rows counted from 0, comment lines left out)");
+    }
 }
 
 }  // namespace
@@ -95,6 +165,22 @@ Study parse_study(const Json& document, const std::string& where) {
     s.document = document;
     s.name = std::filesystem::path(where).stem().string();
     if (document.contains("method")) s.method = read.text(document.at("method"), "method");
+    if (document.contains("parameters") && document.contains("problem"))
+        read.fail("(top)", "give 'parameters' or a SALib 'problem', not both");
+    // The checks of one parameter, the same in both forms; `path` names it in messages.
+    auto add_parameter = [&](const StudyParameter& p, const std::string& path, const std::string& name_path) {
+        for (const StudyParameter& q : s.parameters)
+            if (q.name == p.name) read.fail(name_path, "'" + p.name + "' is listed twice");
+        const bool ranged = s.method != "local";
+        if (!(p.lower < p.upper)) read.fail(path, "lower must be below upper");
+        if (p.log_scale && !(p.lower > 0)) read.fail(path, "a log range needs lower > 0");
+        // The numerics have ranges of their own: a step that cannot run, a ring too small.
+        if (ranged && p.name == "particles" && !(p.lower >= 8 && p.upper <= kMaxParticles))
+            read.fail(path, "particles must stay from 8 to " + std::to_string(kMaxParticles));
+        if (ranged && p.name == "dt_s" && !(p.lower >= 1e-9 && p.upper <= 1e-3))
+            read.fail(path, "dt_s must stay from 1e-9 to 1e-3 s");
+        s.parameters.push_back(p);
+    };
     for (const auto& [key, value] : document.items()) {
         if (key == "description") s.description = read.text(value, key);
         else if (key == "shape") s.shape = read.text(value, key);
@@ -113,6 +199,15 @@ Study parse_study(const Json& document, const std::string& where) {
         } else if (key == "trajectories") s.trajectories = static_cast<int>(read.whole_in(value, key, 2, 100000));
         else if (key == "levels") s.levels = static_cast<int>(read.whole_in(value, key, 2, 1000));
         else if (key == "base_samples") s.base_samples = static_cast<int>(read.whole_in(value, key, 2, 1000000));
+        else if (key == "second_order") s.second_order = read.flag(value, key);
+        else if (key == "design") {
+            const std::filesystem::path file = read.text(value, key);
+            // Relative to the study file's folder, then absolute (see Study::design_file).
+            const std::filesystem::path full =
+                file.is_absolute() ? file : std::filesystem::path(where).parent_path() / file;
+            s.design_file = std::filesystem::absolute(full).lexically_normal().string();
+            s.document["design"] = s.design_file;
+        }
         else if (key == "bootstrap") s.bootstrap = static_cast<int>(read.whole_in(value, key, 0, 100000));
         else if (key == "seed") s.seed = static_cast<std::uint64_t>(read.whole_in(value, key, 0, 1L << 52));
         else if (key == "parameters") {
@@ -123,28 +218,57 @@ Study parse_study(const Json& document, const std::string& where) {
                 read.only_keys(value[i], path, {"name", "lower", "upper", "log"});
                 StudyParameter p;
                 p.name = read.text(read.member(value[i], path, "name"), path + ".name");
-                for (const StudyParameter& q : s.parameters)
-                    if (q.name == p.name) read.fail(path + ".name", "'" + p.name + "' is listed twice");
                 // A local study steps about the scene's own values: it needs no range.
                 const bool ranged = s.method != "local";
                 p.lower = ranged ? read.number(read.member(value[i], path, "lower"), path + ".lower") : 0;
                 p.upper = ranged ? read.number(read.member(value[i], path, "upper"), path + ".upper") : 1;
                 if (value[i].contains("log")) p.log_scale = read.flag(value[i]["log"], path + ".log");
-                if (!(p.lower < p.upper)) read.fail(path, "lower must be below upper");
-                if (p.log_scale && !(p.lower > 0)) read.fail(path, "a log range needs lower > 0");
-                // The numerics have ranges of their own: a step that cannot run, a ring too small.
-                if (ranged && p.name == "particles" && !(p.lower >= 8 && p.upper <= kMaxParticles))
-                    read.fail(path, "particles must stay from 8 to " + std::to_string(kMaxParticles));
-                if (ranged && p.name == "dt_s" && !(p.lower >= 1e-9 && p.upper <= 1e-3))
-                    read.fail(path, "dt_s must stay from 1e-9 to 1e-3 s");
-                s.parameters.push_back(p);
+                add_parameter(p, path, path + ".name");
+            }
+        } else if (key == "problem") {
+            // SALib's problem dict: {"num_vars": D, "names": [...], "bounds": [[lo, hi], ...]},
+            // each parameter uniform on its bounds. Groups and other distributions change what
+            // the design and the indices mean; they are refused rather than ignored.
+            read.only_keys(value, key, {"num_vars", "names", "bounds", "groups", "dists"});
+            if (value.contains("groups") && !value["groups"].is_null())
+                read.fail("problem.groups", "groups are not supported: each parameter is its own factor "
+                                            "(remove 'groups')");
+            const long n = read.whole_in(read.member(value, key, "num_vars"), "problem.num_vars", 1, 100);
+            const Json& names = read.array(read.member(value, key, "names"), "problem.names");
+            const Json& bounds = read.array(read.member(value, key, "bounds"), "problem.bounds");
+            if (static_cast<long>(names.size()) != n)
+                read.fail("problem.names", std::to_string(names.size()) + " names, but num_vars is " + std::to_string(n));
+            if (static_cast<long>(bounds.size()) != n)
+                read.fail("problem.bounds", std::to_string(bounds.size()) + " bounds, but num_vars is " + std::to_string(n));
+            if (value.contains("dists")) {
+                const Json& dists = read.array(value["dists"], "problem.dists");
+                if (static_cast<long>(dists.size()) != n)
+                    read.fail("problem.dists", std::to_string(dists.size()) + " dists, but num_vars is " + std::to_string(n));
+                for (std::size_t i = 0; i < dists.size(); ++i) {
+                    const std::string path = "problem.dists[" + std::to_string(i) + "]";
+                    const std::string d = read.text(dists[i], path);
+                    if (d != "unif")
+                        read.fail(path, "'" + d + "': only uniform distributions ('unif') are supported");
+                }
+            }
+            for (std::size_t i = 0; i < names.size(); ++i) {
+                const std::string path = "problem.bounds[" + std::to_string(i) + "]";
+                StudyParameter p;
+                p.name = read.text(names[i], "problem.names[" + std::to_string(i) + "]");
+                const std::vector<double> range = read.numbers(bounds[i], path);
+                if (range.size() != 2) read.fail(path, "expected [lower, upper]");
+                p.lower = range[0];
+                p.upper = range[1];
+                add_parameter(p, path, "problem.names[" + std::to_string(i) + "]");
             }
         } else read.fail(key, "unknown key");
     }
-    if (s.parameters.empty()) read.fail("(top)", "missing key 'parameters'");
+    if (s.parameters.empty()) read.fail("(top)", "missing key 'parameters' (or a SALib 'problem')");
+    const std::string parameters_key = document.contains("problem") ? "problem" : "parameters";
     if (s.method != "sweep" && s.method != "local" && s.method != "morris" && s.method != "sobol")
         read.fail("method", "'" + s.method + "' is not sweep, local, morris or sobol");
     if (s.level && s.stored_energy_J) read.fail("(top)", "give a level or a stored_energy_J, not both");
+    if (!s.design_file.empty()) import_design(s, document, read, parameters_key);
     if (design_rows(s) > kMaxStudyRows)
         read.fail("(top)", "the design has " + std::to_string(design_rows(s)) +
                                " runs, above the limit of " + std::to_string(kMaxStudyRows));
@@ -160,12 +284,72 @@ Study parse_study(const Json& document, const std::string& where) {
         const Eigen::VectorXd base = base_values(s);
         for (std::size_t i = 0; i < s.parameters.size(); ++i)
             if (s.method == "local" && !(base(static_cast<Eigen::Index>(i)) > 0))
-                read.fail("parameters[" + std::to_string(i) + "]", "a local elasticity needs a positive base value");
+                read.fail(parameters_key + "[" + std::to_string(i) + "]", "a local elasticity needs a positive base value");
     } catch (const InputError& e) {
         if (std::string(e.what()).rfind(where, 0) == 0) throw;
-        read.fail("parameters", e.what());
+        read.fail(parameters_key, e.what());
     }
     return s;
+}
+
+void write_design_file(const std::string& path, const std::vector<std::string>& names,
+                       const Eigen::MatrixXd& design) {
+    std::ostringstream out;
+    out << "#";
+    for (const std::string& n : names) out << " " << n;
+    out << "\n";
+    char number[40];
+    for (Eigen::Index r = 0; r < design.rows(); ++r) {
+        for (Eigen::Index c = 0; c < design.cols(); ++c) {
+            // numpy.savetxt's default format; 19 significant digits give every double back.
+            std::snprintf(number, sizeof number, "%s%.18e", c ? " " : "", design(r, c));
+            out << number;
+        }
+        out << "\n";
+    }
+    write_file_atomically(path, out.str());
+}
+
+Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd& lower,
+                                 const Eigen::VectorXd& upper) {
+    const std::string text = read_text_file(path, "design");
+    const Eigen::Index k = lower.size();
+    std::vector<double> values;
+    std::istringstream in(text);
+    std::string line;
+    for (long number = 1; std::getline(in, line); ++number) {
+        // As numpy.loadtxt: '#' starts a comment anywhere, a line of blanks holds no row; a
+        // Windows line end is a blank.
+        const std::string t = trim_blanks(line.substr(0, line.find('#')));
+        if (t.find_first_not_of(" \t\r") == std::string::npos) continue;
+        const std::string where = path + ":" + std::to_string(number);
+        std::istringstream fields(t);
+        std::string field;
+        Eigen::Index c = 0;
+        for (; fields >> field; ++c) {
+            if (c == k)
+                throw InputError(where + ": more than " + std::to_string(k) + " values (one per parameter)");
+            const auto v = parse_finite_number(field);
+            if (!v)
+                throw InputError(where + ": value " + std::to_string(c + 1) + ": '" + field +
+                                 "' is not a finite number (values are separated by spaces)");
+            if (!(*v >= lower(c) && *v <= upper(c)))
+                throw InputError(where + ": value " + std::to_string(c + 1) + ": " + field + " is outside its bounds [" +
+                                 JsonReader::readable(lower(c)) + ", " + JsonReader::readable(upper(c)) + "]");
+            values.push_back(*v);
+        }
+        if (c < k)
+            throw InputError(where + ": " + std::to_string(c) + " values, expected " + std::to_string(k) +
+                             " (one per parameter)");
+        if (static_cast<long>(values.size()) / k > kMaxStudyRows)
+            throw InputError(where + ": more rows than the limit of " + std::to_string(kMaxStudyRows) + " runs");
+    }
+    if (values.empty()) throw InputError(path + ": no rows");
+    const auto rows = static_cast<Eigen::Index>(values.size()) / k;
+    Eigen::MatrixXd design(rows, k);
+    for (Eigen::Index r = 0; r < rows; ++r)
+        for (Eigen::Index c = 0; c < k; ++c) design(r, c) = values[static_cast<std::size_t>(r * k + c)];
+    return design;
 }
 
 void validate_scene(const Study& study) {
@@ -214,6 +398,7 @@ Eigen::VectorXd base_values(const Study& study) {
 }
 
 Eigen::MatrixXd study_design(const Study& study) {
+    if (!study.design_file.empty()) return study.imported_design;
     const int k = static_cast<int>(study.parameters.size());
     const Eigen::VectorXd base = base_values(study);
     if (study.method == "sweep") {
@@ -245,7 +430,7 @@ Eigen::MatrixXd study_design(const Study& study) {
     }
     const Eigen::MatrixXd unit = study.method == "morris"
                                      ? morris_design(k, study.trajectories, study.levels, study.seed)
-                                     : saltelli_design(k, study.base_samples, study.seed);
+                                     : saltelli_design(k, study.base_samples, study.seed, study.second_order);
     Eigen::MatrixXd d(unit.rows(), k);
     for (Eigen::Index r = 0; r < unit.rows(); ++r)
         d.row(r) = unit_to_values(study, unit.row(r).transpose()).transpose();
@@ -551,6 +736,7 @@ Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     j["dt_s"] = study.dt_s;  // the base step (a dt_s parameter varies it)
     j["parameters"] = Json::array();
     for (const StudyParameter& p : study.parameters) j["parameters"].push_back(p.name);
+    j["names"] = j["parameters"];  // as SALib's results carry them
     std::vector<double> heights, forces;
     Json failures = Json::array();
     for (const StudyRow& r : rows) {
@@ -610,20 +796,35 @@ Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     Eigen::VectorXd y(static_cast<Eigen::Index>(rows.size()));
     for (std::size_t i = 0; i < rows.size(); ++i) y(static_cast<Eigen::Index>(i)) = rows[i].outputs.apex_height_m;
     if (study.method == "morris") {
-        Eigen::MatrixXd unit = morris_design(k, study.trajectories, study.levels, study.seed);
-        const MorrisIndices m = morris_indices(unit, y, k, study.trajectories);
-        j["mu_m"] = vector_json(m.mu);
-        j["mu_star_m"] = vector_json(m.mu_star);
-        j["sigma_m"] = vector_json(m.sigma);
+        const Eigen::MatrixXd unit = study.design_file.empty()
+                                         ? morris_design(k, study.trajectories, study.levels, study.seed)
+                                         : imported_unit_design(study);
+        const MorrisIndices m = morris_indices(unit, y, k, study.trajectories, study.bootstrap, study.seed);
+        // SALib's names; in metres of apex height per whole range of the parameter.
+        j["mu"] = vector_json(m.mu);
+        j["mu_star"] = vector_json(m.mu_star);
+        j["sigma"] = vector_json(m.sigma);
+        j["mu_star_conf"] = vector_json(m.mu_star_conf);
         return j;
     }
-    const SobolIndices s = sobol_indices(y, k, study.base_samples, study.bootstrap, study.seed);
+    const SobolIndices s = sobol_indices(y, k, study.base_samples, study.bootstrap, study.seed, 0.95,
+                                         study.second_order);
+    // SALib's names and shapes (S2 and S2_conf k x k, null where SALib has NaN), and the
+    // percentile intervals besides.
     j["S1"] = vector_json(s.S1);
+    j["S1_conf"] = vector_json(s.S1_conf);
     j["S1_low"] = vector_json(s.S1_low);
     j["S1_high"] = vector_json(s.S1_high);
     j["ST"] = vector_json(s.ST);
+    j["ST_conf"] = vector_json(s.ST_conf);
     j["ST_low"] = vector_json(s.ST_low);
     j["ST_high"] = vector_json(s.ST_high);
+    if (study.second_order) {
+        j["S2"] = matrix_json(s.S2);
+        j["S2_conf"] = matrix_json(s.S2_conf);
+        j["S2_low"] = matrix_json(s.S2_low);
+        j["S2_high"] = matrix_json(s.S2_high);
+    }
     j["mean_apex_height_m"] = s.mean;
     j["std_apex_height_m"] = std::sqrt(s.variance);
     return j;

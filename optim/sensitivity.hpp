@@ -1,5 +1,6 @@
 // Sensitivity studies of a jump: one-at-a-time sweeps, local elasticities, Morris and Sobol, over
-// physical constants, shape parameters and the numerics (dt, N); sharded runs and their merge.
+// physical constants, shape parameters and the numerics (dt, N); sharded runs and their merge;
+// SALib's problem dicts and design files, so that SALib's sampler and analyser work with them.
 #pragma once
 
 #include <Eigen/Core>
@@ -35,14 +36,22 @@ struct Study {
     int points = 9;          // sweep: grid points per parameter
     std::vector<double> relative_steps = {0.01, 0.05};  // local: central steps in ln p
     int trajectories = 20, levels = 4;  // morris
-    int base_samples = 256;  // sobol: N of the Saltelli design (rows N (k + 2))
+    int base_samples = 256;  // sobol: N of the Saltelli design (rows N (2k + 2), or N (k + 2))
+    bool second_order = true;  // sobol: the BA rows and S2 (SALib's calc_second_order)
     int bootstrap = 200;
     std::uint64_t seed = 1;
-    nlohmann::json document;     // as read
+    // "design": the rows of a design made elsewhere (SALib's sampler, saved by numpy.savetxt),
+    // sobol and morris only; their count sets base_samples or trajectories. The path is kept
+    // absolute (in `document` too), so that merge finds the same file from any folder.
+    std::string design_file;
+    Eigen::MatrixXd imported_design;  // its rows, physical values
+    nlohmann::json document;     // as read (the design's path made absolute)
     ShapeProblem shape_problem;  // `shape`, read once
 };
 
 // Reads a study file (or an embedded problems/study-*.json by name); InputError saying where.
+// The parameters come as "parameters" ([{"name", "lower", "upper", "log"}, ...]) or as SALib's
+// problem dict, "problem": {"num_vars", "names", "bounds"} (uniform; no groups), not both.
 Study load_study(const std::string& name_or_path);
 Study parse_study(const nlohmann::json& document, const std::string& where);
 
@@ -55,7 +64,8 @@ struct StudyOutputs {
 };
 
 // The study's design: row r holds the parameter values of run r (physical units), in an order
-// fixed by the study alone, so that any subset of rows can be run anywhere.
+// fixed by the study alone (and its "design" file, if any), so that any subset of rows can be run
+// anywhere. Sobol and Morris rows are in SALib's order (see saltelli_design, morris_design).
 Eigen::MatrixXd study_design(const Study& study);
 // The base values (the scene's own) of the parameters.
 Eigen::VectorXd base_values(const Study& study);
@@ -76,6 +86,16 @@ std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool 
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows);
 void write_rows(const std::string& path, const Study& study, const std::vector<StudyRow>& rows,
                 int shard, int shards);
+// Design files in SALib's layout, as numpy.savetxt writes them: one row per run, the parameters'
+// physical values separated by spaces at full precision, after a '# ' line of the names.
+void write_design_file(const std::string& path, const std::vector<std::string>& names,
+                       const Eigen::MatrixXd& design);
+// Reads one (blank lines and comments from a '#' on skipped, as numpy.loadtxt does); InputError
+// naming the file and line unless every row holds lower.size() finite numbers, each within
+// [lower, upper].
+Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd& lower,
+                                 const Eigen::VectorXd& upper);
+
 // Checks that the study's scene can run at its base values (the model, the shape at its
 // energy): InputError naming the study, before any run is made.
 void validate_scene(const Study& study);

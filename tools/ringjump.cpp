@@ -317,6 +317,9 @@ int main(int argc, char** argv) {
     sensitivity_cmd->add_option("--study", sens.study, "study file, or an embedded problems/study-*.json name")
         ->required();
     sensitivity_cmd->add_option("--shard", sens.shard, "I/N: run part I of N and write it (join with merge)");
+    sensitivity_cmd->add_option("--export-design", sens.export_design,
+                                "write the study's design to FILE (SALib's row order, numpy.savetxt's text) "
+                                "and run nothing");
     sensitivity_cmd->add_option("--results", sens.results_dir, "output folder")->capture_default_str();
     sensitivity_cmd->add_option("--threads", sens.threads, "OpenMP threads (0: all cores)");
     sensitivity_cmd->add_flag("--json", sens.json, "print the analysis as JSON");
@@ -351,7 +354,8 @@ int main(int argc, char** argv) {
     examples(fit_threads_cmd, {"fit-threads --shape dish --level 3 --count 4",
                                "fit-threads --shape results/optimal-level3.json --out held.json"});
     examples(sensitivity_cmd, {"sensitivity --study study-dish-sweep",
-                               "sensitivity --study study-dish-sobol --shard 1/4 --results shards"});
+                               "sensitivity --study study-dish-sobol --shard 1/4 --results shards",
+                               "sensitivity --study study-dish-sobol --export-design dish-sobol.txt"});
     examples(merge_cmd, {"merge shards/study-dish-sobol.shard-*-of-4.csv --results study"});
 
     if (argc == 1) {  // nothing asked: say what can be asked
