@@ -73,7 +73,10 @@ def main(results):
     dl, ol = load(results, "study-dish-local"), load(results, "study-optimum-local")
     dt = dl["dt_s"]
     add("# Sensitivity of the jump\n")
-    add("Made by `tools/sensitivity-study` (the studies `problems/study-*.json`, run by "
+    made_by = dl.get("made_by", "ringjump sensitivity (an unrecorded version)")
+    program = made_by[made_by.find("(") + 1:].rstrip(")")  # "ringjump 0.1.0, commit 29ee7ca"
+    add("Made by `tools/sensitivity-study` with " + program + " (the studies "
+        "`problems/study-*.json`, run by "
         "`ringjump sensitivity`; rows, analyses and figures in `results/sensitivity/`). The "
         "dish at level 3 and the optimiser's best shape (`results/optimal-level3.json`), "
         f"N = 64, dt = {dt:g} s, the fast path.\n")
