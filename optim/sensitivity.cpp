@@ -581,13 +581,7 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
     std::vector<std::string> header;
     int shards = 0;
     for (const std::string& path : paths) {
-        std::error_code error;
-        if (std::filesystem::is_directory(path, error)) throw InputError("merge: '" + path + "' is a folder");
-        std::ifstream in(path, std::ios::binary);
-        if (!in) throw InputError("merge: cannot open '" + path + "'");
-        std::ostringstream whole;
-        whole << in.rdbuf();
-        const std::string text = whole.str();
+        const std::string text = read_text_file(path, "shard CSV");
         // A copy cut short ends inside a line: every line a writer finishes ends with a newline.
         if (!text.empty() && text.back() != '\n')
             throw InputError(path + ": the last line is cut off (no line end): an incomplete copy");

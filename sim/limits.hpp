@@ -20,6 +20,9 @@ inline constexpr double kMinStoredEnergy_J = 1e-5;
 // 100000 would exhaust the system). Larger requests are capped, not refused.
 inline constexpr int kMaxWorkerThreadsPerCore = 4;
 inline constexpr int kMaxWorkerThreads = 256;
+// Largest input file read (64 MiB): a study's full design of 1e6 runs, or 4096 coordinates,
+// is a few tens of MB at most; a bigger file is not one of ours.
+inline constexpr long long kMaxInputFileBytes = 64LL << 20;
 
 // The thread count to use for a request (0: the runtime's default, returned as 0).
 inline int capped_threads(int requested) {

@@ -3,6 +3,7 @@
 // a checkpoint that does not replay is refused and left as it was.
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <chrono>
 #include <cmath>
@@ -127,6 +128,24 @@ nlohmann::json optimize_document() {
 void expect_problem_error(const std::string& patch, std::initializer_list<std::string> fragments) {
     const json document = optimize_document().patch(json::parse(patch));
     expect_input_error([&] { optim::parse_optimize_problem(document, "p.json", PhysicalConstants{}); }, fragments);
+}
+
+// Every reader reads through read_text_file: a device, a pipe or an oversized file named as an
+// input (a typo, a fuzzer's "shape": "/dev/zero") is refused at once, not read until memory ends.
+TEST(StrictJson, OnlyRegularFilesOfBoundedSizeAreRead) {
+    const auto dir = scratch("special");
+    expect_input_error([] { read_json_file("/dev/zero"); }, {"/dev/zero", "not a regular file"});
+    expect_input_error([] { read_csv_file("/dev/zero", 10, "a limit"); }, {"not a regular file"});
+    const std::string fifo = (dir / "pipe.json").string();
+    ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+    expect_input_error([&] { read_json_file(fifo); }, {"pipe.json", "not a regular file"});
+    const std::string huge = write(dir / "huge.csv", "x,y\n");
+    std::filesystem::resize_file(huge, static_cast<std::uintmax_t>(kMaxInputFileBytes) + 1);  // sparse
+    expect_input_error([&] { read_csv_file(huge, 10, "a limit"); }, {"huge.csv", "above the limit of 64 MiB"});
+    expect_input_error([&] { read_json_file((dir / "absent.json").string()); }, {"absent.json", "does not exist"});
+    SceneRequest request;
+    request.shape = "/dev/zero.json";  // not a file at all: a shape name that is not one
+    EXPECT_THROW(make_scene(request, PhysicalConstants{}), InputError);
 }
 
 TEST(StrictJson, OptimisationProblemsRefuseWhatTheyWouldHaveIgnored) {
