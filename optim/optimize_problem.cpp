@@ -1,12 +1,19 @@
 #include "optimize_problem.hpp"
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <sstream>
 
 #include <ringjump/errors.hpp>
 #include <ringjump/json_reader.hpp>
 #include <ringjump/limits.hpp>
+#include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/shapes.hpp>
+#include <ringjump/simulate.hpp>
+#include <ringjump/version.hpp>
 
 namespace ringjump::optim {
 
@@ -172,6 +179,69 @@ Json search_fingerprint(const Json& document, const PhysicalConstants& constants
         for (const char* key : {"threads", "time_limit_s", "target"}) fingerprint["search"].erase(key);
     fingerprint["constants"] = constants_json(constants);
     return fingerprint;
+}
+
+// The dish preset at the objective's energy, particle count and step: the shape to beat.
+Scene dish_scene(const ShapeObjective& objective) {
+    ShapeSpec spec = preset_problem("dish").spec;
+    spec.stored_energy_J = objective.base.stored_energy_J;
+    return {objective.model, make_shape(objective.model, spec, "the dish")};
+}
+
+nlohmann::ordered_json optimum_shape_file(const OptimizeProblem& problem, const SearchResult& result,
+                                          const Outcome& dish) {
+    using Json = nlohmann::ordered_json;
+    const ShapeObjective& objective = problem.objective;
+    const ShapeSpec spec = objective.spec_at(result.best_x);
+    Json parameters = Json::object();
+    for (int i = 0; i < objective.dimension(); ++i)
+        parameters[objective.variables[i].name] = result.best_x(i);
+    Json file;
+    file["description"] = std::string("The best shape found by ringjump optimize for '") +
+                          problem.name + "' (" + goal_name(objective.goal) + ")";
+    file["particles"] = objective.model.particles;
+    file["stored_energy_J"] = spec.stored_energy_J;
+    file["shape"] = profile_to_json(spec.profile);
+    file["validity"] = {{"self_gap_m", spec.self_gap_m},
+                        {"yield_strain", spec.yield_strain},
+                        {"thickness_m", spec.thickness_m},
+                        {"rotate_to_rest", spec.rotate_to_rest}};
+    const StartResult& best_start = result.starts[result.best_start];
+    file["optimum"] = {
+        {"problem", problem.name},
+        {"objective", goal_name(objective.goal)},
+        {"score", result.best.score},
+        {"parameters", parameters},
+        {"outcome", outcome_json(result.best.outcome)},
+        {"dish", outcome_json(dish)},
+        {"height_over_dish", result.best.outcome.apex_height_m / dish.apex_height_m},
+        {"found_by", best_start.found_by},
+        {"start", result.best_start},
+        {"seed", problem.search.seed},
+        {"search", {{"global", problem.search.global},
+                    {"local", problem.search.local},
+                    {"evaluations_per_start", problem.search.evaluations},
+                    {"starts", problem.search.starts}}},
+        {"evaluations", result.evaluations},
+        {"made_by", "ringjump optimize (" + provenance() + ")"}};
+    return file;
+}
+
+void write_trace(const std::string& path, const SearchResult& result) {
+    std::ostringstream out;
+    out << "start,evaluation,score,best_score,valid,unstable,wall_s,explored\n";
+    for (const StartResult& s : result.starts) {
+        double best = -std::numeric_limits<double>::infinity();
+        for (std::size_t i = 0; i < s.records.size(); ++i) {
+            const Record& r = s.records[i];
+            best = std::max(best, r.score);
+            char line[200];
+            std::snprintf(line, sizeof line, "%d,%zu,%.9g,%.9g,%d,%d,%.6f,%d\n", s.start, i + 1,
+                          r.score, best, r.valid, r.unstable, r.wall_s, r.explored);
+            out << line;
+        }
+    }
+    write_file_atomically(path, out.str());
 }
 
 }  // namespace ringjump::optim

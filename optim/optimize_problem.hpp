@@ -41,4 +41,14 @@ nlohmann::json read_optimize_document(const std::string& name_or_path);
 nlohmann::json search_fingerprint(const nlohmann::json& document,
                                   const PhysicalConstants& constants);
 
+// The dish preset at the objective's energy, particle count and step: the shape to beat.
+Scene dish_scene(const ShapeObjective& objective);
+// The best shape of a search as a shape file (`ringjump optimize --out`): its profile, validity
+// settings and energy, which `simulate --shape` runs again, with the optimum's record (score,
+// parameters, outcome, the dish's outcome, how it was found, the provenance).
+nlohmann::ordered_json optimum_shape_file(const OptimizeProblem& problem, const SearchResult& result,
+                                          const Outcome& dish);
+// Every evaluation of a search, in CSV (`--trace`), written whole.
+void write_trace(const std::string& path, const SearchResult& result);
+
 }  // namespace ringjump::optim

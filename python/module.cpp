@@ -426,7 +426,7 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
               if (document.contains("search") && !document["search"].is_object())
                   throw InputError(name + ": search: expected an object");
               std::optional<double> time_limit, target;
-              std::string checkpoint;
+              std::string checkpoint, out, trace;
               int threads = 0;
               for (const auto& [k, v] : overrides) {
                   const std::string key = py::str(k);
@@ -443,12 +443,12 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
                   else if (key == "threads") threads = static_cast<int>(number());
                   else if (key == "time_limit") time_limit = number();
                   else if (key == "target") target = number();
-                  else if (key == "checkpoint") {
-                      if (!value.is_string()) throw InputError("optimize(): checkpoint: expected a path");
-                      checkpoint = value.get<std::string>();
+                  else if (key == "checkpoint" || key == "out" || key == "trace") {
+                      if (!value.is_string()) throw InputError("optimize(): " + key + ": expected a path");
+                      (key == "checkpoint" ? checkpoint : key == "out" ? out : trace) = value.get<std::string>();
                   } else
                       throw InputError("optimize: unknown option '" + key + "' (objective, algorithm, local, "
-                                       "evals, starts, seed, threads, time_limit, target, checkpoint)");
+                                       "evals, starts, seed, threads, time_limit, target, checkpoint, out, trace)");
               }
               optim::OptimizeProblem problem = optim::parse_optimize_problem(document, name, PhysicalConstants{});
               optim::SearchSettings& settings = problem.search;
@@ -460,11 +460,22 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
               settings.checkpoint_path = checkpoint;
               optim::validate(settings);
               prepare_output_file(checkpoint, "checkpoint");
+              prepare_output_file(out, "out");
+              prepare_output_file(trace, "trace");
               optim::SearchResult r;
+              Outcome dish;
               {
                   py::gil_scoped_release release;
                   r = optim::search(problem.objective, settings);
+                  if (r.best.valid) dish = simulate(optim::dish_scene(problem.objective), problem.objective.run);
               }
+              if (!trace.empty()) optim::write_trace(trace, r);
+              if (!r.best.valid)
+                  throw InputError(name + ": the search found no valid shape in " + std::to_string(r.evaluations) +
+                                   " evaluations: widen the variables' bounds or change the start");
+              if (dish.status != RunStatus::ok) throw std::runtime_error("unstable: the dish: " + dish.message);
+              const nlohmann::ordered_json file = optim::optimum_shape_file(problem, r, dish);
+              if (!out.empty()) write_file_atomically(out, file.dump(2) + "\n");
               py::dict d;
               py::dict parameters;
               for (int i = 0; i < problem.objective.dimension(); ++i)
@@ -473,6 +484,8 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
               d["best_parameters"] = parameters;
               d["shape"] = to_python(profile_to_json(problem.objective.spec_at(r.best_x).profile));
               d["outcome"] = to_python(outcome_json(r.best.outcome));
+              d["dish"] = to_python(file["optimum"]["dish"]);
+              d["height_over_dish"] = file["optimum"]["height_over_dish"].get<double>();
               d["evaluations"] = r.evaluations;
               d["new_evaluations"] = r.new_evaluations;
               d["interrupted"] = r.interrupted;
@@ -483,9 +496,10 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
           R"(Runs `ringjump optimize` on a problem: an embedded name (default optimize-level3), a problem
 file, or the problem itself as a dict (what a problem file holds). Keywords, as the command
 line's options: objective, algorithm, local, evals, starts, seed, threads, time_limit [s],
-target, checkpoint (a path: saved as it goes, resumed from when it exists). Returns best_score,
-best_parameters, shape (the profile), outcome, evaluations, new_evaluations, interrupted,
-wall_time_s.)");
+target, checkpoint (a path: saved as it goes, resumed from when it exists), out (the best shape
+as a shape file, as --out), trace (every evaluation, CSV). Returns best_score, best_parameters,
+shape (the profile), outcome, dish (the dish's outcome at the same energy), height_over_dish,
+evaluations, new_evaluations, interrupted, wall_time_s.)");
 
     m.def("sensitivity",
           [](const py::object& study_arg, int threads) {

@@ -117,3 +117,15 @@ def test_sensitivity_takes_a_study_as_a_dict_and_gives_the_command_lines_analysi
     assert list(ours["Y"]) == [h for h in theirs["sweeps"][0]["apex_height_m"]]
     with pytest.raises(ringjump.InputError, match="unknown key"):
         ringjump.sensitivity({**study, "pointz": 3})
+
+
+def test_optimize_writes_its_best_shape_and_trace_as_the_command_does(tmp_path):
+    out, trace = tmp_path / "best.json", tmp_path / "trace.csv"
+    r = ringjump.optimize("optimize-level1", evals=20, starts=1, threads=1, out=str(out), trace=str(trace))
+    again = cli("simulate", "--shape", str(out), "--json")
+    assert again["apex_height_m"] == r["outcome"]["apex_height_m"]
+    assert r["height_over_dish"] == r["outcome"]["apex_height_m"] / r["dish"]["apex_height_m"]
+    rows = trace.read_text().splitlines()
+    assert rows[0].startswith("start,evaluation,score") and len(rows) == 1 + r["evaluations"]
+    with pytest.raises(ringjump.OutputError, match="is a folder"):  # checked before the search
+        ringjump.optimize("optimize-level1", evals=20, starts=1, out=str(tmp_path))
