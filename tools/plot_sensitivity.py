@@ -1,4 +1,5 @@
-"""Figure of ringjump sensitivity / merge: sweeps as lines, elasticities and indices as bars.
+"""Figure of ringjump sensitivity / merge: sweeps as lines, elasticities and indices as bars,
+Sobol second-order indices as a matrix.
 
 Usage: plot_sensitivity.py STUDY.json STUDY.png
 """
@@ -47,9 +48,8 @@ def sweeps(a):
     return fig
 
 
-def bars(a, title, series, ylabel):
+def draw_bars(ax, a, title, series, ylabel):
     names = a["parameters"]
-    fig, ax = plt.subplots(figsize=(max(6, 1.1 * len(names) + 2), 4))
     width = 0.8 / len(series)
     for k, (label, values, low, high) in enumerate(series):
         xs = [i + (k - (len(series) - 1) / 2) * width for i in range(len(names))]
@@ -61,10 +61,38 @@ def bars(a, title, series, ylabel):
     ax.set_xticklabels(names, rotation=20, ha="right")
     ax.axhline(0, color="k", lw=0.8)
     ax.set_ylabel(ylabel)
-    ax.set_title(title)
+    ax.set_title(title, fontsize=10)
     ax.legend(fontsize=9)
     ax.grid(True, axis="y", alpha=0.3)
+
+
+def bars(a, title, series, ylabel):
+    fig, ax = plt.subplots(figsize=(max(6, 1.1 * len(a["parameters"]) + 2), 4))
+    draw_bars(ax, a, title, series, ylabel)
     return fig
+
+
+def draw_s2(ax, a):
+    """The second-order indices S2[i][j] (i < j; SALib leaves the rest empty), each with its
+    half-width S2_conf, as a matrix: noise shows as values within their half-width of 0."""
+    names, s2, conf = a["parameters"], a["S2"], a["S2_conf"]
+    k = len(names)
+    values = [[float("nan") if s2[i][j] is None else s2[i][j] for j in range(k)] for i in range(k)]
+    # At least +-0.1 on the colour scale: an S2 of 0.01 is noise and should look pale.
+    limit = max([abs(v) for row in values for v in row if v == v] + [0.1])
+    image = ax.imshow(values, cmap="RdBu_r", vmin=-limit, vmax=limit)
+    for i in range(k):
+        for j in range(k):
+            if s2[i][j] is not None:
+                half = conf[i][j]
+                text = f"{s2[i][j]:.2f}" + ("" if half is None else f"\n+-{half:.2f}")
+                ax.text(j, i, text, ha="center", va="center", fontsize=7)
+    ax.set_xticks(range(k))
+    ax.set_xticklabels(names, rotation=40, ha="right", fontsize=8)
+    ax.set_yticks(range(k))
+    ax.set_yticklabels(names, fontsize=8)
+    ax.set_title("second order S2 (row with column), +- SALib's half-width", fontsize=9)
+    plt.colorbar(image, ax=ax, shrink=0.8)
 
 
 def main(json_path, png_path):
@@ -90,8 +118,15 @@ def main(json_path, png_path):
     else:
         series = [("first order S1", a["S1"], a["S1_low"], a["S1_high"]),
                   ("total ST", a["ST"], a["ST_low"], a["ST_high"])]
-        fig = bars(a, f"{a['study']}: Sobol indices of the apex, 95 % intervals ({a['shape']})",
-                   series, "share of the apex's variance")
+        title = f"{a['study']}: Sobol indices of the apex, 95 % intervals ({a['shape']})"
+        if a.get("S2") is None:
+            fig = bars(a, title, series, "share of the apex's variance")
+        else:
+            k = len(a["parameters"])
+            fig, (left, right) = plt.subplots(1, 2, figsize=(max(10, 1.5 * k + 4), 4.8),
+                                              gridspec_kw={"width_ratios": [1.3, 1]})
+            draw_bars(left, a, title, series, "share of the apex's variance")
+            draw_s2(right, a)
     fig.tight_layout()
     fig.savefig(png_path, dpi=110)
 

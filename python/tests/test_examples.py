@@ -38,3 +38,14 @@ def test_sobol_study():
 def test_table1_row(tmp_path):
     out = run("table1_row.py", str(tmp_path / "dish.png"))
     assert out.count("dish") >= 4 and os.path.getsize(tmp_path / "dish.png") > 0
+
+
+def test_the_sobol_figure_draws_the_second_order_indices(tmp_path):
+    """The figure script ringjump sensitivity runs, on a saved Sobol analysis with S2."""
+    root = os.path.dirname(os.path.dirname(EXAMPLES))
+    analysis = os.path.join(root, "results", "sensitivity", "study-dish-sobol.json")
+    png = tmp_path / "sobol.png"
+    done = subprocess.run([sys.executable, os.path.join(root, "tools", "plot_sensitivity.py"),
+                           analysis, str(png)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert png.stat().st_size > 20000
