@@ -133,6 +133,21 @@ PhysicalConstants constants_from(const py::dict& kw) {
     return c;
 }
 
+// OpenMP's thread count for the calls of one Python function (0: left as it is), put back
+// when it returns: the interpreter's other calls keep theirs.
+class ThreadCount {
+public:
+    explicit ThreadCount(int threads) : before_(omp_get_max_threads()) {
+        if (threads > 0) omp_set_num_threads(capped_threads(threads));
+    }
+    ~ThreadCount() { omp_set_num_threads(before_); }
+    ThreadCount(const ThreadCount&) = delete;
+    ThreadCount& operator=(const ThreadCount&) = delete;
+
+private:
+    int before_;
+};
+
 struct Job {
     Scene scene;
     RunOptions run;
@@ -513,12 +528,7 @@ evaluations, new_evaluations, interrupted, wall_time_s.)");
               std::vector<optim::StudyRow> rows;
               {
                   py::gil_scoped_release release;
-                  const int before = omp_get_max_threads();
-                  if (threads > 0) omp_set_num_threads(capped_threads(threads));
-                  struct Restore {
-                      int count;
-                      ~Restore() { omp_set_num_threads(count); }
-                  } restore{before};
+                  const ThreadCount scope(threads);
                   rows = optim::run_shard(study, 0, 1, false);
               }
               try {
@@ -572,12 +582,7 @@ arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN 
               std::optional<optim::CrossValidation> cv;
               {
                   py::gil_scoped_release release;
-                  const int before = omp_get_max_threads();
-                  if (threads > 0) omp_set_num_threads(capped_threads(threads));
-                  struct Restore {
-                      int count;
-                      ~Restore() { omp_set_num_threads(count); }
-                  } restore{before};
+                  const ThreadCount scope(threads);
                   fit = optim::calibrate(setup, rows, settings);
                   if (cross_validate) cv = optim::cross_validate(setup, fit, rows, settings);
               }
