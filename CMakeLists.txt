@@ -97,6 +97,7 @@ add_library(ringjump_sim
   sim/problem.cpp
   sim/stress.cpp
   sim/threads.cpp
+  sim/constants_file.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_dependencies(ringjump_sim ringjump_version_info)
@@ -113,14 +114,15 @@ add_library(ringjump_optim
   optim/optimize_problem.cpp
   optim/calibration.cpp
   optim/sensitivity_methods.cpp
-  optim/sensitivity.cpp)
+  optim/sensitivity.cpp
+  optim/posterior.cpp)
 target_include_directories(ringjump_optim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/optim)
 target_link_libraries(ringjump_optim PUBLIC ringjump_sim PRIVATE NLopt::nlopt_cxx Ceres::ceres OpenMP::OpenMP_CXX
   ringjump_warnings)
 
 add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp tools/optimize.cpp
   tools/calibrate.cpp tools/render.cpp tools/figures.cpp tools/fit_threads.cpp
-  tools/sensitivity.cpp)
+  tools/sensitivity.cpp tools/constants_choice.cpp tools/predict.cpp)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
 # The figure scripts the program runs, beside it as they are installed (tools/figures.cpp).
 set(figure_scripts tools/render.py tools/plot_calibration.py tools/plot_reproduction.py
@@ -149,8 +151,9 @@ install(FILES
   sim/model.hpp sim/errors.hpp sim/points.hpp sim/state.hpp sim/ledger.hpp sim/contact_law.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
   sim/problem.hpp sim/threads.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
   sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp sim/version.hpp
+  sim/constants_file.hpp
   optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
-  optim/sensitivity.hpp
+  optim/sensitivity.hpp optim/posterior.hpp
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump)
 install(EXPORT ringjumpTargets NAMESPACE ringjump:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringjump)
 configure_package_config_file(cmake/ringjumpConfig.cmake.in

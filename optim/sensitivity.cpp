@@ -15,6 +15,7 @@
 #include <map>
 #include <sstream>
 
+#include <ringjump/constants_file.hpp>
 #include <ringjump/csv.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/input_file.hpp>
@@ -158,6 +159,20 @@ void import_design(Study& s, const Json& document, const JsonReader& read, const
 
 }  // namespace
 
+namespace {
+// The standard deviation of ln p in a constants file's posterior; nothing when it has none.
+std::optional<double> posterior_std_log(const ConstantsFile& file, const std::string& name) {
+    if (!file.posterior) return std::nullopt;
+    const Posterior& p = *file.posterior;
+    for (std::size_t i = 0; i < p.parameters.size(); ++i)
+        if (p.parameters[i] == name) {
+            const auto k = static_cast<Eigen::Index>(i);
+            return std::sqrt(std::max(p.covariance_log(k, k), 0.0));
+        }
+    return std::nullopt;
+}
+}  // namespace
+
 Study parse_study(const Json& document, const std::string& where) {
     const JsonReader read{where};
     read.object(document, "(top)");
@@ -168,6 +183,20 @@ Study parse_study(const Json& document, const std::string& where) {
     if (document.contains("parameters") && document.contains("problem"))
         read.fail("(top)", "give 'parameters' or a SALib 'problem', not both");
     // The checks of one parameter, the same in both forms; `path` names it in messages.
+    ConstantsFile constants_file;
+    if (document.contains("constants")) {
+        const std::filesystem::path file = read.text(document.at("constants"), "constants");
+        const std::filesystem::path full =
+            file.is_absolute() ? file : std::filesystem::path(where).parent_path() / file;
+        s.constants_file = std::filesystem::absolute(full).lexically_normal().string();
+        s.document["constants"] = s.constants_file;
+        try {
+            constants_file = read_constants_file(s.constants_file);
+            s.constants = apply_constants(constants_file);
+        } catch (const InputError& e) {
+            read.fail("constants", e.what());
+        }
+    }
     auto add_parameter = [&](const StudyParameter& p, const std::string& path, const std::string& name_path) {
         for (const StudyParameter& q : s.parameters)
             if (q.name == p.name) read.fail(name_path, "'" + p.name + "' is listed twice");
@@ -183,6 +212,7 @@ Study parse_study(const Json& document, const std::string& where) {
     };
     for (const auto& [key, value] : document.items()) {
         if (key == "description") s.description = read.text(value, key);
+        else if (key == "constants") continue;  // read first: the ranges may come from it
         else if (key == "shape") s.shape = read.text(value, key);
         else if (key == "level") s.level = static_cast<int>(read.whole_in(value, key, 1, 3));
         else if (key == "stored_energy_J")
@@ -215,14 +245,31 @@ Study parse_study(const Json& document, const std::string& where) {
             if (value.size() > 100) read.fail(key, "more than 100 parameters");
             for (std::size_t i = 0; i < value.size(); ++i) {
                 const std::string path = "parameters[" + std::to_string(i) + "]";
-                read.only_keys(value[i], path, {"name", "lower", "upper", "log"});
+                read.only_keys(value[i], path, {"name", "lower", "upper", "log", "sigmas"});
                 StudyParameter p;
                 p.name = read.text(read.member(value[i], path, "name"), path + ".name");
                 // A local study steps about the scene's own values: it needs no range.
                 const bool ranged = s.method != "local";
-                p.lower = ranged ? read.number(read.member(value[i], path, "lower"), path + ".lower") : 0;
-                p.upper = ranged ? read.number(read.member(value[i], path, "upper"), path + ".upper") : 1;
-                if (value[i].contains("log")) p.log_scale = read.flag(value[i]["log"], path + ".log");
+                if (value[i].contains("sigmas")) {
+                    if (value[i].contains("lower") || value[i].contains("upper") || value[i].contains("log"))
+                        read.fail(path, "give 'sigmas' or a range (lower, upper, log), not both");
+                    const double sigmas = read.number_in(value[i]["sigmas"], path + ".sigmas", 0.1, 5,
+                                                         "from 0.1 to 5 standard deviations");
+                    const std::optional<double> sd = posterior_std_log(constants_file, p.name);
+                    if (!sd)
+                        read.fail(path + ".sigmas", "'" + p.name + "' has no posterior in " +
+                                                        (s.constants_file.empty() ? std::string("the study (give \"constants\": FILE)")
+                                                                                  : "'" + s.constants_file + "'"));
+                    if (!(*sd > 0)) read.fail(path + ".sigmas", "'" + p.name + "' has no spread in its posterior");
+                    const double centre = file_value(constants_file, p.name);
+                    p.lower = centre * std::exp(-sigmas * *sd);
+                    p.upper = centre * std::exp(sigmas * *sd);
+                    p.log_scale = true;
+                } else {
+                    p.lower = ranged ? read.number(read.member(value[i], path, "lower"), path + ".lower") : 0;
+                    p.upper = ranged ? read.number(read.member(value[i], path, "upper"), path + ".upper") : 1;
+                    if (value[i].contains("log")) p.log_scale = read.flag(value[i]["log"], path + ".log");
+                }
                 add_parameter(p, path, path + ".name");
             }
         } else if (key == "problem") {
@@ -274,6 +321,8 @@ Study parse_study(const Json& document, const std::string& where) {
                                " runs, above the limit of " + std::to_string(kMaxStudyRows));
     try {  // read once: every run of the study starts from it
         s.shape_problem = is_preset(s.shape) ? preset_problem(s.shape) : load_shape_problem(s.shape);
+        if (const auto w = constants_file.shape_widths.find(s.shape); w != constants_file.shape_widths.end())
+            for (CurvatureProfile::Bump& b : s.shape_problem.spec.profile.bumps) b.width = w->second;
     } catch (const InputError& e) {
         read.fail("shape", e.what());
     }
@@ -355,7 +404,7 @@ Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd&
 void validate_scene(const Study& study) {
     const JsonReader read{study.name};
     try {
-        const Model model = make_model(PhysicalConstants{}, study.particles);
+        const Model model = make_model(study.constants, study.particles);
         ShapeSpec spec = study.shape_problem.spec;
         spec.stored_energy_J = study.stored_energy_J ? *study.stored_energy_J
                                : study.level       ? level_energy(*study.level)
@@ -370,20 +419,29 @@ void validate_scene(const Study& study) {
     }
 }
 
-Study load_study(const std::string& name_or_path) {
+Study load_study(const std::string& name_or_path, const std::string& constants_file) {
     std::error_code error;
+    Json document;
     if (!std::filesystem::exists(name_or_path, error)) {
         const char* text = embedded_problem_text(name_or_path);
         if (!text || name_or_path.rfind("study-", 0) != 0)
             throw InputError("study '" + name_or_path + "': no such file or embedded study "
                              "(embedded: problems/study-*.json)");
-        return parse_study(parse_json_strict(text, name_or_path), name_or_path);
+        document = parse_json_strict(text, name_or_path);
+    } else {
+        document = read_json_file(name_or_path);
     }
-    return parse_study(read_json_file(name_or_path), name_or_path);
+    if (!constants_file.empty()) {
+        if (document.is_object() && document.contains("constants"))
+            throw InputError(name_or_path + ": the study names its own \"constants\"; drop --constants or the key");
+        if (document.is_object())
+            document["constants"] = std::filesystem::absolute(constants_file).lexically_normal().string();
+    }
+    return parse_study(document, name_or_path);
 }
 
 Eigen::VectorXd base_values(const Study& study) {
-    const PhysicalConstants constants;
+    const PhysicalConstants& constants = study.constants;
     const ShapeProblem& shape = study.shape_problem;
     Eigen::VectorXd base(static_cast<Eigen::Index>(study.parameters.size()));
     for (std::size_t i = 0; i < study.parameters.size(); ++i) {
@@ -440,7 +498,7 @@ Eigen::MatrixXd study_design(const Study& study) {
 StudyOutputs run_point(const Study& study, const Eigen::VectorXd& values) {
     StudyOutputs out;
     try {
-        PhysicalConstants constants;
+        PhysicalConstants constants = study.constants;
         ShapeProblem shape = study.shape_problem;
         int particles = study.particles;
         RunOptions run;

@@ -45,6 +45,11 @@ struct Study {
     // absolute (in `document` too), so that merge finds the same file from any folder.
     std::string design_file;
     Eigen::MatrixXd imported_design;  // its rows, physical values
+    // "constants": a constants file (calibrate --save) for the nominal point, its path kept
+    // absolute as the design's; a parameter may then take its range from the file's posterior
+    // ({"name": "b_bend", "sigmas": 2}: ln p within +-2 standard deviations, log scale).
+    std::string constants_file;
+    PhysicalConstants constants;  // the nominal constants: the paper's, or the file's
     nlohmann::json document;     // as read (the design's path made absolute)
     ShapeProblem shape_problem;  // `shape`, read once
 };
@@ -52,7 +57,8 @@ struct Study {
 // Reads a study file (or an embedded problems/study-*.json by name); InputError saying where.
 // The parameters come as "parameters" ([{"name", "lower", "upper", "log"}, ...]) or as SALib's
 // problem dict, "problem": {"num_vars", "names", "bounds"} (uniform; no groups), not both.
-Study load_study(const std::string& name_or_path);
+// `constants_file` (--constants) sets the study's "constants" (InputError if it has one).
+Study load_study(const std::string& name_or_path, const std::string& constants_file = "");
 Study parse_study(const nlohmann::json& document, const std::string& where);
 
 // What one run of the study gives.

@@ -261,6 +261,12 @@ Scene make_scene(const ShapeProblem& problem, const SceneRequest& request,
     const double energy = requested_energy(request);
     const Model model = make_model(constants, request.particles.value_or(problem.particles));
     ShapeSpec spec = problem.spec;
+    if (const auto width = request.shape_widths.find(request.shape); width != request.shape_widths.end()) {
+        CurvatureProfile& p = spec.profile;
+        if (p.basis != CurvatureProfile::Basis::bumps || p.bumps.empty())
+            throw InputError("'" + request.shape + "': a dent width is given for it, but it has no dents (bumps)");
+        for (CurvatureProfile::Bump& b : p.bumps) b.width = width->second;
+    }
     spec.stored_energy_J =
         request.energy_J || request.level ? energy : problem.stored_energy_J.value_or(energy);
     std::ostringstream what;

@@ -2,6 +2,7 @@
 // problems/*.json embedded in the program so that presets work from any folder.
 #pragma once
 
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -67,6 +68,9 @@ struct SceneRequest {
     std::optional<double> energy_J;
     std::optional<int> level;      // 1, 2, 3; else the problem file's stored_energy_J, else 3
     std::optional<int> particles;  // overrides the problem's (64 by default)
+    // Dent widths by shape name (a constants file's fitted widths): applied when `shape` is
+    // that name, as the calibration fitted them.
+    std::map<std::string, double> shape_widths;
 };
 
 // Builds the scene, or throws InputError saying what is wrong with the request or the shape.

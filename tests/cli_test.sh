@@ -405,9 +405,30 @@ expect 2 'shape.threads\[1\].lenght: unknown key' simulate --shape "$work/typo.j
 expect 0 "^  ringjump optimize +the main job"
 version=$(sed -n 's/^project(ringjump VERSION \([0-9.]*\).*/\1/p' "$(dirname "$0")/../CMakeLists.txt")
 expect 0 "^ringjump $version, commit [0-9a-f]{7}|^ringjump $version, commit unknown" --version
-for command in simulate reproduce fit-presets bench optimize calibrate render fit-threads sensitivity merge; do
+for command in simulate reproduce fit-presets bench optimize calibrate render fit-threads sensitivity merge predict; do
     expect 0 "^  ringjump $command( |$)" $command --help
 done
+
+# Issue 19: constants files (--constants) under explicit flags; predict over a posterior.
+echo '{"constants": {"b_bend": 4e-5}, "shapes": {"dish": {"width": 0.06}},
+  "posterior": {"parameters": ["b_bend", "dish.width"], "covariance_log": [[0.09, 0.01], [0.01, 0.004]]}}' > "$work/fit.json"
+apex() { "$ringjump" simulate --shape dish --level 1 --particles 32 --dt 4e-5 --json "$@" | python3 -c "import json,sys; print(json.load(sys.stdin)['apex_height_m'])"; }
+paper=$(apex) fitted=$(apex --constants "$work/fit.json") flagged=$(apex --constants "$work/fit.json" --b-bend 2e-5)
+width_only=$(echo '{"constants": {}, "shapes": {"dish": {"width": 0.06}}}' > "$work/width.json"; apex --constants "$work/width.json")
+if [[ "$paper" != "$fitted" && "$flagged" == "$width_only" ]]; then passed=$((passed + 1)); else
+    failed=$((failed + 1)); echo "FAIL: --constants: paper $paper, file $fitted, file with --b-bend at the paper's $flagged, width alone $width_only"; fi
+echo '{"constants": {"b_bnd": 4e-5}}' > "$work/typo-fit.json"
+expect 2 "typo-fit.json: constants.b_bnd: unknown constant" simulate --shape dish --constants "$work/typo-fit.json"
+expect 2 "typo-fit.json: constants.b_bnd" optimize --constants "$work/typo-fit.json"
+expect 2 "no-such-fit.json" render --shape dish --constants "$work/no-such-fit.json" --out "$work/render-none"
+expect 2 "required" predict --shape dish
+expect 2 "samples 0: must be from 1" predict --shape dish --constants "$work/fit.json" --samples 0
+expect 2 "quantile: must be from 0 to 1" predict --shape dish --constants "$work/fit.json" --quantile 2
+one=$("$ringjump" predict --shape dish --level 1 --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 8 --seed 3 --threads 1 --json | grep -v made_by)
+two=$("$ringjump" predict --shape dish --level 1 --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 8 --seed 3 --threads 2 --json | grep -v made_by)
+if [[ -n "$one" && "$one" == "$two" ]] && grep -q '"q95_m"' <<<"$one"; then passed=$((passed + 1)); else
+    failed=$((failed + 1)); echo "FAIL: predict on 1 and 2 threads differ or printed nothing"; fi
+expect 0 "quantile 0.1 " predict --shape dish --level 1 --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 4 --quantile 0.1
 
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

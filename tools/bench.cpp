@@ -57,12 +57,19 @@ std::vector<SceneId> parse_scenes(const std::string& text) {
     return scenes;
 }
 
-Scene make(const SceneId& id, int particles) {
+// The constants the study's scenes run on (--constants), read once.
+struct SceneConstants {
+    PhysicalConstants physical;
+    std::map<std::string, double> shape_widths;
+};
+
+Scene make(const SceneId& id, int particles, const SceneConstants& constants) {
     SceneRequest request;
     request.shape = id.shape;
     request.level = id.level;
     request.particles = particles;
-    return make_scene(request, PhysicalConstants{});
+    request.shape_widths = constants.shape_widths;
+    return make_scene(request, constants.physical);
 }
 
 struct Timed {
@@ -133,9 +140,9 @@ constexpr double kPaperScenesMaxTime_s = 1.0;
 
 // The settings of the study: the default integrator over steps and particle counts, the
 // explicit baseline at fractions of its stable step, and the explicit full flight.
-std::vector<Setting> study_settings(bool quick, double default_dt) {
+std::vector<Setting> study_settings(bool quick, double default_dt, const PhysicalConstants& constants) {
     std::vector<Setting> s;
-    const double explicit_stable = estimate_explicit_stable_step(make_model(PhysicalConstants{}, 64));
+    const double explicit_stable = estimate_explicit_stable_step(make_model(constants, 64));
     if (quick) {
         s.push_back({IntegratorKind::implicit, 64, 2e-5});
         s.push_back({IntegratorKind::implicit, 64, default_dt, false, true});
@@ -228,13 +235,13 @@ struct DampingRow {
     double mean_ms = 0;
 };
 
-std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes) {
+std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const SceneConstants& base) {
     const std::vector<std::pair<std::string, std::vector<double>>> sweeps = {
         {"b_bend", {0, 2e-7, 2e-6, 2e-5, 1e-4, 1e-3}}, {"b_ground", {0, 10, 100, 1e3, 1e4}}};
     std::vector<DampingRow> rows;
     for (const auto& [constant, values] : sweeps)
         for (const double value : values) {
-            PhysicalConstants c;
+            PhysicalConstants c = base.physical;
             set_constant(c, constant, value);
             DampingRow row;
             row.constant = constant;
@@ -246,6 +253,7 @@ std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes) {
                 SceneRequest request;
                 request.shape = id.shape;
                 request.level = id.level;
+                request.shape_widths = base.shape_widths;
                 const Scene scene = make_scene(request, c);
                 const double dt = default_time_step(scene.model);
                 row.dt_s = dt;
@@ -320,7 +328,7 @@ std::vector<BaselineRow> baseline_comparison(const std::string& program,
                 throw InputError("--baseline: '" + command + "' did not print an outcome");
             }
         }
-        const Timed t = timed_run(make(id, 64), RunOptions{}, 3);
+        const Timed t = timed_run(make(id, 64, SceneConstants{}), RunOptions{}, 3);
         row.new_ms = 1e3 * t.seconds;
         row.new_apex_m = t.outcome.apex_height_m;
         rows.push_back(row);
@@ -349,8 +357,12 @@ void write_baseline(std::ostream& md, const std::string& program, const std::vec
 
 int work_precision(const BenchOptions& options) {
     const std::vector<SceneId> scenes = parse_scenes(options.scenes);
-    const double default_dt = default_time_step(make_model(PhysicalConstants{}, 64));
-    const std::vector<Setting> settings = study_settings(options.quick, default_dt);
+    if (!options.baseline.empty() && !options.constants.file.empty())
+        throw InputError("--baseline with --constants: the earlier program is timed on the paper's "
+                         "constants only (it may not read constants files); drop one");
+    const SceneConstants constants{options.constants.resolve(), options.constants.shape_widths()};
+    const double default_dt = default_time_step(make_model(constants.physical, 64));
+    const std::vector<Setting> settings = study_settings(options.quick, default_dt, constants.physical);
     const double reference_dt = options.quick ? 2.5e-6 : 1.25e-6;
 
     // Converged references, per scene and particle count: the default integrator at the finest
@@ -363,7 +375,7 @@ int work_precision(const BenchOptions& options) {
         for (const SceneId& id : scenes) {
             const auto key = std::make_pair(id.label(), setting.particles);
             if (reference.count(key)) continue;
-            const Scene scene = make(id, setting.particles);
+            const Scene scene = make(id, setting.particles, constants);
             RunOptions fine, half;
             fine.dt_s = reference_dt;
             half.dt_s = 2 * reference_dt;
@@ -376,7 +388,7 @@ int work_precision(const BenchOptions& options) {
     std::cerr << "\nbench: settings";
     for (const Setting& setting : settings) {
         for (const SceneId& id : scenes) {
-            const Scene scene = make(id, setting.particles);
+            const Scene scene = make(id, setting.particles, constants);
             RunOptions run;
             run.integrator = setting.integrator;
             run.dt_s = setting.dt_s;
@@ -398,7 +410,7 @@ int work_precision(const BenchOptions& options) {
     // dish is no larger than theirs (the flight skip does not change the apex, so the runs
     // above tell). Half its stable step when no setting tells.
     const SceneId dish{"dish", 3};
-    const Scene dish_scene = make(dish, 64);
+    const Scene dish_scene = make(dish, 64, constants);
     const double explicit_stable = estimate_explicit_stable_step(dish_scene.model);
     RunOptions baseline;
     baseline.integrator = IntegratorKind::explicit_;
@@ -468,7 +480,7 @@ int work_precision(const BenchOptions& options) {
     {
         std::ostringstream csv;
         csv << "# made by: ringjump bench" << (options.quick ? " --quick" : "") << " (" << provenance()
-            << "); machine: "
+            << "; " << options.constants.describe() << "); machine: "
             << machine_description() << "; build: " << build_description() << "\n"
             << "integrator,particles,dt_s,full_flight,scene,apex_height_m,reference_m,"
                "relative_error,wall_time_s,steps,unstable\n"
@@ -507,7 +519,7 @@ int work_precision(const BenchOptions& options) {
     md << std::setprecision(3);
     md << "# Work against precision\n\n"
        << "Made by `ringjump bench" << (options.quick ? " --quick" : "") << "` (" << provenance()
-       << ") on " << machine_description()
+       << "; " << options.constants.describe() << ") on " << machine_description()
        << "; build " << build_description() << ". One run at a time on one core; each time is the "
           "fastest of up to three runs of one evaluation (release to apex).\n\n"
        << "Error: relative apex error against a converged reference at the same particle count: "
@@ -575,7 +587,7 @@ int work_precision(const BenchOptions& options) {
         if (options.quick) damping_scenes = {scenes.front()};
         else
             for (const std::string& s : paper_shapes()) damping_scenes.push_back({s, 3});
-        const std::vector<DampingRow> damping = damping_table(damping_scenes);
+        const std::vector<DampingRow> damping = damping_table(damping_scenes, constants);
         std::cerr << "\n";
         write_damping_table(md, damping, damping_scenes);
     }

@@ -1,21 +1,39 @@
 // The subcommands of the ringjump program beyond `simulate`, each a function of its options.
 #pragma once
 
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include <ringjump/constants_file.hpp>
 #include <ringjump/problem.hpp>
 #include <ringjump/simulate.hpp>
 
 namespace ringjump::commands {
+
+// The constants a command runs on: the paper's, under a constants file's (--constants FILE, from
+// `calibrate --save` or written by hand), under explicit flags (by constant name).
+struct ConstantsChoice {
+    std::string file;
+    std::map<std::string, double> flags;
+
+    // The constants file read (empty when none is given): InputError for a bad one.
+    [[nodiscard]] ConstantsFile read() const;
+    [[nodiscard]] PhysicalConstants resolve() const;
+    // The file's fitted dent widths, for SceneRequest::shape_widths.
+    [[nodiscard]] std::map<std::string, double> shape_widths() const;
+    // "the paper's constants" or "the constants of FILE", and the flags, for a report.
+    [[nodiscard]] std::string describe() const;
+};
 
 struct ReproduceOptions {
     bool json = false;
     std::string results_dir = "results";  // where reproduction.md and .csv are written
     int threads = 0;                      // 0: OpenMP's default
     double dt_s = kDefaultTimeStep_s;
+    ConstantsChoice constants;
 };
 int reproduce(const ReproduceOptions& options);
 
@@ -39,6 +57,7 @@ struct BenchOptions {
     bool json = false;
     // A ringjump program of an earlier commit, timed on the same scenes in the same run.
     std::string baseline;
+    ConstantsChoice constants;            // the scenes' (the study's reference included)
 };
 int bench(const BenchOptions& options);
 
@@ -64,6 +83,7 @@ struct OptimizeOptions {
     bool json = false;
     bool quiet = false;       // no progress bar
     long interrupt_after = -1;  // testing: stop as if interrupted
+    ConstantsChoice constants;
 };
 int optimize(const OptimizeOptions& options);
 
@@ -98,6 +118,7 @@ struct RenderOptions {
     double dt_s = kDefaultTimeStep_s;
     int record_every = 20;
     bool quiet = false;
+    ConstantsChoice constants;
 };
 int render(const RenderOptions& options);
 
@@ -113,6 +134,7 @@ struct SensitivityOptions {
     int threads = 0;
     bool json = false;
     bool quiet = false;
+    ConstantsChoice constants;        // the nominal point of the study
 };
 int sensitivity(const SensitivityOptions& options);
 
@@ -139,5 +161,22 @@ struct FitThreadsOptions {
     bool json = false;
 };
 int fit_threads(const FitThreadsOptions& options);
+
+}  // namespace ringjump::commands
+
+namespace ringjump::commands {
+
+// `ringjump predict`: a shape's apex over a fit's posterior (optim/posterior.hpp).
+struct PredictOptions {
+    SceneRequest scene;
+    std::string constants;        // the constants file (its posterior); required
+    int samples = 200;
+    long seed = 1;
+    std::optional<double> quantile;
+    double dt_s = kDefaultTimeStep_s;
+    int threads = 0;
+    bool json = false;
+};
+int predict(const PredictOptions& options);
 
 }  // namespace ringjump::commands

@@ -119,7 +119,7 @@ void print_summary(const OptimizeProblem& problem, const SearchResult& result, c
 
 int optimize(const OptimizeOptions& o) {
     const nlohmann::json document = document_with_overrides(o);
-    OptimizeProblem problem = parse_optimize_problem(document, o.problem, PhysicalConstants{});
+    OptimizeProblem problem = parse_optimize_problem(document, o.problem, o.constants.resolve());
     SearchSettings& s = problem.search;
     s.threads = capped_threads(o.threads);
     if (o.time_limit_s) s.time_limit_s = *o.time_limit_s;

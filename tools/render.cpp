@@ -24,7 +24,9 @@ int render(const RenderOptions& o) {
                          std::to_string(kMaxParticles));
     if (o.record_every < 1) throw InputError("--record-every " + std::to_string(o.record_every) + ": must be at least 1");
     prepare_output_folder(o.out_dir, "--out");
-    const Scene scene = make_scene(o.scene, PhysicalConstants{});
+    SceneRequest request = o.scene;
+    request.shape_widths = o.constants.shape_widths();
+    const Scene scene = make_scene(request, o.constants.resolve());
     RunOptions run;
     run.dt_s = o.dt_s;
     run.full = true;  // the flight is what a picture shows

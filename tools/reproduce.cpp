@@ -42,8 +42,9 @@ struct Row {
     Outcome outcome;
 };
 
-Outcome simulate_preset(const ShapeProblem& problem, double energy_J, double dt_s) {
-    const Model model = make_model(PhysicalConstants{}, problem.particles);
+Outcome simulate_preset(const ShapeProblem& problem, double energy_J, double dt_s,
+                        const PhysicalConstants& constants = {}) {
+    const Model model = make_model(constants, problem.particles);
     ShapeSpec spec = problem.spec;
     spec.stored_energy_J = energy_J;
     RunOptions options;
@@ -51,12 +52,16 @@ Outcome simulate_preset(const ShapeProblem& problem, double energy_J, double dt_
     return simulate({model, make_shape(model, spec, problem.name)}, options);
 }
 
-std::vector<Row> run_scenes(double dt_s, int threads) {
+std::vector<Row> run_scenes(double dt_s, int threads, const ConstantsChoice& choice) {
+    const PhysicalConstants constants = choice.resolve();
+    const std::map<std::string, double> widths = choice.shape_widths();
     std::vector<Row> rows;
     std::vector<ShapeProblem> problems;
     for (const PaperRow& p : paper_table()) {
         rows.push_back({p, {}});
         problems.push_back(preset_problem(p.shape));
+        if (const auto w = widths.find(p.shape); w != widths.end())
+            for (CurvatureProfile::Bump& b : problems.back().spec.profile.bumps) b.width = w->second;
     }
     // Each scene is independent and written to its own slot: the same numbers on any thread
     // count.
@@ -65,7 +70,7 @@ std::vector<Row> run_scenes(double dt_s, int threads) {
 #pragma omp parallel for schedule(dynamic) num_threads(threads > 0 ? threads : omp_get_max_threads())
     for (int i = 0; i < count; ++i) {
         try {
-            rows[i].outcome = simulate_preset(problems[i], rows[i].paper.stored_energy_J, dt_s);
+            rows[i].outcome = simulate_preset(problems[i], rows[i].paper.stored_energy_J, dt_s, constants);
         } catch (const std::exception& e) {
             errors[i] = e.what();
         }
@@ -126,9 +131,9 @@ std::string preset_rule(const std::string& shape) {
 }
 
 void write_results(const std::vector<Row>& rows, const Checks& c, const std::string& dir,
-                   double dt_s) {
+                   double dt_s, const std::string& constants) {
     std::ostringstream csv;
-    csv << "# made by: ringjump reproduce (" << provenance() << "; dt = " << dt_s << " s, N = 64)\n"
+    csv << "# made by: ringjump reproduce (" << provenance() << "; dt = " << dt_s << " s, N = 64; " << constants << ")\n"
         << "shape,level,stored_energy_J,apex_height_m,paper_simulation_m,experiment_m,"
            "error_vs_paper_simulation,error_vs_experiment,takeoff_time_s,observed_takeoff_s,"
            "conversion,conversion_paper,paper_conversion\n";
@@ -148,7 +153,7 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
     write_file_atomically(dir + "/reproduction.csv", csv.str());
     std::ostringstream md;
     md << "# Reproduction of the paper's Tables I and II\n\n"
-       << "Made by `ringjump reproduce` (" << provenance() << "; N = 64, dt = " << dt_s << " s, the paper's constants; "
+       << "Made by `ringjump reproduce` (" << provenance() << "; N = 64, dt = " << dt_s << " s, " << constants << "; "
        << "presets from `problems/`). Heights are of the centre of gravity at the apex.\n\n"
        << "![heights](reproduction.png)\n\n"
        << "| shape | level | dU [J] | ours [mm] | paper sim. [mm] | experiment [mm] | vs paper sim. | "
@@ -217,7 +222,7 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
 int reproduce(const ReproduceOptions& options) {
     if (options.threads < 0) throw InputError("--threads " + std::to_string(options.threads) + ": must be 0 (all cores) or more");
     prepare_output_folder(options.results_dir, "--results");
-    const std::vector<Row> rows = run_scenes(options.dt_s, capped_threads(options.threads));
+    const std::vector<Row> rows = run_scenes(options.dt_s, capped_threads(options.threads), options.constants);
     const Checks c = check(rows);
     if (options.json) {
         Json out;
@@ -259,7 +264,7 @@ int reproduce(const ReproduceOptions& options) {
                     c.takeoff_within_factor);
     }
     if (!options.results_dir.empty()) {
-        write_results(rows, c, options.results_dir, options.dt_s);
+        write_results(rows, c, options.results_dir, options.dt_s, options.constants.describe());
         if (!options.json)
             std::cout << "wrote " << options.results_dir << "/reproduction.md and reproduction.csv\n";
     }

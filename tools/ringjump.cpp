@@ -41,11 +41,14 @@ int report(int code, const std::string& what) {
     return code;
 }
 
-// Constants a user may override, in the paper's units (k_bend, b_bend at N = 64).
+// Constants a user may override, in the paper's units (k_bend, b_bend at N = 64), over a
+// constants file's.
 struct ConstantOptions {
     std::optional<double> k_bend, b_bend, k_ground, b_ground, mu_static, mu_kinetic;
+    std::string file;
 
     void add_to(CLI::App& app) {
+        add_file_to(app);
         app.add_option("--k-bend", k_bend, "bending stiffness at N = 64 [N m/rad] (paper 0.1417)");
         app.add_option("--b-bend", b_bend, "bending damping at N = 64 [N m s/rad] (paper 2e-5)");
         app.add_option("--k-ground", k_ground, "ground stiffness per particle at N = 64 [N/m] (1e6)");
@@ -53,14 +56,19 @@ struct ConstantOptions {
         app.add_option("--mu-static", mu_static, "static friction coefficient (0.5)");
         app.add_option("--mu-kinetic", mu_kinetic, "kinetic friction coefficient (0.3)");
     }
+    void add_file_to(CLI::App& app) {
+        app.add_option("--constants", file,
+                       "a constants file (calibrate --save, or by hand); explicit flags win");
+    }
 
-    [[nodiscard]] ringjump::PhysicalConstants resolve() const {
-        ringjump::PhysicalConstants c;  // what is not given stays at the paper's value
+    [[nodiscard]] ringjump::commands::ConstantsChoice choice() const {
+        ringjump::commands::ConstantsChoice c;
+        c.file = file;
         const std::pair<const char*, const std::optional<double>&> given[] = {
             {"k_bend", k_bend},       {"b_bend", b_bend},       {"k_ground", k_ground},
             {"b_ground", b_ground},   {"mu_static", mu_static}, {"mu_kinetic", mu_kinetic}};
         for (const auto& [name, value] : given)
-            if (value) ringjump::set_constant(c, name, *value);
+            if (value) c.flags[name] = *value;
         return c;
     }
 };
@@ -118,7 +126,10 @@ int run_simulate(const SimulateOptions& o) {
     if (!(o.max_time_s > 0 && std::isfinite(o.max_time_s))) throw InputError("--max-time: must be positive");
     if (o.record_every < 1) throw InputError("--record-every " + std::to_string(o.record_every) + ": must be at least 1");
     ringjump::prepare_output_folder(o.record_dir, "--record");
-    const ringjump::Scene scene = ringjump::make_scene(o.scene, o.constants.resolve());
+    const ringjump::commands::ConstantsChoice constants = o.constants.choice();
+    ringjump::SceneRequest request = o.scene;
+    request.shape_widths = constants.shape_widths();
+    const ringjump::Scene scene = ringjump::make_scene(request, constants.resolve());
     ringjump::RunOptions run;
     if (o.integrator == "explicit") run.integrator = ringjump::IntegratorKind::explicit_;
     if (o.dt_s) run.dt_s = *o.dt_s;
@@ -198,6 +209,8 @@ int main(int argc, char** argv) {
     CLI::App* reproduce_cmd = app.add_subcommand(
         "reproduce", "the paper's 12 scenes beside its Tables I and II (OpenMP across scenes)");
     reproduce_cmd->add_flag("--json", reproduce.json, "print one JSON object with a row per scene");
+    reproduce_cmd->add_option("--constants", reproduce.constants.file,
+                     "a constants file (calibrate --save, or by hand)");
     reproduce_cmd->add_option("--results", reproduce.results_dir,
                               "folder for reproduction.md/.csv ('' to write nothing)")
         ->capture_default_str();
@@ -214,6 +227,8 @@ int main(int argc, char** argv) {
     ringjump::commands::BenchOptions bench;
     CLI::App* bench_cmd = app.add_subcommand(
         "bench", "run time against error over the paper's scenes (or --stress: the stability suite)");
+    bench_cmd->add_option("--constants", bench.constants.file,
+                     "a constants file (calibrate --save, or by hand)");
     bench_cmd->add_option("--scenes", bench.scenes, "SHAPE:LEVEL,... (default: the 12 paper scenes)");
     bench_cmd->add_option("--results", bench.results_dir, "output folder")->capture_default_str();
     bench_cmd->add_flag("--quick", bench.quick, "a few settings only (a smoke test)");
@@ -228,6 +243,8 @@ int main(int argc, char** argv) {
     CLI::App* optimize_cmd = app.add_subcommand(
         "optimize", "search shapes at a fixed stored energy for the highest jump or the best "
                     "energy conversion (the main job)");
+    optimize_cmd->add_option("--constants", opt.constants.file,
+                     "a constants file (calibrate --save, or by hand)");
     optimize_cmd->add_option("--problem", opt.problem,
                              "problem file, or an embedded one: optimize-level1|2|3")
         ->capture_default_str();
@@ -280,6 +297,8 @@ int main(int argc, char** argv) {
     ringjump::commands::RenderOptions ren;
     CLI::App* render_cmd = app.add_subcommand(
         "render", "simulate one jump and draw it: strip, animation, force, energies, shape");
+    render_cmd->add_option("--constants", ren.constants.file,
+                     "a constants file (calibrate --save, or by hand)");
     render_cmd->add_option("--shape", ren.scene.shape,
                            "oval, cap, cup, peanut, dish, a shape problem (.json) or coordinates (.csv)")
         ->capture_default_str();
@@ -314,6 +333,8 @@ int main(int argc, char** argv) {
     ringjump::commands::SensitivityOptions sens;
     CLI::App* sensitivity_cmd = app.add_subcommand(
         "sensitivity", "a sensitivity study of the apex height: sweeps, elasticities, Morris, Sobol");
+    sensitivity_cmd->add_option("--constants", sens.constants.file,
+                     "a constants file (calibrate --save, or by hand)");
     sensitivity_cmd->add_option("--study", sens.study, "study file, or an embedded problems/study-*.json name")
         ->required();
     sensitivity_cmd->add_option("--shard", sens.shard, "I/N: run part I of N and write it (join with merge)");
@@ -324,6 +345,23 @@ int main(int argc, char** argv) {
     sensitivity_cmd->add_option("--threads", sens.threads, "OpenMP threads (0: all cores)");
     sensitivity_cmd->add_flag("--json", sens.json, "print the analysis as JSON");
     sensitivity_cmd->add_flag("--quiet", sens.quiet, "no progress bar");
+
+    ringjump::commands::PredictOptions pre;
+    CLI::App* predict_cmd = app.add_subcommand(
+        "predict", "a shape's apex over a fit's posterior: mean, spread and quantiles");
+    predict_cmd->add_option("--shape", pre.scene.shape, "oval, cap, cup, peanut, dish or a shape file")
+        ->capture_default_str();
+    predict_cmd->add_option("--energy", pre.scene.energy_J, "stored energy above the circle [J]");
+    predict_cmd->add_option("--level", pre.scene.level, "the paper's energy level 1, 2 or 3");
+    predict_cmd->add_option("--particles", pre.scene.particles, "particle count N");
+    predict_cmd->add_option("--constants", pre.constants, "the fit's constants file (calibrate --save)")
+        ->required();
+    predict_cmd->add_option("--samples", pre.samples, "posterior samples")->capture_default_str();
+    predict_cmd->add_option("--seed", pre.seed, "seed of the samples")->capture_default_str();
+    predict_cmd->add_option("--quantile", pre.quantile, "also report this quantile (0 to 1)");
+    predict_cmd->add_option("--dt", pre.dt_s, "time step [s]")->capture_default_str();
+    predict_cmd->add_option("--threads", pre.threads, "OpenMP threads (0: all cores)");
+    predict_cmd->add_flag("--json", pre.json, "print the prediction as JSON");
 
     ringjump::commands::MergeOptions mrg;
     CLI::App* merge_cmd = app.add_subcommand("merge", "join the shards of a sensitivity study and analyse it");
@@ -356,6 +394,8 @@ int main(int argc, char** argv) {
     examples(sensitivity_cmd, {"sensitivity --study study-dish-sweep",
                                "sensitivity --study study-dish-sobol --shard 1/4 --results shards",
                                "sensitivity --study study-dish-sobol --export-design dish-sobol.txt"});
+    examples(predict_cmd, {"predict --shape dish --level 3 --constants fit.json",
+                           "predict --shape best.json --constants fit.json --samples 1000 --quantile 0.1 --json"});
     examples(merge_cmd, {"merge shards/study-dish-sobol.shard-*-of-4.csv --results study"});
 
     if (argc == 1) {  // nothing asked: say what can be asked
@@ -384,6 +424,7 @@ int main(int argc, char** argv) {
         if (*fit_threads_cmd) return ringjump::commands::fit_threads(fth);
         if (*sensitivity_cmd) return ringjump::commands::sensitivity(sens);
         if (*merge_cmd) return ringjump::commands::merge(mrg);
+        if (*predict_cmd) return ringjump::commands::predict(pre);
         std::cout << app.help();  // options of no command (none are): the help
         return 0;
     } catch (const InputError& e) {

@@ -1,0 +1,52 @@
+// Constants files: model constants saved by `calibrate --save` (with the fitted shape widths and
+// the fit's posterior) or written by hand, read strictly and applied under explicit flags.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model.hpp"
+#include "problem.hpp"
+
+namespace ringjump {
+
+// The fit's uncertainty: a Gaussian in ln p about the file's values (the coordinates Ceres fits
+// in), over constants (constant_names()) and shape widths (SHAPE.width).
+struct Posterior {
+    std::vector<std::string> parameters;
+    Eigen::MatrixXd covariance_log;  // of ln p, in `parameters` order
+};
+
+// {"constants": {"b_bend": 4.4e-5, ...}, "shapes": {"dish": {"width": 0.067}},
+//  "posterior": {"parameters": [...], "covariance_log": [[...]]}, "made_by": "...",
+//  "description": "...", "fit": {...}}: every part optional but "constants"; a hand-written file
+// may hold just {"constants": {"b_bend": 3e-5}}. The constants are in the paper's units
+// (k_bend, b_bend at N = 64), as on the command line.
+struct ConstantsFile {
+    std::string source;                            // the path, for messages and reports
+    std::string made_by;
+    std::map<std::string, double> constants;       // by name; the others stay as they were
+    std::map<std::string, double> shape_widths;    // "dish" -> dent width (fraction of L)
+    std::optional<Posterior> posterior;
+    nlohmann::json fit;                            // where the values came from (kept, not read)
+};
+
+// Reads strictly: an unknown key, an unknown constant, a non-physical value, a covariance that is
+// not a symmetric positive semi-definite matrix of the posterior's size, a posterior parameter
+// the file gives no value for: InputError naming the file and the key.
+ConstantsFile read_constants_file(const std::string& path);
+ConstantsFile parse_constants_file(const nlohmann::json& document, const std::string& where);
+nlohmann::ordered_json constants_file_json(const ConstantsFile& file);
+
+// `base` with the file's constants set (the caller then sets explicit flags over them).
+PhysicalConstants apply_constants(const ConstantsFile& file, PhysicalConstants base = {});
+// The value of a posterior parameter in the file (a constant or SHAPE.width).
+double file_value(const ConstantsFile& file, const std::string& parameter);
+// "SHAPE.width" -> {"SHAPE", true}; anything else {"", false}.
+std::pair<std::string, bool> width_parameter(const std::string& parameter);
+
+}  // namespace ringjump
