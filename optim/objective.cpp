@@ -1,11 +1,15 @@
 #include "objective.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <limits>
 #include <regex>
 #include <sstream>
 
 #include <ringjump/errors.hpp>
+
+#include "posterior.hpp"
 
 namespace ringjump::optim {
 
@@ -173,9 +177,53 @@ Evaluation evaluate(const ShapeObjective& objective, const Eigen::VectorXd& x) {
         e.score = -violation - 1;
         return e;
     }
+    const auto goal_of = [&](const Outcome& o) {
+        return objective.goal == Goal::height ? o.apex_height_m : std::max(o.conversion, 0.0);
+    };
+    if (!objective.robust) {
+        e.valid = true;
+        e.score = goal_of(e.outcome);
+        return e;
+    }
+    // Each draw's ring builds the shape at the stored energy, as the calibration simulated its
+    // rows. A draw whose shape is invalid or whose run is unstable makes the shape unusable:
+    // a design that fails on a plausible ring is not robust.
+    const RobustGoal& robust = *objective.robust;
+    const int draws = static_cast<int>(robust.draws.size());
+    std::vector<double> goals(robust.draws.size(), 0.0);
+    std::vector<char> failed(robust.draws.size(), 0);
+#pragma omp parallel for schedule(dynamic)
+    for (int d = 0; d < draws; ++d) {
+        try {
+            const Model model = make_model(robust.draws[static_cast<std::size_t>(d)], objective.model.particles);
+            const ShapeResult drawn = build_shape(model, spec);
+            if (!drawn.validity.valid()) {
+                failed[static_cast<std::size_t>(d)] = 1;
+                continue;
+            }
+            const Outcome o = simulate({model, drawn.position}, objective.run);
+            if (o.status != RunStatus::ok) failed[static_cast<std::size_t>(d)] = 1;
+            else goals[static_cast<std::size_t>(d)] = goal_of(o);
+        } catch (const std::exception&) {
+            failed[static_cast<std::size_t>(d)] = 1;
+        }
+    }
+    for (char f : failed)
+        if (f) {
+            e.unstable = true;
+            e.score = -violation - 1;
+            return e;
+        }
     e.valid = true;
-    e.score = objective.goal == Goal::height ? e.outcome.apex_height_m
-                                             : std::max(e.outcome.conversion, 0.0);
+    e.draw_goals = goals;
+    if (robust.quantile) {
+        std::sort(goals.begin(), goals.end());
+        e.score = quantile_of_sorted(goals, robust.q);
+    } else {
+        double sum = 0;
+        for (double g : goals) sum += g;
+        e.score = sum / static_cast<double>(goals.size());
+    }
     return e;
 }
 

@@ -32,6 +32,15 @@ struct Variable {
 double profile_parameter(const CurvatureProfile& profile, const std::string& name);
 void set_profile_parameter(CurvatureProfile& profile, const std::string& name, double value);
 
+// Robust design: the score is a statistic of the goal over fixed draws of a fit's posterior,
+// each draw's ring holding the shape at the stored energy. The draws are made once (common
+// random numbers): the same for every shape, so the objective stays smooth and deterministic.
+struct RobustGoal {
+    std::vector<PhysicalConstants> draws;
+    bool quantile = false;  // the q-quantile of the draws' goal values; else their mean
+    double q = 0.1;
+};
+
 // What is searched, fixed for a whole search.
 struct ShapeObjective {
     Model model;
@@ -44,6 +53,7 @@ struct ShapeObjective {
     // is near the fine one, which the local polish then finds at the fine step. A global stage
     // with no polish after it searches at run.dt_s.
     std::optional<double> explore_dt_s;
+    std::optional<RobustGoal> robust;
 
     [[nodiscard]] int dimension() const { return static_cast<int>(variables.size()); }
     [[nodiscard]] Eigen::VectorXd lower() const;
@@ -74,7 +84,8 @@ struct Evaluation {
     // positive constraint values, minus one more for an unstable run: a smooth penalty that
     // ranks every invalid shape below every valid one and grows with the distance from validity.
     double score = 0;
-    Outcome outcome;           // of the run (when valid)
+    Outcome outcome;           // of the run (when valid); of the nominal model when robust
+    std::vector<double> draw_goals;  // robust: the goal at each draw, in draw order
 };
 
 // Builds the shape at x; only a valid shape is simulated. Never throws for a bad x inside the

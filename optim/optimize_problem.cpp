@@ -1,11 +1,13 @@
 #include "optimize_problem.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
 
+#include <ringjump/constants_file.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/json_reader.hpp>
 #include <ringjump/limits.hpp>
@@ -14,6 +16,8 @@
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
 #include <ringjump/version.hpp>
+
+#include "posterior.hpp"
 
 namespace ringjump::optim {
 
@@ -90,14 +94,59 @@ Json constants_json(const PhysicalConstants& c) {
             {"gravity_m_per_s2", c.gravity_m_per_s2}};
 }
 
+// The "robust" part: the fit's draws into the objective, the fit's values as its nominal model.
+ConstantsFile parse_robust(const Json& robust, const Reader& read, const std::string& where,
+                           const std::string& command_file, OptimizeProblem& problem) {
+    read.only_keys(robust, "robust", {"constants", "samples", "statistic", "q", "seed"});
+    std::string path = command_file;
+    if (robust.contains("constants")) {
+        if (!command_file.empty())
+            read.fail("robust.constants", "the problem names its fit; drop --constants (or this key)");
+        const std::filesystem::path file = read.text(robust.at("constants"), "robust.constants");
+        std::error_code error;
+        const bool from_file = std::filesystem::is_regular_file(where, error);
+        path = (file.is_absolute() || !from_file ? file : std::filesystem::path(where).parent_path() / file)
+                   .lexically_normal().string();
+    }
+    if (path.empty())
+        read.fail("robust", "name the fit: \"constants\": FILE here, or --constants FILE (calibrate --save)");
+    ConstantsFile fit;
+    try {
+        fit = read_constants_file(path);
+    } catch (const InputError& e) {
+        read.fail("robust.constants", e.what());
+    }
+    if (!fit.posterior) read.fail("robust.constants", "'" + path + "' has no posterior to draw from");
+    const int samples = robust.contains("samples")
+                            ? static_cast<int>(read.whole_in(robust.at("samples"), "robust.samples", 2, 10000))
+                            : 32;
+    const std::uint64_t seed = robust.contains("seed")
+                                   ? static_cast<std::uint64_t>(read.whole_in(robust.at("seed"), "robust.seed", 0, 1L << 52))
+                                   : 1;
+    RobustGoal goal;
+    const std::string statistic = robust.contains("statistic") ? read.text(robust.at("statistic"), "robust.statistic") : "mean";
+    if (statistic != "mean" && statistic != "quantile")
+        read.fail("robust.statistic", "'" + statistic + "' is not mean or quantile");
+    goal.quantile = statistic == "quantile";
+    if (robust.contains("q")) {
+        if (!goal.quantile) read.fail("robust.q", "a q needs \"statistic\": \"quantile\"");
+        goal.q = read.number_in(robust.at("q"), "robust.q", 0, 1, "from 0 to 1");
+    }
+    for (const ModelSample& draw : sample_posterior(fit, samples, seed)) goal.draws.push_back(draw.constants);
+    problem.objective.robust = std::move(goal);
+    problem.objective.model = make_model(apply_constants(fit), problem.objective.model.particles);
+    return fit;
+}
+
 }  // namespace
 
 OptimizeProblem parse_optimize_problem(const Json& document, const std::string& where,
-                                       const PhysicalConstants& constants) {
+                                       const PhysicalConstants& constants,
+                                       const std::string& constants_file) {
     const Reader read{where};
     read.only_keys(document, "(top)",
                    {"description", "objective", "level", "stored_energy_J", "particles", "shape",
-                    "validity", "variables", "search", "simulation"});
+                    "validity", "variables", "search", "simulation", "robust"});
     for (const char* key : {"shape", "variables", "objective"})
         if (!document.contains(key)) read.fail("(top)", std::string("missing key '") + key + "'");
     OptimizeProblem problem;
@@ -157,6 +206,12 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
     }
     if (document.contains("search")) problem.search = parse_search(document.at("search"), read);
     problem.search.fingerprint = search_fingerprint(document, constants);
+    if (document.contains("robust")) {
+        const ConstantsFile fit = parse_robust(document.at("robust"), read, where, constants_file, problem);
+        // The search's path depends on the draws: the fit's values and covariance.
+        problem.search.fingerprint["constants"] = constants_json(problem.objective.model.constants);
+        problem.search.fingerprint["robust_fit"] = constants_file_json(fit);
+    }
     return problem;
 }
 
@@ -224,6 +279,25 @@ nlohmann::ordered_json optimum_shape_file(const OptimizeProblem& problem, const 
                     {"starts", problem.search.starts}}},
         {"evaluations", result.evaluations},
         {"made_by", "ringjump optimize (" + provenance() + ")"}};
+    if (objective.robust && !result.best.draw_goals.empty()) {
+        // The best shape's goal over the draws: what the score summarises, and its spread.
+        std::vector<double> sorted = result.best.draw_goals;
+        std::sort(sorted.begin(), sorted.end());
+        double sum = 0;
+        for (double g : sorted) sum += g;
+        const Json& r = problem.document.at("robust");
+        file["optimum"]["robust"] = {
+            {"statistic", objective.robust->quantile ? "quantile" : "mean"},
+            {"q", objective.robust->quantile ? Json(objective.robust->q) : Json(nullptr)},
+            {"samples", sorted.size()},
+            {"seed", r.contains("seed") ? r.at("seed") : Json(1)},
+            {"mean", sum / static_cast<double>(sorted.size())},
+            {"q05", quantile_of_sorted(sorted, 0.05)},
+            {"q10", quantile_of_sorted(sorted, 0.10)},
+            {"q50", quantile_of_sorted(sorted, 0.50)},
+            {"q95", quantile_of_sorted(sorted, 0.95)},
+            {"draws", result.best.draw_goals}};
+    }
     return file;
 }
 

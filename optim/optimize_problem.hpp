@@ -31,8 +31,13 @@ struct OptimizeProblem {
 //   variables  [{"name": "cosines[1]", "lower": -1, "upper": 1}, or {"names": [...], ...}]
 //   search     {global, local, evaluations, local_share, starts, seed, time_limit_s, target}
 //   simulation {dt_s, max_time_s}
+//   robust     {constants, samples, statistic: "mean" | "quantile", q, seed}: the best shape
+//              under a fit's posterior (RobustGoal); "constants" (relative to the problem
+//              file's folder) or else `constants_file` (the command's --constants) names the fit,
+//              whose values are then the nominal model too
 OptimizeProblem parse_optimize_problem(const nlohmann::json& document, const std::string& where,
-                                       const PhysicalConstants& constants);
+                                       const PhysicalConstants& constants,
+                                       const std::string& constants_file = "");
 // A file path, or the name of an embedded problem (optimize-level3, ...).
 nlohmann::json read_optimize_document(const std::string& name_or_path);
 

@@ -10,6 +10,7 @@
 #include <ringjump/constants_file.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/posterior.hpp>
+#include <ringjump/optimize_problem.hpp>
 #include <ringjump/sensitivity.hpp>
 
 namespace ringjump {
@@ -231,6 +232,115 @@ TEST(StudyRanges, ARangeInSigmasComesFromTheFilesPosterior) {
     both["parameters"][0]["lower"] = 1e-5;
     EXPECT_THROW((void)optim::parse_study(both, (dir / "study.json").string()), InputError);
     std::filesystem::remove_all(dir);
+}
+
+// A level-1 Fourier problem at N = 32 and a coarse step, robust over the fit in `fit_path`.
+Json robust_problem(const std::string& statistic) {
+    Json d = Json::parse(R"({"objective": "height", "level": 1, "particles": 32,
+        "shape": {"basis": "fourier", "cosines": [-1.0, 0.1, 0.0], "sines": [0.0, 0.0, 0.0]},
+        "variables": [{"names": ["cosines[1]", "cosines[2]"], "lower": -0.5, "upper": 0.5}],
+        "search": {"global": "cmaes", "local": "none", "evaluations": 10, "starts": 1},
+        "simulation": {"dt_s": 4e-5},
+        "robust": {"samples": 6, "seed": 2}})");
+    d["robust"]["statistic"] = statistic;
+    if (statistic == "quantile") d["robust"]["q"] = 0.25;
+    return d;
+}
+
+struct FitFile {
+    std::filesystem::path path;
+    // Named after the test: ctest runs tests side by side.
+    explicit FitFile(const std::string& text, const std::string& name = "fit.json")
+        : path(std::filesystem::temp_directory_path() /
+               (std::string("ringjump-") + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "-" + name)) {
+        std::ofstream(path) << text;
+    }
+    ~FitFile() { std::filesystem::remove(path); }
+};
+
+TEST(RobustDesign, TheScoreIsThePredictionsStatisticOverTheSameDraws) {
+    const FitFile fit(R"({"constants": {"b_bend": 4e-5, "b_ground": 500},
+        "posterior": {"parameters": ["b_bend", "b_ground"], "covariance_log": [[0.3, 0.0], [0.0, 0.5]]}})");
+    for (const std::string statistic : {"mean", "quantile"}) {
+        const optim::OptimizeProblem problem =
+            optim::parse_optimize_problem(robust_problem(statistic), "robust.json", PhysicalConstants{}, fit.path.string());
+        const Eigen::VectorXd x = problem.objective.start();
+        const optim::Evaluation e = optim::evaluate(problem.objective, x);
+        ASSERT_TRUE(e.valid) << statistic;
+        // predict draws the same samples with the same seed: common random numbers.
+        const std::filesystem::path shape = fit.path.string() + ".shape.json";
+        Json shape_file = {{"particles", 32}, {"stored_energy_J", level_energy(1)},
+                           {"shape", profile_to_json(problem.objective.spec_at(x).profile)}};
+        std::ofstream(shape) << shape_file.dump();
+        optim::PredictSettings settings;
+        settings.samples = 6;
+        settings.seed = 2;
+        settings.quantile = 0.25;
+        settings.run.dt_s = 4e-5;
+        SceneRequest request;
+        request.shape = shape.string();
+        const optim::Prediction p = optim::predict(request, read_constants_file(fit.path.string()), settings);
+        std::filesystem::remove(shape);
+        EXPECT_EQ(e.draw_goals, p.apex_m);
+        EXPECT_DOUBLE_EQ(e.score, statistic == "mean" ? p.mean_m : *p.quantile_m) << statistic;
+        // The nominal model is the fit's: the outcome reported beside is at the fitted values.
+        EXPECT_DOUBLE_EQ(e.outcome.apex_height_m, p.nominal_m);
+    }
+}
+
+TEST(RobustDesign, DrawsAtTheNominalValuesGiveThePlainScore) {
+    const FitFile fit(R"({"constants": {"b_bend": 4e-5},
+        "posterior": {"parameters": ["b_bend"], "covariance_log": [[0.0]]}})");
+    const optim::OptimizeProblem robust =
+        optim::parse_optimize_problem(robust_problem("quantile"), "robust.json", PhysicalConstants{}, fit.path.string());
+    Json plain_document = robust_problem("quantile");
+    plain_document.erase("robust");
+    PhysicalConstants fitted;
+    set_constant(fitted, "b_bend", 4e-5);
+    const optim::OptimizeProblem plain = optim::parse_optimize_problem(plain_document, "plain.json", fitted);
+    const Eigen::VectorXd x = plain.objective.start();
+    // exp(ln b) is b to rounding, and so the apex to about the same.
+    EXPECT_NEAR(optim::evaluate(robust.objective, x).score, optim::evaluate(plain.objective, x).score, 1e-9);
+    // The checkpoint's fingerprint tells a robust search from a plain one.
+    EXPECT_NE(robust.search.fingerprint, plain.search.fingerprint);
+}
+
+TEST(RobustDesign, TheSameScoreOnOneThreadAndTwo) {
+    const FitFile fit(R"({"constants": {"b_bend": 4e-5, "b_ground": 500},
+        "posterior": {"parameters": ["b_bend", "b_ground"], "covariance_log": [[0.3, 0.1], [0.1, 0.5]]}})");
+    const optim::OptimizeProblem problem =
+        optim::parse_optimize_problem(robust_problem("quantile"), "robust.json", PhysicalConstants{}, fit.path.string());
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(1);
+    const optim::SearchResult one = optim::search(problem.objective, problem.search);
+    omp_set_num_threads(2);
+    const optim::SearchResult two = optim::search(problem.objective, problem.search);
+    omp_set_num_threads(before);
+    EXPECT_EQ(one.best_x, two.best_x);
+    EXPECT_EQ(one.best.score, two.best.score);
+}
+
+TEST(RobustDesign, AProblemThatCannotBeDrawnIsRefusedSayingWhy) {
+    const FitFile no_posterior(R"({"constants": {"b_bend": 4e-5}})", "no-posterior.json");
+    const FitFile fit(R"({"constants": {"b_bend": 4e-5}, "posterior": {"parameters": ["b_bend"], "covariance_log": [[0.1]]}})");
+    auto refused = [](const Json& d, const std::string& file, const std::string& words) {
+        try {
+            (void)optim::parse_optimize_problem(d, "robust.json", PhysicalConstants{}, file);
+            ADD_FAILURE() << "accepted";
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+        }
+    };
+    refused(robust_problem("mean"), "", "name the fit");
+    refused(robust_problem("mean"), no_posterior.path.string(), "has no posterior");
+    Json q_with_mean = robust_problem("mean");
+    q_with_mean["robust"]["q"] = 0.2;
+    refused(q_with_mean, fit.path.string(), "robust.q");
+    Json typo = robust_problem("mean");
+    typo["robust"]["sample"] = 3;
+    refused(typo, fit.path.string(), "robust.sample: unknown key");
+    Json median = robust_problem("median");
+    refused(median, fit.path.string(), "is not mean or quantile");
 }
 
 }  // namespace

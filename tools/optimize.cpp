@@ -100,6 +100,16 @@ void print_summary(const OptimizeProblem& problem, const SearchResult& result, c
     std::printf("\nbest         %.1f %% %s the dish; found by %s in start %d\n",
                 std::abs(over_dish) * 100, over_dish >= 0 ? "above" : "below",
                 result.starts[result.best_start].found_by.c_str(), result.best_start);
+    if (objective.robust) {
+        const RobustGoal& r = *objective.robust;
+        const char* unit = objective.goal == Goal::height ? " mm" : "";
+        const double scale = objective.goal == Goal::height ? 1e3 : 1;
+        std::printf("robust       score %.1f%s: the %s of the %s over %zu draws of the fit (the rows above are "
+                    "at the fitted values)\n",
+                    result.best.score * scale, unit,
+                    r.quantile ? (std::to_string(static_cast<int>(std::lround(r.q * 100))) + " % quantile").c_str() : "mean",
+                    goal_name(objective.goal), r.draws.size());
+    }
     std::printf("parameters  ");
     for (int i = 0; i < objective.dimension(); ++i)
         std::printf(" %s = %.5f", objective.variables[i].name.c_str(), result.best_x(i));
@@ -119,7 +129,7 @@ void print_summary(const OptimizeProblem& problem, const SearchResult& result, c
 
 int optimize(const OptimizeOptions& o) {
     const nlohmann::json document = document_with_overrides(o);
-    OptimizeProblem problem = parse_optimize_problem(document, o.problem, o.constants.resolve());
+    OptimizeProblem problem = parse_optimize_problem(document, o.problem, o.constants.resolve(), o.constants.file);
     SearchSettings& s = problem.search;
     s.threads = capped_threads(o.threads);
     if (o.time_limit_s) s.time_limit_s = *o.time_limit_s;
