@@ -34,6 +34,10 @@ struct ReproduceOptions {
     int threads = 0;                      // 0: OpenMP's default
     double dt_s = kDefaultTimeStep_s;
     ConstantsChoice constants;
+    // With a constants file that holds a posterior: each scene's band over this many draws
+    // (0: none), beside the measured height.
+    int samples = 200;
+    long seed = 1;
 };
 int reproduce(const ReproduceOptions& options);
 

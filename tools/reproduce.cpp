@@ -20,6 +20,7 @@
 #include <ringjump/problem.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
+#include <ringjump/posterior.hpp>
 #include <ringjump/version.hpp>
 
 #include "commands.hpp"
@@ -40,7 +41,60 @@ double observed_takeoff_s(const std::string& shape) {
 struct Row {
     PaperRow paper;
     Outcome outcome;
+    std::optional<optim::Prediction> band;  // over the fit's posterior (--constants)
 };
+
+bool inside_band(const Row& r) {
+    return r.band && r.paper.experiment_m >= r.band->q05_m && r.paper.experiment_m <= r.band->q95_m;
+}
+
+// Each scene over the posterior of the constants file: the same draws for every scene.
+void add_bands(std::vector<Row>& rows, const ReproduceOptions& options) {
+    const ConstantsFile file = options.constants.read();
+    if (!file.posterior || options.samples == 0) return;
+    if (!options.constants.flags.empty())
+        throw InputError("--samples with flags over the constants file: the posterior is the file's alone");
+    optim::PredictSettings settings;
+    settings.samples = options.samples;
+    settings.seed = static_cast<std::uint64_t>(options.seed);
+    settings.run.dt_s = options.dt_s;
+    for (Row& r : rows) {
+        SceneRequest request;
+        request.shape = r.paper.shape;
+        request.level = r.paper.level;
+        r.band = optim::predict(request, file, settings);
+        std::cerr << "." << std::flush;
+    }
+    std::cerr << "\n";
+}
+
+void write_bands(std::ostream& md, const std::vector<Row>& rows, const ReproduceOptions& options) {
+    if (rows.empty() || !rows.front().band) return;
+    int inside = 0, failed = 0;
+    md << "\n## Predicted heights with the fit's uncertainty\n\n"
+       << "Each scene over " << options.samples << " draws (seed " << options.seed
+       << ") of the posterior in `" << options.constants.file
+       << "` (`ringjump predict`): the constants and dent widths drawn together, as fitted. The "
+          "band is the 5 % to 95 % quantiles of the simulated apex.\n\n"
+       << "| shape | level | measured [mm] | at the fitted values [mm] | mean [mm] | std. dev. [mm] | "
+          "90 % band [mm] | measured inside |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+    for (const Row& r : rows) {
+        const optim::Prediction& b = *r.band;
+        inside += inside_band(r);
+        failed += b.failed;
+        char line[300];
+        std::snprintf(line, sizeof line, "| %s | %d | %.0f | %.0f | %.0f | %.0f | %.0f to %.0f | %s |\n",
+                      r.paper.shape.c_str(), r.paper.level, r.paper.experiment_m * 1e3, b.nominal_m * 1e3,
+                      b.mean_m * 1e3, b.std_m * 1e3, b.q05_m * 1e3, b.q95_m * 1e3, inside_band(r) ? "yes" : "no");
+        md << line;
+    }
+    md << "\n**" << inside << " of " << rows.size() << " measured heights fall inside their 90 % band**";
+    if (failed) md << " (" << failed << " draws over the scenes could not be simulated and are left out)";
+    md << ". The fit was made to these same heights, so this is a check of the fit's "
+          "uncertainty in sample, not a test on new data. The band is the constants' uncertainty "
+          "alone: a measured height also scatters between repeated jumps (the fit's sigma, 5 % of "
+          "the height by default), which the band does not add.\n";
+}
 
 Outcome simulate_preset(const ShapeProblem& problem, double energy_J, double dt_s,
                         const PhysicalConstants& constants = {}) {
@@ -58,7 +112,7 @@ std::vector<Row> run_scenes(double dt_s, int threads, const ConstantsChoice& cho
     std::vector<Row> rows;
     std::vector<ShapeProblem> problems;
     for (const PaperRow& p : paper_table()) {
-        rows.push_back({p, {}});
+        rows.push_back({p, {}, std::nullopt});
         problems.push_back(preset_problem(p.shape));
         if (const auto w = widths.find(p.shape); w != widths.end())
             for (CurvatureProfile::Bump& b : problems.back().spec.profile.bumps) b.width = w->second;
@@ -130,8 +184,10 @@ std::string preset_rule(const std::string& shape) {
     return preset.value("rule", std::string("(none stated)"));
 }
 
-void write_results(const std::vector<Row>& rows, const Checks& c, const std::string& dir,
-                   double dt_s, const std::string& constants) {
+void write_results(const std::vector<Row>& rows, const Checks& c, const ReproduceOptions& options) {
+    const std::string& dir = options.results_dir;
+    const double dt_s = options.dt_s;
+    const std::string constants = options.constants.describe();
     std::ostringstream csv;
     csv << "# made by: ringjump reproduce (" << provenance() << "; dt = " << dt_s << " s, N = 64; " << constants << ")\n"
         << "shape,level,stored_energy_J,apex_height_m,paper_simulation_m,experiment_m,"
@@ -213,6 +269,7 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
        << "`conversion` is the physical M g (h_apex - h_start) / dU; the paper's Table II equals "
           "h_apex x 63.8 mN / dU (NOTES item 3), which we also report for comparison "
           "(`paper conv.`).\n";
+    write_bands(md, rows, options);
     write_file_atomically(dir + "/reproduction.md", md.str());
     draw_figure("plot_reproduction.py", {dir + "/reproduction.csv", dir + "/reproduction.png"});
 }
@@ -222,7 +279,12 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const std::str
 int reproduce(const ReproduceOptions& options) {
     if (options.threads < 0) throw InputError("--threads " + std::to_string(options.threads) + ": must be 0 (all cores) or more");
     prepare_output_folder(options.results_dir, "--results");
-    const std::vector<Row> rows = run_scenes(options.dt_s, capped_threads(options.threads), options.constants);
+    if (options.samples < 0 || options.samples > optim::kMaxSamples)
+        throw InputError("--samples " + std::to_string(options.samples) + ": must be from 0 to " +
+                         std::to_string(optim::kMaxSamples));
+    if (options.threads > 0) omp_set_num_threads(capped_threads(options.threads));
+    std::vector<Row> rows = run_scenes(options.dt_s, capped_threads(options.threads), options.constants);
+    add_bands(rows, options);
     const Checks c = check(rows);
     if (options.json) {
         Json out;
@@ -239,6 +301,12 @@ int reproduce(const ReproduceOptions& options) {
                                    {"experiment_m", r.paper.experiment_m},
                                    {"paper_conversion", r.paper.paper_conversion},
                                    {"wall_time_s", r.outcome.wall_time_s}});
+        for (std::size_t i = 0; i < rows.size(); ++i)
+            if (const auto& b = rows[i].band)
+                out["rows"][i]["prediction"] = {{"nominal_m", b->nominal_m}, {"mean_m", b->mean_m},
+                                                {"std_m", b->std_m},         {"q05_m", b->q05_m},
+                                                {"q50_m", b->q50_m},         {"q95_m", b->q95_m},
+                                                {"failed", b->failed},       {"experiment_inside_90", inside_band(rows[i])}};
         out["checks"] = {{"order_level3", c.order_level3},
                          {"order_level2", c.order_level2},
                          {"order_level1", c.order_level1},
@@ -262,9 +330,15 @@ int reproduce(const ReproduceOptions& options) {
                     c.order_level3 ? "hold" : "FAIL", c.order_level2 ? "hold" : "FAIL",
                     c.order_level1 ? "hold" : "FAIL", c.dish_over_cap_level3, c.within_15_percent,
                     c.takeoff_within_factor);
+        if (rows.front().band) {
+            int inside = 0;
+            for (const Row& r : rows) inside += inside_band(r);
+            std::printf("bands: %d of 12 measured heights fall inside their 90 %% band (%d draws of %s)\n",
+                        inside, options.samples, options.constants.file.c_str());
+        }
     }
     if (!options.results_dir.empty()) {
-        write_results(rows, c, options.results_dir, options.dt_s, options.constants.describe());
+        write_results(rows, c, options);
         if (!options.json)
             std::cout << "wrote " << options.results_dir << "/reproduction.md and reproduction.csv\n";
     }

@@ -216,6 +216,10 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     reproduce_cmd->add_option("--threads", reproduce.threads, "OpenMP threads (0: all cores)");
     reproduce_cmd->add_option("--dt", reproduce.dt_s, "time step [s]")->capture_default_str();
+    reproduce_cmd->add_option("--samples", reproduce.samples,
+                              "with a fit's --constants: each scene's band over this many posterior draws (0: none)")
+        ->capture_default_str();
+    reproduce_cmd->add_option("--seed", reproduce.seed, "seed of the draws")->capture_default_str();
 
     ringjump::commands::FitPresetsOptions fit;
     CLI::App* fit_cmd = app.add_subcommand(
