@@ -8,11 +8,13 @@
 
 #include <cmath>
 #include <exception>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <ringjump/calibration.hpp>
+#include <ringjump/constants_file.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/json_reader.hpp>
 #include <ringjump/limits.hpp>
@@ -20,6 +22,7 @@
 #include <ringjump/objective.hpp>
 #include <ringjump/optimize_problem.hpp>
 #include <ringjump/output.hpp>
+#include <ringjump/posterior.hpp>
 #include <ringjump/problem.hpp>
 #include <ringjump/search.hpp>
 #include <ringjump/sensitivity.hpp>
@@ -117,11 +120,26 @@ py::array_t<double> points_array(const Points& x) {
     return a;
 }
 
-// The paper's constants with keyword overrides, named as on the command line.
-PhysicalConstants constants_from(const py::dict& kw) {
-    PhysicalConstants c;
+// The constants of a call: the paper's, under a constants file's (constants='FIT.json', as
+// --constants), under keyword overrides named as on the command line.
+struct CallConstants {
+    PhysicalConstants physical;
+    std::map<std::string, double> shape_widths;  // the file's fitted dent widths
+};
+
+CallConstants constants_from(const py::dict& kw) {
+    CallConstants call;
+    PhysicalConstants& c = call.physical;
+    if (kw.contains("constants")) {
+        const py::object path = kw["constants"];
+        if (!py::isinstance<py::str>(path)) throw InputError("constants: expected the path of a constants file");
+        const ConstantsFile file = read_constants_file(path.cast<std::string>());
+        c = apply_constants(file);
+        call.shape_widths = file.shape_widths;
+    }
     for (const auto& [key, value] : kw) {
         const std::string name = py::str(key);
+        if (name == "constants") continue;
         double number = 0;
         try {
             number = value.cast<double>();
@@ -130,7 +148,9 @@ PhysicalConstants constants_from(const py::dict& kw) {
         }
         set_constant(c, name, number);
     }
-    return c;
+    if (const std::string problem = c.validate(); !problem.empty())
+        throw InputError("non-physical constant: " + problem);
+    return call;
 }
 
 // OpenMP's thread count for the calls of one Python function (0: left as it is), put back
@@ -161,11 +181,13 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
              std::optional<int> particles, std::optional<double> dt, bool full, bool record,
              const py::dict& constants) {
     Job job;
-    const PhysicalConstants c = constants_from(constants);
+    const CallConstants call = constants_from(constants);
+    const PhysicalConstants& c = call.physical;
     SceneRequest request;
     request.level = level;
     request.energy_J = energy;
     request.particles = particles;
+    request.shape_widths = call.shape_widths;
     if (py::isinstance<py::dict>(shape)) {
         // A profile ({'basis': ...}, a problem file's "shape") or a whole shape problem
         // ({'shape': {...}, 'validity': {...}, ...}), read as strictly as a file.
@@ -286,6 +308,7 @@ particles: N for shapes built from a profile; dt: time step [s] (default: 1.5e-5
     nearly undamped ring, as the command line); full: no shortcuts.
 record: also return 'series' (numpy arrays against time), 'frames_m' (frames x N x 2) and
     'initial_coordinates_m'; implies full.
+constants: a constants file (calibrate --save, or by hand), as --constants.
 Further keywords override constants: k_bend, b_bend (at N = 64), k_ground, b_ground, mu_static, mu_kinetic.
 Raises InputError (a ValueError) with the command line's message for bad input, RuntimeError if unstable.)");
 
@@ -441,7 +464,7 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
               if (document.contains("search") && !document["search"].is_object())
                   throw InputError(name + ": search: expected an object");
               std::optional<double> time_limit, target;
-              std::string checkpoint, out, trace;
+              std::string checkpoint, out, trace, constants_file;
               int threads = 0;
               for (const auto& [k, v] : overrides) {
                   const std::string key = py::str(k);
@@ -458,14 +481,18 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
                   else if (key == "threads") threads = static_cast<int>(number());
                   else if (key == "time_limit") time_limit = number();
                   else if (key == "target") target = number();
-                  else if (key == "checkpoint" || key == "out" || key == "trace") {
+                  else if (key == "checkpoint" || key == "out" || key == "trace" || key == "constants") {
                       if (!value.is_string()) throw InputError("optimize(): " + key + ": expected a path");
-                      (key == "checkpoint" ? checkpoint : key == "out" ? out : trace) = value.get<std::string>();
+                      (key == "checkpoint" ? checkpoint : key == "out" ? out : key == "trace" ? trace : constants_file) =
+                          value.get<std::string>();
                   } else
                       throw InputError("optimize: unknown option '" + key + "' (objective, algorithm, local, "
-                                       "evals, starts, seed, threads, time_limit, target, checkpoint, out, trace)");
+                                       "evals, starts, seed, threads, time_limit, target, checkpoint, out, trace, "
+                                       "constants)");
               }
-              optim::OptimizeProblem problem = optim::parse_optimize_problem(document, name, PhysicalConstants{});
+              const PhysicalConstants constants =
+                  constants_file.empty() ? PhysicalConstants{} : apply_constants(read_constants_file(constants_file));
+              optim::OptimizeProblem problem = optim::parse_optimize_problem(document, name, constants, constants_file);
               optim::SearchSettings& settings = problem.search;
               if (threads < 0) throw InputError("optimize(): threads: must be 0 (all cores) or more");
               settings.threads = capped_threads(threads);
@@ -505,6 +532,7 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
               d["new_evaluations"] = r.new_evaluations;
               d["interrupted"] = r.interrupted;
               d["wall_time_s"] = r.wall_time_s;
+              if (file["optimum"].contains("robust")) d["robust"] = to_python(file["optimum"]["robust"]);
               return d;
           },
           py::arg("problem") = "optimize-level3",
@@ -512,17 +540,26 @@ strain_margin, stand_offset_m, ...). An invalid shape is returned with its numbe
 file, or the problem itself as a dict (what a problem file holds). Keywords, as the command
 line's options: objective, algorithm, local, evals, starts, seed, threads, time_limit [s],
 target, checkpoint (a path: saved as it goes, resumed from when it exists), out (the best shape
-as a shape file, as --out), trace (every evaluation, CSV). Returns best_score, best_parameters,
+as a shape file, as --out), trace (every evaluation, CSV), constants (a constants file, as
+--constants: the model, and the fit a "robust" problem draws from). Returns best_score, best_parameters,
 shape (the profile), outcome, dish (the dish's outcome at the same energy), height_over_dish,
 evaluations, new_evaluations, interrupted, wall_time_s.)");
 
     m.def("sensitivity",
-          [](const py::object& study_arg, int threads) {
+          [](const py::object& study_arg, int threads, const std::optional<std::string>& constants) {
               // An embedded study name, a study file, or the study as a dict.
-              const optim::Study study =
-                  py::isinstance<py::dict>(study_arg)
-                      ? optim::parse_study(json_from_python(study_arg, "study"), "study")
-                      : optim::load_study(py::str(study_arg).cast<std::string>());
+              optim::Study study;
+              if (py::isinstance<py::dict>(study_arg)) {
+                  nlohmann::json document = json_from_python(study_arg, "study");
+                  if (constants) {
+                      if (document.contains("constants"))
+                          throw InputError("study: it names its own \"constants\"; drop constants= or the key");
+                      document["constants"] = *constants;
+                  }
+                  study = optim::parse_study(document, "study");
+              } else {
+                  study = optim::load_study(py::str(study_arg).cast<std::string>(), constants.value_or(""));
+              }
               if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
               optim::validate_scene(study);
               std::vector<optim::StudyRow> rows;
@@ -552,11 +589,64 @@ evaluations, new_evaluations, interrupted, wall_time_s.)");
               d["Y"] = y;
               return d;
           },
-          py::arg("study"), py::arg("threads") = 0,
+          py::arg("study"), py::arg("threads") = 0, py::arg("constants") = py::none(),
           R"(Runs `ringjump sensitivity` on a study: an embedded name (study-dish-sweep, ...), a study file,
 or the study as a dict (what a study file holds). threads: 0 for all cores; the same numbers on
-any thread count. Returns the analysis (the keys of the command's JSON) with the runs as numpy
+any thread count. constants: a constants file for the nominal point (as --constants; a
+parameter may then take its range from the fit's posterior, {'name': 'b_bend', 'sigmas': 2}). Returns the analysis (the keys of the command's JSON) with the runs as numpy
 arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN for a failed run).)");
+
+    m.def("predict",
+          [](const py::object& shape, std::optional<int> level, std::optional<double> energy,
+             std::optional<int> particles, const std::string& constants, int samples, long seed,
+             std::optional<double> quantile, std::optional<double> dt, int threads) {
+              if (!py::isinstance<py::str>(shape)) throw InputError("shape: expected a name or a shape file");
+              if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
+              if (seed < 0) throw InputError("seed: must not be negative");
+              SceneRequest request;
+              request.shape = shape.cast<std::string>();
+              request.level = level;
+              request.energy_J = energy;
+              request.particles = particles;
+              const ConstantsFile file = read_constants_file(constants);
+              optim::PredictSettings settings;
+              settings.samples = samples;
+              settings.seed = static_cast<std::uint64_t>(seed);
+              settings.quantile = quantile;
+              settings.run.dt_s = dt;
+              optim::Prediction p;
+              {
+                  py::gil_scoped_release release;
+                  const ThreadCount scope(threads);
+                  try {
+                      p = optim::predict(request, file, settings);
+                  } catch (const UnstableError& e) {
+                      throw std::runtime_error(std::string("unstable: ") + e.what());
+                  }
+              }
+              py::dict d;
+              d["nominal_m"] = p.nominal_m;
+              d["mean_m"] = p.mean_m;
+              d["std_m"] = p.std_m;
+              d["q05_m"] = p.q05_m;
+              d["q50_m"] = p.q50_m;
+              d["q95_m"] = p.q95_m;
+              if (p.quantile_m) d["quantile_m"] = *p.quantile_m;
+              d["failed"] = p.failed;
+              d["first_failure"] = p.first_failure.empty() ? py::object(py::none()) : py::object(py::str(p.first_failure));
+              d["apex_m"] = p.apex_m;
+              d["has_posterior"] = file.posterior.has_value();
+              return d;
+          },
+          py::arg("shape"), py::kw_only(), py::arg("level") = py::none(), py::arg("energy") = py::none(),
+          py::arg("particles") = py::none(), py::arg("constants"), py::arg("samples") = 200,
+          py::arg("seed") = 1, py::arg("quantile") = py::none(), py::arg("dt") = py::none(),
+          py::arg("threads") = 0,
+          R"(Runs `ringjump predict`: the apex of a shape (a preset or a shape file, at a level or energy)
+over `samples` draws of the posterior in the constants file `constants` (calibrate --save), seeded:
+the same numbers on any thread count. Returns nominal_m (at the fitted values), mean_m, std_m,
+q05_m, q50_m, q95_m, quantile_m (with quantile=Q), failed, first_failure, apex_m (each draw's,
+failed ones left out), has_posterior.)");
 
     m.def("calibrate",
           [](const py::object& data, const std::optional<std::vector<std::string>>& params,

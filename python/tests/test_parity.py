@@ -129,3 +129,41 @@ def test_optimize_writes_its_best_shape_and_trace_as_the_command_does(tmp_path):
     assert rows[0].startswith("start,evaluation,score") and len(rows) == 1 + r["evaluations"]
     with pytest.raises(ringjump.OutputError, match="is a folder"):  # checked before the search
         ringjump.optimize("optimize-level1", evals=20, starts=1, out=str(tmp_path))
+
+
+FIT = {"constants": {"b_bend": 4e-5}, "shapes": {"dish": {"width": 0.06}},
+       "posterior": {"parameters": ["b_bend", "dish.width"],
+                     "covariance_log": [[0.09, 0.01], [0.01, 0.004]]}}
+
+
+def test_a_constants_file_gives_the_command_lines_heights(tmp_path):
+    path = tmp_path / "fit.json"
+    path.write_text(json.dumps(FIT))
+    scene = ["--shape", "dish", "--level", "1", "--particles", "32", "--dt", "4e-5"]
+    theirs = cli("simulate", *scene, "--constants", str(path), "--json")
+    ours = ringjump.simulate("dish", level=1, particles=32, dt=4e-5, constants=str(path))
+    assert ours["apex_height_m"] == theirs["apex_height_m"]
+    # A keyword wins over the file, as a flag does.
+    flagged = cli("simulate", *scene, "--constants", str(path), "--b-bend", "2e-5", "--json")
+    assert ringjump.simulate("dish", level=1, particles=32, dt=4e-5, constants=str(path),
+                             b_bend=2e-5)["apex_height_m"] == flagged["apex_height_m"]
+    many = ringjump.simulate_many([{"shape": "dish", "level": 1, "particles": 32, "dt": 4e-5,
+                                    "constants": str(path)}])
+    assert many[0]["apex_height_m"] == theirs["apex_height_m"]
+    with pytest.raises(ringjump.InputError, match="unknown constant"):
+        (tmp_path / "bad.json").write_text('{"constants": {"b_bnd": 1}}')
+        ringjump.simulate("dish", constants=str(tmp_path / "bad.json"))
+
+
+def test_predict_gives_the_command_lines_numbers_on_any_thread_count(tmp_path):
+    path = tmp_path / "fit.json"
+    path.write_text(json.dumps(FIT))
+    theirs = cli("predict", "--shape", "dish", "--level", "1", "--particles", "32", "--dt", "4e-5",
+                 "--constants", str(path), "--samples", "6", "--seed", "4", "--quantile", "0.2",
+                 "--json")
+    one = ringjump.predict("dish", level=1, particles=32, dt=4e-5, constants=str(path), samples=6,
+                           seed=4, quantile=0.2, threads=1)
+    two = ringjump.predict("dish", level=1, particles=32, dt=4e-5, constants=str(path), samples=6,
+                           seed=4, quantile=0.2, threads=2)
+    for key in ("nominal_m", "mean_m", "std_m", "q05_m", "q50_m", "q95_m", "quantile_m", "apex_m"):
+        assert one[key] == theirs[key] == two[key], key
