@@ -23,21 +23,6 @@ namespace ringjump::optim {
 
 namespace {
 
-std::string trim(const std::string& s) {
-    const auto first = s.find_first_not_of(" \t\r");
-    if (first == std::string::npos) return {};
-    return s.substr(first, s.find_last_not_of(" \t\r") - first + 1);
-}
-
-std::vector<std::string> split(const std::string& line) {
-    std::vector<std::string> fields;
-    std::stringstream in(line);
-    std::string field;
-    while (std::getline(in, field, ',')) fields.push_back(trim(field));
-    if (!line.empty() && line.back() == ',') fields.emplace_back();
-    return fields;
-}
-
 bool is_width(const std::string& name) {
     return name.size() > 6 && name.compare(name.size() - 6, 6, ".width") == 0;
 }
