@@ -174,6 +174,46 @@ ceres::LossFunction* make_loss(const std::string& name) {
     throw InputError("unknown loss '" + name + "' (none, huber, cauchy, soft_l1)");
 }
 
+// A Gaussian prior on ln p in the fit's coordinates x = ln(p / start):
+// (x - ln(centre / start)) / width.
+struct PriorResidual {
+    double centre_log;
+    double width;
+    template <typename T>
+    bool operator()(const T* x, T* residual) const {
+        residual[0] = (x[0] - centre_log) / width;
+        return true;
+    }
+    static ceres::CostFunction* Create(double centre_log, double width) {
+        return new ceres::AutoDiffCostFunction<PriorResidual, 1, 1>(new PriorResidual{centre_log, width});
+    }
+};
+
+// The settings' priors checked, each with its centre filled in (the start value by default).
+std::map<std::string, Prior> checked_priors(const ModelSetup& start, const CalibrationSettings& settings) {
+    std::map<std::string, Prior> priors;
+    for (const auto& [name, prior] : settings.priors) {
+        if (std::find(settings.parameters.begin(), settings.parameters.end(), name) == settings.parameters.end())
+            throw InputError("prior on " + name + ": not a fitted parameter (add it to the parameters)");
+        if (!(prior.width > 0 && std::isfinite(prior.width)))
+            throw InputError("prior on " + name + ": its width (the std dev of ln " + name +
+                             ") must be a positive number");
+        if (prior.centre && !(*prior.centre > 0 && std::isfinite(*prior.centre)))
+            throw InputError("prior on " + name + ": its centre must be positive (a prior in ln p)");
+        Prior filled = prior;
+        if (!filled.centre) filled.centre = parameter_value(start, name);
+        priors[name] = filled;
+    }
+    return priors;
+}
+
+Eigen::MatrixXd dense(const ceres::CRSMatrix& crs) {
+    Eigen::MatrixXd m = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int r = 0; r < crs.num_rows; ++r)
+        for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) m(r, crs.cols[k]) = crs.values[k];
+    return m;
+}
+
 void errors_over(const std::vector<Measurement>& data, const std::vector<double>& simulated,
                  const std::vector<int>& rows, double& rms, double& largest) {
     double sum = 0;
@@ -374,6 +414,73 @@ ModelSetup apply(const ModelSetup& start, const Fit& fit) {
     return setup;
 }
 
+Identifiability identifiability_of(const Eigen::MatrixXd& jacobian, const std::vector<std::string>& names) {
+    Identifiability out;
+    out.names = names;
+    out.ok = true;
+    const Eigen::Index n = jacobian.cols();
+    if (n == 0) return out;
+    // Full V: with fewer rows than parameters the directions beyond the rows are null ones.
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(jacobian, Eigen::ComputeFullV);
+    const Eigen::VectorXd& s = svd.singularValues();
+    const double largest = s.size() ? s(0) : 0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+        Direction d;
+        d.singular_value = k < s.size() ? s(k) : 0;
+        d.relative = largest > 0 ? d.singular_value / largest : 0;
+        // The combination v . ln p has variance 1 / s^2 (sigma-weighted residuals).
+        d.log_std_dev = d.singular_value > 0 ? 1 / d.singular_value : std::numeric_limits<double>::infinity();
+        Eigen::VectorXd v = svd.matrixV().col(k);
+        // Largest component first, as printed (two decimals; ties in the parameters' order).
+        const auto printed = [&](Eigen::Index i) { return std::lround(std::abs(v(i)) * 100); };
+        std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
+        for (Eigen::Index i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
+        std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return printed(a) > printed(b); });
+        const Eigen::Index biggest = order[0];
+        if (v(biggest) < 0) v = -v;  // a sign convention, so that runs compare
+        d.vector.assign(v.data(), v.data() + v.size());
+        for (Eigen::Index i : order) {
+            // Components under 0.1 carry under 1 % of the direction's squared length.
+            if (i != biggest && std::abs(v(i)) < 0.1) continue;
+            char term[160];
+            std::snprintf(term, sizeof term, "%s%.2f ln %s", d.combination.empty() ? "" : v(i) < 0 ? " - " : " + ",
+                          d.combination.empty() ? v(i) : std::abs(v(i)), names[static_cast<std::size_t>(i)].c_str());
+            d.combination += term;
+        }
+        d.determined = d.relative >= kDeterminedRelativeSingularValue && d.log_std_dev < kDeterminedLogStdDev;
+        out.determined += d.determined;
+        out.directions.push_back(d);
+    }
+    return out;
+}
+
+Identifiability identifiability(const ModelSetup& setup, const std::vector<Measurement>& data,
+                                const std::vector<std::string>& parameters,
+                                const CalibrationSettings& settings) {
+    if (parameters.empty()) throw InputError("no parameters to study");
+    if (data.empty()) throw InputError("no measurements to study the parameters with");
+    if (!(settings.relative_step > 0 && settings.relative_step < 0.5))
+        throw InputError("relative_step must be in (0, 0.5)");
+    for (const std::string& name : parameters) (void)parameter_value(setup, name);
+    const LogParameters at(setup, parameters);
+    const HeightResiduals residuals(at, data, std::log1p(settings.relative_step));
+    const std::size_t n = parameters.size();
+    std::vector<double> x(n, 0.0), r(data.size());
+    std::vector<const double*> blocks;
+    for (const double& xi : x) blocks.push_back(&xi);
+    std::vector<std::vector<double>> columns(n, std::vector<double>(data.size()));
+    std::vector<double*> jacobians;
+    for (auto& c : columns) jacobians.push_back(c.data());
+    if (!residuals.Evaluate(blocks.data(), r.data(), jacobians.data()))
+        throw UnstableError("identifiability: a row cannot be simulated at the start values or a step "
+                            "from them (" + std::to_string(settings.relative_step) + " relative)");
+    Eigen::MatrixXd jacobian(static_cast<Eigen::Index>(data.size()), static_cast<Eigen::Index>(n));
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t row = 0; row < data.size(); ++row)
+            jacobian(static_cast<Eigen::Index>(row), static_cast<Eigen::Index>(i)) = columns[i][row];
+    return identifiability_of(jacobian, parameters);
+}
+
 Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
               const CalibrationSettings& settings, const std::vector<int>& held_out) {
     if (settings.parameters.empty()) throw InputError("no parameters to fit");
@@ -393,6 +500,7 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
             fitted_rows.push_back(static_cast<int>(r));
         }
     if (fitted.empty()) throw InputError("no measurements left to fit");
+    const std::map<std::string, Prior> priors = checked_priors(start, settings);
 
     const LogParameters parameters(start, settings.parameters);
     const std::size_t n = settings.parameters.size();
@@ -400,16 +508,29 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
     ceres::Problem problem;
     std::vector<double*> blocks;
     for (double& xi : x) blocks.push_back(&xi);
-    problem.AddResidualBlock(new HeightResiduals(parameters, fitted, std::log1p(settings.relative_step)),
-                             make_loss(settings.loss), blocks);
+    const ceres::ResidualBlockId data_block = problem.AddResidualBlock(
+        new HeightResiduals(parameters, fitted, std::log1p(settings.relative_step)), make_loss(settings.loss),
+        blocks);
     Fit fit;
     fit.names = settings.parameters;
     fit.start = parameters.start_values;
+    fit.priors = priors;
+    // A prior is one more residual on its parameter's block, in the same problem (no loss: it is
+    // a belief, not a measurement that may be an outlier).
+    std::vector<double> prior_centre_log(n), prior_width(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto it = priors.find(settings.parameters[i]);
+        if (it == priors.end()) continue;
+        prior_centre_log[i] = std::log(*it->second.centre / parameters.start_values[i]);
+        prior_width[i] = it->second.width;
+        problem.AddResidualBlock(PriorResidual::Create(prior_centre_log[i], prior_width[i]), nullptr, blocks[i]);
+    }
+    std::vector<double> bound(n);
     for (std::size_t i = 0; i < n; ++i) {
         const std::string& name = settings.parameters[i];
-        const double bound = std::log(is_width(name) ? std::sqrt(settings.bound_factor) : settings.bound_factor);
-        problem.SetParameterLowerBound(blocks[i], 0, -bound);
-        problem.SetParameterUpperBound(blocks[i], 0, bound);
+        bound[i] = std::log(is_width(name) ? std::sqrt(settings.bound_factor) : settings.bound_factor);
+        problem.SetParameterLowerBound(blocks[i], 0, -bound[i]);
+        problem.SetParameterUpperBound(blocks[i], 0, bound[i]);
         // A shape's width with none of its rows in the fit is not identifiable: held.
         if (is_width(name)) {
             const std::string shape = name.substr(0, name.size() - 6);
@@ -422,8 +543,14 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
     ceres::Solver::Options options;
     options.linear_solver_type = ceres::DENSE_QR;
     options.max_num_iterations = settings.max_iterations;
-    options.function_tolerance = 1e-7;
-    options.parameter_tolerance = 1e-6;
+    // The tolerances match the simulator's resolution: the apex moves in small jumps as contact
+    // events cross step boundaries (the step scan in results/calibration.md), so the cost is
+    // rough at the level of 1e-3 of itself, and a step far shorter than the differentiation
+    // step (0.05 in ln p) is below what the central differences resolve. Tighter, the fit spends
+    // its last iterations on rejected steps in that roughness, for changes far below the
+    // parameters' standard deviations (README, `ringjump calibrate`).
+    options.function_tolerance = 1e-3;
+    options.parameter_tolerance = 1e-3;
     options.num_threads = 1;  // the parallelism is inside the residuals
     // A rejected step only shrinks the trust region: Ceres' projected line search would ask for
     // a Jacobian (2n + 1 simulations per row) at every trial point.
@@ -439,6 +566,7 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
     fit.final_cost = summary.final_cost;
     fit.iterations = static_cast<int>(summary.iterations.size()) - 1;
     fit.termination = summary.message;
+    fit.termination_type = ceres::TerminationTypeToString(summary.termination_type);
     fit.summary = summary.BriefReport();
     for (std::size_t i = 0; i < n; ++i) fit.values.push_back(parameters.start_values[i] * std::exp(x[i]));
 
@@ -452,18 +580,34 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
             free_blocks.push_back(blocks[i]);
             free_index.push_back(static_cast<int>(i));
         }
+    const auto N = static_cast<Eigen::Index>(n);
+    fit.free.assign(n, false);
+    fit.at_bound.assign(n, "");
+    for (std::size_t i = 0; i < n; ++i) {
+        fit.free[i] = !problem.IsParameterBlockConstant(blocks[i]);
+        if (!fit.free[i]) continue;
+        if (x[i] <= -bound[i] + kAtBoundLog) fit.at_bound[i] = "lower";
+        if (x[i] >= bound[i] - kAtBoundLog) fit.at_bound[i] = "upper";
+    }
     fit.log_std_dev.assign(n, 0.0);
-    fit.correlation = Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+    fit.log_covariance = Eigen::MatrixXd::Zero(N, N);
+    fit.correlation = Eigen::MatrixXd::Identity(N, N);
+    // The data residuals' Jacobian alone, without the loss: what the heights determine.
     ceres::CRSMatrix crs;
     ceres::Problem::EvaluateOptions evaluate;
     evaluate.parameter_blocks.assign(blocks.begin(), blocks.end());
+    evaluate.residual_blocks = {data_block};
+    evaluate.apply_loss_function = false;
     double cost = 0;
     if (problem.Evaluate(evaluate, &cost, nullptr, nullptr, &crs)) {
-        Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-        for (int r = 0; r < crs.num_rows; ++r)
-            for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) jacobian(r, crs.cols[k]) = crs.values[k];
+        const Eigen::MatrixXd jacobian = dense(crs);
         Eigen::MatrixXd free_jacobian(jacobian.rows(), static_cast<Eigen::Index>(free_index.size()));
-        for (std::size_t k = 0; k < free_index.size(); ++k) free_jacobian.col(static_cast<Eigen::Index>(k)) = jacobian.col(free_index[k]);
+        std::vector<std::string> free_names;
+        for (std::size_t k = 0; k < free_index.size(); ++k) {
+            free_jacobian.col(static_cast<Eigen::Index>(k)) = jacobian.col(free_index[k]);
+            free_names.push_back(settings.parameters[static_cast<std::size_t>(free_index[k])]);
+        }
+        fit.identifiability = identifiability_of(free_jacobian, free_names);
         const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(free_jacobian).singularValues();
         const double ratio = s.size() ? s.minCoeff() / s.maxCoeff() : 1;
         int rank = 0;
@@ -485,6 +629,8 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
             for (int b = 0; b < m; ++b) covariance.GetCovarianceBlock(free_blocks[a], free_blocks[b], &c(a, b));
         for (int a = 0; a < m; ++a) fit.log_std_dev[free_index[a]] = std::sqrt(std::max(c(a, a), 0.0));
         for (int a = 0; a < m; ++a)
+            for (int b = 0; b < m; ++b) fit.log_covariance(free_index[a], free_index[b]) = c(a, b);
+        for (int a = 0; a < m; ++a)
             for (int b = 0; b < m; ++b) {
                 const double d = std::sqrt(c(a, a) * c(b, b));
                 fit.correlation(free_index[a], free_index[b]) = d > 0 ? c(a, b) / d : (a == b);
@@ -498,6 +644,15 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
         fit.simulated_m.push_back(*heights[r]);
     }
     errors_over(data, fit.simulated_m, fitted_rows, fit.rms_relative_error, fit.max_relative_error);
+    for (std::size_t k = 0; k < fitted.size(); ++k) {
+        const double residual = (fit.simulated_m[static_cast<std::size_t>(fitted_rows[k])] - fitted[k].height_m) /
+                                fitted[k].sigma_m;
+        fit.chi2 += residual * residual;
+    }
+    for (std::size_t i = 0; i < n; ++i)
+        if (prior_width[i] > 0) fit.chi2_prior += std::pow((x[i] - prior_centre_log[i]) / prior_width[i], 2);
+    fit.dof = static_cast<int>(fitted_rows.size()) - static_cast<int>(free_index.size());
+    fit.chi2_per_dof = fit.dof > 0 ? fit.chi2 / fit.dof : std::numeric_limits<double>::quiet_NaN();
     return fit;
 }
 
@@ -510,6 +665,8 @@ CrossValidation cross_validate(const ModelSetup& start, const Fit& fit,
     cv.leave_shape_out_m.resize(data.size());
     CalibrationSettings quiet = settings;
     quiet.progress = false;
+    // The refits start from the fitted values; a prior stays about the original start.
+    quiet.priors = checked_priors(start, settings);
     for (std::size_t r = 0; r < data.size(); ++r) {
         if (settings.progress) std::fprintf(stderr, "calibrate: cross-validation, leaving out %s\n", data[r].where.c_str());
         cv.leave_one_out_m[r] = calibrate(fitted, data, quiet, {static_cast<int>(r)}).simulated_m[r];

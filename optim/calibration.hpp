@@ -62,11 +62,20 @@ void set_parameter(ModelSetup& setup, const std::string& name, double value);  /
 std::vector<std::optional<double>> simulate_heights(const ModelSetup& setup,
                                                     const std::vector<Measurement>& data);
 
+// A Gaussian prior on ln p: one extra residual (ln p - ln centre) / width in the fit.
+struct Prior {
+    double width = 1;              // standard deviation of ln p (1: a factor e)
+    std::optional<double> centre;  // in the parameter's units; none: its start value
+};
+
 struct CalibrationSettings {
-    // The bending damper, the ground damper and the dent width of each preset: k_bend stays at
-    // the strip's measured flexural rigidity (results/calibration.md shows what freeing it does).
-    std::vector<std::string> parameters = {"b_bend",      "b_ground",     "cap.width",
-                                           "cup.width",   "peanut.width", "dish.width"};
+    // The bending damper and the dent width of each preset: the heights determine these (see the
+    // identifiability table in results/calibration.md). The ground damper is left out: the
+    // heights hardly depend on it, so a fit of it runs to its bound and never converges; fit it
+    // with --params, best with a prior. k_bend stays at the strip's measured flexural rigidity.
+    std::vector<std::string> parameters = {"b_bend", "cap.width", "cup.width", "peanut.width",
+                                           "dish.width"};
+    std::map<std::string, Prior> priors;  // by parameter name; each must be in `parameters`
     std::string loss = "none";  // none, huber, cauchy, soft_l1 (scale: one sigma)
     // Central differences in log space, h = ln(1 + relative_step): the simulator's apex moves in
     // small jumps as contact events cross step boundaries at dt = 1e-5 s, so the step must be
@@ -78,20 +87,59 @@ struct CalibrationSettings {
     bool progress = false;     // a line per iteration on stderr
 };
 
+// A direction in ln p is determined when its singular value is at least this fraction of the
+// largest (below it the Jacobian is numerically rank deficient)...
+constexpr double kDeterminedRelativeSingularValue = 1e-3;
+// ...and the data fix it to better than this standard deviation of the combination (1: a factor e).
+constexpr double kDeterminedLogStdDev = 1.0;
+// A fitted ln p this close to its bound is on the bound.
+constexpr double kAtBoundLog = 1e-6;
+
+// One right singular vector of the weighted Jacobian d r / d ln p (free parameters only).
+struct Direction {
+    double singular_value = 0;
+    double relative = 0;           // to the largest singular value
+    double log_std_dev = 0;        // of the combination, from the data alone: 1 / singular value
+    std::vector<double> vector;    // unit, over Identifiability::names; largest component positive
+    std::string combination;       // e.g. "0.71 ln b_bend + 0.70 ln dish.width"
+    bool determined = false;
+};
+
+// What the data determine, from the singular values of the weighted Jacobian in ln p.
+struct Identifiability {
+    std::vector<std::string> names;     // the free parameters, the Jacobian's columns
+    std::vector<Direction> directions;  // largest singular value first
+    int determined = 0;                 // how many directions are
+    bool ok = false;                    // false when the Jacobian could not be evaluated
+};
+// The same analysis of a weighted Jacobian (rows: residuals, columns: ln p of `names`).
+Identifiability identifiability_of(const Eigen::MatrixXd& jacobian, const std::vector<std::string>& names);
+
 struct Fit {
     std::vector<std::string> names;
     std::vector<double> start, values;
-    std::vector<double> log_std_dev;   // of ln(value): its relative standard deviation
+    std::vector<bool> free;             // false: held (a width whose shape no fitted row uses)
+    std::vector<double> log_std_dev;    // of ln(value): its relative standard deviation
+    Eigen::MatrixXd log_covariance;     // of ln p, in `names` order; zeros for held parameters
     Eigen::MatrixXd correlation;
     bool covariance_ok = false;
-    std::string covariance_note;       // rank deficiency, when there is one
-    std::vector<double> simulated_m;   // per measurement, at the fitted values
+    std::string covariance_note;        // rank deficiency, when there is one
+    // "lower", "upper" or "" per parameter: one that ends on a bound has no meaningful std dev.
+    std::vector<std::string> at_bound;
+    std::map<std::string, Prior> priors;  // those used, each with its centre filled in
+    Identifiability identifiability;    // at the fitted values, of the data residuals alone
+    std::vector<double> simulated_m;    // per measurement, at the fitted values
     double rms_relative_error = 0, max_relative_error = 0;
+    // chi2: sum of squared data residuals (sigma units) over the fitted rows; chi2_prior: of the
+    // prior residuals; dof: fitted rows - free parameters (chi2_per_dof NaN when dof <= 0).
+    double chi2 = 0, chi2_prior = 0, chi2_per_dof = 0;
+    int dof = 0;
     double initial_cost = 0, final_cost = 0;
-    std::vector<double> cost_history;  // Ceres' cost (1/2 sum of squared residuals) per iteration
+    std::vector<double> cost_history;   // Ceres' cost (1/2 sum of squared residuals) per iteration
     int iterations = 0;
-    std::string termination;
-    std::string summary;               // Ceres' brief report
+    std::string termination;            // Ceres' message
+    std::string termination_type;       // CONVERGENCE, NO_CONVERGENCE, USER_SUCCESS, ...
+    std::string summary;                // Ceres' brief report
 };
 
 // Fits the data; rows in `held_out` are left out of the fit (their simulated_m is still the
@@ -99,6 +147,14 @@ struct Fit {
 // shapes no fitted row uses stay fixed. Throws InputError for unknown names or bad settings.
 Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
               const CalibrationSettings& settings, const std::vector<int>& held_out = {});
+
+// The identifiability of `parameters` at the values in `setup` (the start of a fit), over every
+// row of `data`, with the settings' differentiation step: shows which parameter set the data can
+// determine before fitting it. Throws InputError for unknown names, UnstableError when a row
+// cannot be simulated there.
+Identifiability identifiability(const ModelSetup& setup, const std::vector<Measurement>& data,
+                                const std::vector<std::string>& parameters,
+                                const CalibrationSettings& settings);
 
 struct CrossValidation {
     std::vector<double> leave_one_out_m;    // each row predicted by a fit without it
