@@ -3,13 +3,16 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include <ringjump/calibration.hpp>
@@ -37,6 +40,76 @@ std::vector<std::string> split_names(const std::string& list) {
     return names;
 }
 
+// --prior NAME=WIDTH,...: a Gaussian prior on ln NAME about its start value, WIDTH its std dev.
+std::map<std::string, Prior> parse_priors(const std::string& list) {
+    std::map<std::string, Prior> priors;
+    for (const std::string& item : split_names(list)) {
+        const auto eq = item.find('=');
+        const std::string name = item.substr(0, eq);
+        const std::string width = eq == std::string::npos ? "" : item.substr(eq + 1);
+        const std::string bad = "--prior '" + item + "': expected NAME=WIDTH, WIDTH the standard deviation of ln NAME";
+        if (name.empty() || width.empty()) throw InputError(bad);
+        std::size_t used = 0;
+        double value = 0;
+        try {
+            value = std::stod(width, &used);
+        } catch (const std::exception&) {
+            throw InputError(bad + " ('" + width + "' is not a number)");
+        }
+        if (used != width.size()) throw InputError(bad + " ('" + width + "' is not a number)");
+        if (!(value > 0 && std::isfinite(value))) throw InputError(bad + " (a positive number)");
+        if (priors.count(name)) throw InputError("--prior: " + name + " has two priors");
+        priors[name].width = value;
+    }
+    return priors;
+}
+
+const char* bound_word(const std::string& at_bound) {
+    return at_bound == "lower" ? "on its lower bound" : "on its upper bound";
+}
+
+std::string identifiability_rule();
+
+Json identifiability_json(const Identifiability& id) {
+    Json directions = Json::array();
+    for (const Direction& d : id.directions)
+        directions.push_back({{"singular_value", d.singular_value},
+                              {"relative", d.relative},
+                              {"log_std_dev", std::isfinite(d.log_std_dev) ? Json(d.log_std_dev) : Json(nullptr)},
+                              {"combination", d.combination},
+                              {"vector", d.vector},
+                              {"determined", d.determined}});
+    return {{"parameters", id.names},
+            {"determined", id.determined},
+            {"rule", identifiability_rule()},
+            {"directions", directions}};
+}
+
+// The rule, stated once for the summary, the report and the JSON.
+std::string identifiability_rule() {
+    char rule[300];
+    std::snprintf(rule, sizeof rule,
+                  "a combination is determined when its singular value is at least %g of the largest "
+                  "and its standard deviation (1 / singular value, from the data alone) below %g in ln units",
+                  kDeterminedRelativeSingularValue, kDeterminedLogStdDev);
+    return rule;
+}
+
+// The singular values as a markdown table.
+std::string identifiability_table(const Identifiability& id) {
+    std::ostringstream md;
+    md << "| # | singular value | relative | std. dev. (ln) | combination | determined |\n"
+       << "|---|---|---|---|---|---|\n";
+    for (std::size_t k = 0; k < id.directions.size(); ++k) {
+        const Direction& d = id.directions[k];
+        char line[600];
+        std::snprintf(line, sizeof line, "| %zu | %.3g | %.2g | %.2g | %s | %s |\n", k + 1, d.singular_value,
+                      d.relative, d.log_std_dev, d.combination.c_str(), d.determined ? "yes" : "**no**");
+        md << line;
+    }
+    return md.str();
+}
+
 // The paper's own simulation of a row, when the row is one of its scenes.
 std::optional<double> paper_simulation(const Measurement& m) {
     for (const PaperRow& row : paper_table())
@@ -60,7 +133,8 @@ void paper_errors(double& rms, double& largest) {
 double relative(double ours, double measured) { return (ours - measured) / measured; }
 
 Json fit_json(const std::vector<Measurement>& data, const Fit& fit,
-              const std::optional<CrossValidation>& cv, const std::vector<std::optional<double>>& before) {
+              const std::optional<CrossValidation>& cv, const std::vector<std::optional<double>>& before,
+              const std::optional<Identifiability>& at_start) {
     Json j;
     j["made_by"] = "ringjump calibrate (" + provenance() + ")";
     Json values = Json::object(), deviations = Json::object(), relative_deviations = Json::object();
@@ -75,6 +149,23 @@ Json fit_json(const std::vector<Measurement>& data, const Fit& fit,
     j["fitted"] = values;
     j["std_dev"] = deviations;
     j["relative_std_dev"] = relative_deviations;
+    Json bounds = Json::object(), priors = Json::object();
+    for (std::size_t i = 0; i < fit.names.size(); ++i)
+        bounds[fit.names[i]] = fit.at_bound[i].empty() ? Json(nullptr) : Json(fit.at_bound[i]);
+    j["at_bound"] = bounds;
+    j["held"] = Json::array();
+    for (std::size_t i = 0; i < fit.names.size(); ++i)
+        if (!fit.free[i]) j["held"].push_back(fit.names[i]);
+    for (const auto& [name, prior] : fit.priors)
+        priors[name] = {{"centre", *prior.centre}, {"width", prior.width}};
+    j["priors"] = priors;
+    Json covariance = Json::array();
+    for (Eigen::Index a = 0; a < fit.log_covariance.rows(); ++a) {
+        Json row = Json::array();
+        for (Eigen::Index b = 0; b < fit.log_covariance.cols(); ++b) row.push_back(fit.log_covariance(a, b));
+        covariance.push_back(row);
+    }
+    j["covariance_log"] = covariance;
     Json correlation = Json::array();
     for (Eigen::Index a = 0; a < fit.correlation.rows(); ++a) {
         Json row = Json::array();
@@ -84,6 +175,12 @@ Json fit_json(const std::vector<Measurement>& data, const Fit& fit,
     j["correlation"] = correlation;
     j["covariance_ok"] = fit.covariance_ok;
     j["covariance_note"] = fit.covariance_note;
+    j["identifiability"] = identifiability_json(fit.identifiability);
+    if (at_start) j["identifiability_at_start"] = identifiability_json(*at_start);
+    j["chi2"] = fit.chi2;
+    j["chi2_prior"] = fit.chi2_prior;
+    j["dof"] = fit.dof;
+    j["chi2_per_dof"] = fit.dof > 0 ? Json(fit.chi2_per_dof) : Json(nullptr);
     Json rows = Json::array();
     for (std::size_t r = 0; r < data.size(); ++r) {
         const Measurement& m = data[r];
@@ -115,6 +212,7 @@ Json fit_json(const std::vector<Measurement>& data, const Fit& fit,
                    {"final_cost", fit.final_cost},
                    {"cost_history", fit.cost_history},
                    {"termination", fit.termination},
+                   {"termination_type", fit.termination_type},
                    {"report", fit.summary}};
     return j;
 }
@@ -122,10 +220,24 @@ Json fit_json(const std::vector<Measurement>& data, const Fit& fit,
 void print_summary(const std::vector<Measurement>& data, const Fit& fit,
                    const std::optional<CrossValidation>& cv) {
     std::printf("\n  parameter          start         fitted        std. dev.\n");
-    for (std::size_t i = 0; i < fit.names.size(); ++i)
-        std::printf("  %-14s %12.5g  %12.5g  %10.2g (%.1f %%)\n", fit.names[i].c_str(), fit.start[i],
-                    fit.values[i], fit.values[i] * fit.log_std_dev[i], fit.log_std_dev[i] * 100);
-    std::printf("  %s\n\n  shape    level  measured [mm]  fitted [mm]  error\n", fit.covariance_note.c_str());
+    for (std::size_t i = 0; i < fit.names.size(); ++i) {
+        std::printf("  %-14s %12.5g  %12.5g  %10.2g (%.1f %%)%s\n", fit.names[i].c_str(), fit.start[i],
+                    fit.values[i], fit.values[i] * fit.log_std_dev[i], fit.log_std_dev[i] * 100,
+                    !fit.free[i] ? "  held (no fitted row uses its shape)" : "");
+        if (!fit.at_bound[i].empty())
+            std::printf("  ! %s ends %s: its std. dev. is not meaningful (the data would move it further)\n",
+                        fit.names[i].c_str(), bound_word(fit.at_bound[i]));
+    }
+    for (const auto& [name, prior] : fit.priors)
+        std::printf("  prior on %s: ln %s ~ N(ln %.5g, %.3g^2)\n", name.c_str(), name.c_str(), *prior.centre,
+                    prior.width);
+    std::printf("  %s\n\n  identifiability at the fitted values (%d of %zu combinations determined)\n",
+                fit.covariance_note.c_str(), fit.identifiability.determined, fit.identifiability.directions.size());
+    for (const Direction& d : fit.identifiability.directions)
+        std::printf("  %-10s s = %9.3g (%7.2g of the largest)  sd %8.2g  %s\n",
+                    d.determined ? "determined" : "NOT", d.singular_value, d.relative, d.log_std_dev,
+                    d.combination.c_str());
+    std::printf("\n  shape    level  measured [mm]  fitted [mm]  error\n");
     for (std::size_t r = 0; r < data.size(); ++r)
         std::printf("  %-8s %5s  %13.1f  %11.1f  %+5.1f %%\n", data[r].shape.c_str(),
                     data[r].level ? std::to_string(data[r].level).c_str() : "-",
@@ -138,14 +250,21 @@ void print_summary(const std::vector<Measurement>& data, const Fit& fit,
                     "largest %.1f %%\n",
                     cv->rms_relative_error * 100, cv->max_relative_error * 100,
                     cv->shape_rms_relative_error * 100, cv->shape_max_relative_error * 100);
-    std::printf("solver           %s\n", fit.summary.c_str());
+    if (fit.dof > 0)
+        std::printf("chi2             %.3g for %d degrees of freedom: %.3g per degree (prior residuals "
+                    "apart: %.3g)\n", fit.chi2, fit.dof, fit.chi2_per_dof, fit.chi2_prior);
+    else
+        std::printf("chi2             %.3g with %d degrees of freedom: no chi2 per degree (as many free "
+                    "parameters as fitted rows, or more)\n", fit.chi2, fit.dof);
+    std::printf("solver           %s (%s)\n", fit.summary.c_str(), fit.termination.c_str());
 }
 
 void write_report(const std::string& dir, const std::vector<Measurement>& data, const Fit& fit,
                   const std::optional<CrossValidation>& cv,
                   const std::vector<std::optional<double>>& before,
                   const std::vector<StepScanRow>& scan, const CalibrationSettings& settings,
-                  const std::string& data_name, const ModelSetup& setup, const Json& json) {
+                  const std::string& data_name, const ModelSetup& setup, const Json& json,
+                  const Identifiability& at_start) {
     write_file_atomically(dir + "/calibration.json", json.dump(2) + "\n");
     draw_figure("plot_calibration.py", {dir + "/calibration.json", dir + "/calibration.png"});
     std::ostringstream md;
@@ -156,14 +275,41 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
        << setup.particles << ", dt = " << setup.run.dt_s.value_or(0) << " s; parameters "
        << json["parameters"].dump() << ", loss " << settings.loss << ", central differences in "
        << "ln p with relative step " << settings.relative_step << "; sigma "
-       << kDefaultRelativeSigma * 100 << " % of each height where the data give none).\n\n"
+       << kDefaultRelativeSigma * 100 << " % of each height where the data give none; "
+       << (fit.priors.empty() ? std::string("no priors") : "priors " + json["priors"].dump()) << ").\n\n"
        << "![measured against simulated heights, and the cost](calibration.png)\n\n"
-       << "## Fitted values\n\n| parameter | paper's value (start) | fitted | std. dev. | relative |\n"
-       << "|---|---|---|---|---|\n";
+       << "Ceres ends with **" << fit.termination_type << "** after " << fit.iterations << " iterations ("
+       << fit.termination << ").\n\n"
+       << "## Fitted values\n\n| parameter | paper's value (start) | fitted | std. dev. | relative | on a bound |\n"
+       << "|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < fit.names.size(); ++i) {
         char line[300];
-        std::snprintf(line, sizeof line, "| %s | %.5g | %.5g | %.2g | %.1f %% |\n", fit.names[i].c_str(),
-                      fit.start[i], fit.values[i], fit.values[i] * fit.log_std_dev[i], fit.log_std_dev[i] * 100);
+        std::snprintf(line, sizeof line, "| %s | %.5g | %.5g | %.2g | %.1f %% | %s |\n", fit.names[i].c_str(),
+                      fit.start[i], fit.values[i], fit.values[i] * fit.log_std_dev[i], fit.log_std_dev[i] * 100,
+                      !fit.free[i] ? "held" : fit.at_bound[i].empty() ? "no" : ("**" + fit.at_bound[i] + "**").c_str());
+        md << line;
+    }
+    md << "\n";
+    for (std::size_t i = 0; i < fit.names.size(); ++i)
+        if (!fit.at_bound[i].empty())
+            md << "- **" << fit.names[i] << " ends " << bound_word(fit.at_bound[i])
+               << "**: its standard deviation is not meaningful (the data would move it further).\n";
+    for (const auto& [name, prior] : fit.priors) {
+        char line[300];
+        std::snprintf(line, sizeof line, "- A Gaussian prior on ln %s about %.5g with a standard deviation of %.3g.\n",
+                      name.c_str(), *prior.centre, prior.width);
+        md << line;
+    }
+    {
+        char line[400];
+        if (fit.dof > 0)
+            std::snprintf(line, sizeof line, "- chi2 = %.3g (the data residuals, sigma units) for %d degrees of "
+                          "freedom (fitted rows - free parameters): **chi2/dof = %.3g**%s.\n",
+                          fit.chi2, fit.dof, fit.chi2_per_dof,
+                          fit.priors.empty() ? "" : ("; the prior residuals add " + std::to_string(fit.chi2_prior) + " apart").c_str());
+        else
+            std::snprintf(line, sizeof line, "- chi2 = %.3g with %d degrees of freedom: no chi2 per degree.\n",
+                          fit.chi2, fit.dof);
         md << line;
     }
     md << "\n" << fit.covariance_note << ". Correlations (of ln p):\n\n|   |";
@@ -180,6 +326,14 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
         }
         md << "\n";
     }
+    md << "\n## Identifiability\n\nThe singular values of the weighted Jacobian d r / d ln p (r the data "
+          "residuals in sigma units) and their right singular vectors, as combinations of the named "
+          "parameters (components under 0.1 left out); " << identifiability_rule() << ".\n\nAt the fitted "
+          "values (" << fit.identifiability.determined << " of " << fit.identifiability.directions.size()
+       << " determined):\n\n" << identifiability_table(fit.identifiability)
+       << "\nAt the start (the paper's values), for the fitted parameters and the ground damper, "
+          "which shows why the default leaves it out (" << at_start.determined << " of "
+       << at_start.directions.size() << " determined):\n\n" << identifiability_table(at_start);
     md << "\n## Heights\n\n| shape | level | measured [mm] | paper's simulation [mm] | ours, paper's "
           "constants [mm] | ours, fitted [mm] | error | leave one out [mm] | leave shape out [mm] |\n"
        << "|---|---|---|---|---|---|---|---|---|\n";
@@ -216,7 +370,7 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
     std::vector<std::string> pinned, loose, undetermined;
     for (std::size_t i = 0; i < fit.names.size(); ++i) {
         const double sd = fit.log_std_dev[i];
-        (sd < 0.25 ? pinned : sd < 1.0 ? loose : undetermined).push_back(fit.names[i]);
+        if (fit.free[i] && fit.at_bound[i].empty()) (sd < 0.25 ? pinned : sd < 1.0 ? loose : undetermined).push_back(fit.names[i]);
     }
     auto list = [](const std::vector<std::string>& names) {
         std::string out;
@@ -226,7 +380,9 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
     md << "- Pinned down by these data (relative standard deviation below 25 %): " << list(pinned)
        << ".\n- Loosely (25-100 %): " << list(loose)
        << ".\n- Not determined (above 100 %: the heights hardly depend on them): "
-       << list(undetermined) << ".\n";
+       << list(undetermined) << ".\n- The data determine " << fit.identifiability.determined << " of the "
+       << fit.identifiability.directions.size() << " combinations of the free parameters (the identifiability "
+          "table above).\n";
     for (std::size_t a = 0; a < fit.names.size(); ++a)
         for (std::size_t b = a + 1; b < fit.names.size(); ++b) {
             const double r = fit.correlation(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
@@ -297,12 +453,17 @@ int calibrate(const CalibrateOptions& o) {
     if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     CalibrationSettings settings;
     if (!o.parameters.empty()) settings.parameters = split_names(o.parameters);
+    settings.priors = parse_priors(o.priors);
     settings.loss = o.loss;
     settings.relative_step = o.relative_step;
     settings.max_iterations = o.max_iterations;
     settings.progress = !o.quiet;
     const ModelSetup setup = make_setup(data, o.particles, o.dt_s);
     for (const std::string& name : settings.parameters) (void)parameter_value(setup, name);
+    // Before any run: a prior on a parameter that is not fitted would be silently ignored.
+    for (const auto& [name, prior] : settings.priors)
+        if (std::find(settings.parameters.begin(), settings.parameters.end(), name) == settings.parameters.end())
+            throw InputError("--prior " + name + ": " + name + " is not a fitted parameter (add it to --params)");
 
     const std::vector<std::optional<double>> before = simulate_heights(setup, data);
     for (std::size_t r = 0; r < data.size(); ++r)
@@ -310,20 +471,26 @@ int calibrate(const CalibrateOptions& o) {
             throw InputError(data[r].where + ": cannot be simulated at the start values (the shape "
                              "is not valid at this energy, or the run is unstable at this dt)");
     std::vector<StepScanRow> scan;
+    std::optional<Identifiability> at_start;
     if (!o.results_dir.empty()) {
         if (!o.quiet) std::cerr << "calibrate: scanning the differentiation step\n";
         scan = step_scan(setup, data, settings.parameters, {1e-4, 1e-3, 5e-3, 2e-2, 5e-2, 2e-1});
+        // The fitted set with the ground damper, at the start: why the default leaves it out.
+        std::vector<std::string> studied = settings.parameters;
+        if (std::find(studied.begin(), studied.end(), "b_ground") == studied.end()) studied.push_back("b_ground");
+        if (!o.quiet) std::cerr << "calibrate: identifiability at the start values\n";
+        at_start = identifiability(setup, data, studied, settings);
     }
     const Fit fit = calibrate(setup, data, settings);
     if (!std::isfinite(fit.final_cost))
         throw UnstableError("the fit's cost is not finite (" + std::to_string(fit.final_cost) + ")");
     std::optional<CrossValidation> cv;
     if (!o.no_cv) cv = cross_validate(setup, fit, data, settings);
-    const Json json = fit_json(data, fit, cv, before);
+    const Json json = fit_json(data, fit, cv, before, at_start);
     if (!o.results_dir.empty())
         write_report(o.results_dir, data, fit, cv, before, scan, settings,
                      o.data.empty() ? "the paper's 12 measured heights (Table I)" : "'" + o.data + "'",
-                     setup, json);
+                     setup, json, *at_start);
     if (o.json)
         std::cout << json.dump(2) << "\n";
     else

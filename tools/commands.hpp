@@ -74,6 +74,7 @@ namespace ringjump::commands {
 struct CalibrateOptions {
     std::string data;        // CSV of measurements; empty: the paper's Table I
     std::string parameters;  // comma-separated; empty: the default set
+    std::string priors;      // NAME=WIDTH,...: Gaussian priors on ln NAME about the start value
     std::string loss = "none";
     double relative_step = 0.05;
     int max_iterations = 40;

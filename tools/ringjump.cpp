@@ -260,7 +260,10 @@ int main(int argc, char** argv) {
                               "(default: the paper's Table I)");
     calibrate_cmd->add_option("--params", cal.parameters,
                               "comma-separated: k_bend, b_bend, k_ground, b_ground, mu_static, "
-                              "mu_kinetic, SHAPE.width (default b_bend,b_ground and the four presets' .width)");
+                              "mu_kinetic, SHAPE.width (default b_bend and the four presets' .width)");
+    calibrate_cmd->add_option("--prior", cal.priors,
+                              "NAME=WIDTH,...: a Gaussian prior on ln NAME about its start (the paper's) "
+                              "value, WIDTH the std dev of ln NAME (1: a factor e); NAME must be fitted");
     calibrate_cmd->add_option("--loss", cal.loss, "none, huber, cauchy or soft_l1 (scale one sigma)")
         ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}))
         ->capture_default_str();
@@ -348,6 +351,7 @@ int main(int argc, char** argv) {
                             "optimize --problem optimize-threads-level3 --out best.json "
                             "--checkpoint run.ckpt"});
     examples(calibrate_cmd, {"calibrate", "calibrate --data my-heights.csv --params b_bend,k_ground",
+                             "calibrate --params b_bend,b_ground --prior b_ground=1",
                              "calibrate --results results --quiet"});
     examples(render_cmd, {"render --shape dish --level 3 --out dish-render",
                           "render --shape results/optimal-level3.json --out best"});
