@@ -341,6 +341,32 @@ printf 'shape,level,height_mm,sigma_mm\ndish,3,1180,1e-300\n' > "$work/sigma.csv
 expect 2 "sigma.csv:2: sigma" calibrate --data "$work/sigma.csv" --no-cv
 expect 4 "--results '$work/circle.csv/out'" calibrate --data "$work/dish.csv" --params b_bend --no-cv --results "$work/circle.csv/out"
 expect 2 "--threads -1" calibrate --threads -1
+# calibrate: a prior written wrongly or on a parameter not fitted; the default fit on the paper's
+# data converges (issue 19: it ran to its iteration limit with the ground damper on a bound), with
+# no parameter on a bound, chi2 per degree of freedom as defined and the covariance as a matrix.
+expect 2 "--prior 'b_ground': expected NAME=WIDTH" calibrate --prior b_ground --no-cv
+expect 2 "--prior 'b_ground=-1': expected NAME=WIDTH.*positive" calibrate --params b_ground --prior b_ground=-1 --no-cv
+expect 2 "--prior b_ground: b_ground is not a fitted parameter" calibrate --data "$work/dish.csv" --params b_bend --prior b_ground=1 --no-cv
+if "$ringjump" calibrate --no-cv --json --quiet > "$work/calibration.json" && python3 - "$work/calibration.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["solver"]["termination_type"] == "CONVERGENCE", d["solver"]["termination_type"]
+assert all(v is None for v in d["at_bound"].values()), d["at_bound"]
+assert "b_ground" not in d["parameters"], d["parameters"]
+assert d["dof"] == len(d["rows"]) - len(d["parameters"]), d["dof"]
+assert abs(d["chi2_per_dof"] - d["chi2"] / d["dof"]) < 1e-12 * d["chi2"]
+n = len(d["parameters"])
+assert len(d["covariance_log"]) == n and all(len(row) == n for row in d["covariance_log"])
+assert d["identifiability"]["determined"] == n, d["identifiability"]
+PY
+then
+    passed=$((passed + 1))
+else
+    failed=$((failed + 1)); echo "FAIL: the default calibration on the paper's data"
+fi
+# With a prior (a factor e either way) the ground damper can be fitted too, and converges.
+expect 0 '"termination_type": "CONVERGENCE"' calibrate --no-cv --json --quiet --prior b_ground=1 \
+    --params b_bend,b_ground,cap.width,cup.width,peanut.width,dish.width
 # sensitivity: a scene that cannot run is refused before any run; a bad shard spec; merge
 # checks every row.
 python3 - "$work/study-small.json" "$work" <<'PY'

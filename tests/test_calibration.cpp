@@ -7,6 +7,8 @@
 #include <fstream>
 #include <omp.h>
 
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <random>
 
@@ -112,6 +114,181 @@ TEST(Calibration, FitsTheSameOnAnyThreadCount) {
     const Fit two = calibrate(start, data, settings);
     EXPECT_EQ(one.values, two.values);
     EXPECT_EQ(one.simulated_m, two.simulated_m);
+}
+
+// The synthetic rows at `truth`'s heights with sigma 5 % of each, as the paper's data by default.
+std::vector<Measurement> at_five_percent(const ModelSetup& truth) {
+    std::vector<Measurement> rows = measured(truth, 0.0, 1);
+    for (Measurement& m : rows) m.sigma_m = kDefaultRelativeSigma * m.height_m;
+    return rows;
+}
+
+// The ground damper hardly moves the heights: a prior alone sets it, at the prior's centre,
+// and the fit converges (it ran to a bound without one).
+TEST(Calibration, APriorAlonePullsAParameterTheDataCannotSeeToItsCentre) {
+    const ModelSetup start = make_setup(synthetic_rows(), 32, 2e-5);
+    CalibrationSettings settings;
+    settings.parameters = {"b_ground"};
+    const double centre = 2 * parameter_value(start, "b_ground");
+    settings.priors["b_ground"] = {0.1, centre};
+    const Fit fit = calibrate(start, at_five_percent(start), settings);
+    std::cout << "b_ground " << fit.values[0] << " (prior centre " << centre << "), " << fit.summary << "\n";
+    EXPECT_EQ(fit.termination_type, "CONVERGENCE");
+    EXPECT_NEAR(std::log(fit.values[0] / centre), 0, 0.02);
+    EXPECT_EQ(fit.at_bound[0], "");
+    ASSERT_EQ(fit.priors.size(), 1u);
+    EXPECT_DOUBLE_EQ(*fit.priors.at("b_ground").centre, centre);
+    EXPECT_NEAR(fit.chi2_prior, std::pow(std::log(fit.values[0] / centre) / 0.1, 2), 1e-12);
+    // The posterior width is the prior's: the data add almost nothing.
+    EXPECT_NEAR(fit.log_std_dev[0], 0.1, 0.01);
+}
+
+// With data that see the parameter, the fit lands where the precisions weigh the two (to first
+// order): a prior as wide as the data's own deviation halfway between, a narrow one near its
+// centre.
+TEST(Calibration, APriorAndTheDataCombineByTheirPrecisions) {
+    const ModelSetup start = make_setup(synthetic_rows(), 32, 2e-5);
+    ModelSetup truth = start;
+    set_parameter(truth, "b_bend", 1.6 * parameter_value(start, "b_bend"));
+    const std::vector<Measurement> data = measured(truth, 0.01, 2);
+    CalibrationSettings settings;
+    settings.parameters = {"b_bend"};
+    const Fit alone = calibrate(start, data, settings);
+    const double x_data = std::log(alone.values[0] / alone.start[0]), sd_data = alone.log_std_dev[0];
+    EXPECT_EQ(alone.at_bound[0], "");  // an interior fit is not flagged
+    settings.priors["b_bend"] = {sd_data, std::nullopt};  // about the start value
+    const Fit even = calibrate(start, data, settings);
+    settings.priors["b_bend"] = {sd_data / 10, std::nullopt};
+    const Fit narrow = calibrate(start, data, settings);
+    const double x_even = std::log(even.values[0] / even.start[0]);
+    const double x_narrow = std::log(narrow.values[0] / narrow.start[0]);
+    std::cout << "ln(b_bend / start): data alone " << x_data << " +- " << sd_data << ", even prior " << x_even
+              << " +- " << even.log_std_dev[0] << ", narrow prior " << x_narrow << "\n";
+    EXPECT_NEAR(x_even, x_data / 2, 0.2 * x_data);
+    EXPECT_NEAR(even.log_std_dev[0], sd_data / std::sqrt(2.0), 0.2 * sd_data);
+    EXPECT_LT(std::abs(x_narrow), 0.05 * x_data);
+    // The prior's residual is counted apart from the data's.
+    EXPECT_NEAR(even.chi2_prior, std::pow(x_even / sd_data, 2), 1e-9);
+    double chi2 = 0;
+    for (std::size_t r = 0; r < data.size(); ++r)
+        chi2 += std::pow((even.simulated_m[r] - data[r].height_m) / data[r].sigma_m, 2);
+    EXPECT_NEAR(even.chi2, chi2, 1e-9 * chi2);
+}
+
+TEST(Calibration, AParameterEndingOnItsBoundIsFlagged) {
+    const ModelSetup start = make_setup(synthetic_rows(), 32, 2e-5);
+    ModelSetup truth = start;
+    set_parameter(truth, "b_bend", 1.6 * parameter_value(start, "b_bend"));
+    CalibrationSettings settings;
+    settings.parameters = {"b_bend"};
+    settings.bound_factor = 1.2;  // the truth lies beyond the upper bound
+    const Fit fit = calibrate(start, measured(truth, 0.0, 1), settings);
+    EXPECT_NEAR(fit.values[0], 1.2 * fit.start[0], 1e-6 * fit.start[0]);
+    EXPECT_EQ(fit.at_bound[0], "upper");
+}
+
+// chi2 over the fitted rows only, from the heights as simulated; dof = fitted rows - free
+// parameters (a width whose shape is all held out is held, not free); the covariance matrix of
+// ln p with zeros for the held parameter and its diagonal the variances reported.
+TEST(Calibration, ChiSquarePerDegreeOfFreedomIsAsDefined) {
+    const ModelSetup start = make_setup(synthetic_rows(), 32, 2e-5);
+    ModelSetup truth = start;
+    set_parameter(truth, "b_bend", 1.3 * parameter_value(start, "b_bend"));
+    const std::vector<Measurement> data = measured(truth, 0.02, 4);
+    CalibrationSettings settings;
+    settings.parameters = {"b_bend", "dish.width", "cup.width"};
+    settings.max_iterations = 3;
+    const Fit fit = calibrate(start, data, settings, {0, 1, 2});  // the cup's rows left out
+    EXPECT_EQ(fit.free, (std::vector<bool>{true, true, false}));
+    double chi2 = 0;
+    for (std::size_t r = 3; r < data.size(); ++r)
+        chi2 += std::pow((fit.simulated_m[r] - data[r].height_m) / data[r].sigma_m, 2);
+    EXPECT_NEAR(fit.chi2, chi2, 1e-9 * chi2);
+    EXPECT_EQ(fit.dof, 3 - 2);
+    EXPECT_NEAR(fit.chi2_per_dof, chi2, 1e-9 * chi2);
+    EXPECT_EQ(fit.chi2_prior, 0);
+    ASSERT_TRUE(fit.covariance_ok);
+    ASSERT_EQ(fit.log_covariance.rows(), 3);
+    ASSERT_EQ(fit.log_covariance.cols(), 3);
+    for (Eigen::Index k = 0; k < 3; ++k) {
+        EXPECT_EQ(fit.log_covariance(2, k), 0);
+        EXPECT_EQ(fit.log_covariance(k, 2), 0);
+    }
+    for (Eigen::Index k = 0; k < 2; ++k)
+        EXPECT_NEAR(std::sqrt(fit.log_covariance(k, k)), fit.log_std_dev[static_cast<std::size_t>(k)], 1e-12);
+    EXPECT_NEAR(fit.log_covariance(0, 1), fit.log_covariance(1, 0), 1e-15);
+    EXPECT_EQ(fit.identifiability.names, (std::vector<std::string>{"b_bend", "dish.width"}));
+    EXPECT_EQ(fit.identifiability.directions.size(), 2u);
+
+    // As many free parameters as rows, or more: no chi2 per degree.
+    const std::vector<Measurement> one_row(data.begin() + 5, data.end());
+    settings.parameters = {"b_bend", "dish.width"};
+    settings.max_iterations = 1;
+    const Fit few = calibrate(start, one_row, settings);
+    EXPECT_EQ(few.dof, -1);
+    EXPECT_TRUE(std::isnan(few.chi2_per_dof));
+}
+
+TEST(Calibration, IdentifiabilityFromAHandMadeJacobian) {
+    Eigen::MatrixXd j(3, 2);
+    j << 2, 0, 0, 1e-4, 0, 0;  // a seen by the data to 0.5 in ln a, b to 1e4
+    const Identifiability id = identifiability_of(j, {"a", "b"});
+    ASSERT_EQ(id.directions.size(), 2u);
+    EXPECT_DOUBLE_EQ(id.directions[0].singular_value, 2);
+    EXPECT_DOUBLE_EQ(id.directions[0].log_std_dev, 0.5);
+    EXPECT_EQ(id.directions[0].combination, "1.00 ln a");
+    EXPECT_TRUE(id.directions[0].determined);
+    EXPECT_EQ(id.directions[1].combination, "1.00 ln b");
+    EXPECT_FALSE(id.directions[1].determined);
+    EXPECT_EQ(id.determined, 1);
+
+    // One row, two parameters: their sum is seen, their difference is not (a null direction).
+    Eigen::MatrixXd sum(1, 2);
+    sum << 1.5, 1.5;
+    const Identifiability s = identifiability_of(sum, {"a", "b"});
+    ASSERT_EQ(s.directions.size(), 2u);
+    EXPECT_EQ(s.directions[0].combination, "0.71 ln a + 0.71 ln b");
+    EXPECT_TRUE(s.directions[0].determined);
+    EXPECT_EQ(s.directions[1].singular_value, 0);
+    EXPECT_FALSE(s.directions[1].determined);
+    EXPECT_NEAR(s.directions[1].vector[0], -s.directions[1].vector[1], 1e-12);
+}
+
+// On heights good to 5 %, the bending damper is determined and the ground damper is not.
+TEST(Calibration, IdentifiabilityAtTheStartSeparatesWhatTheDataSee) {
+    const ModelSetup start = make_setup(synthetic_rows(), 32, 2e-5);
+    CalibrationSettings settings;
+    const Identifiability id = identifiability(start, at_five_percent(start), {"b_bend", "b_ground"}, settings);
+    ASSERT_EQ(id.directions.size(), 2u);
+    for (const Direction& d : id.directions) std::cout << d.combination << ": s " << d.singular_value << "\n";
+    EXPECT_GT(std::abs(id.directions[0].vector[0]), 0.9);  // mostly b_bend
+    EXPECT_TRUE(id.directions[0].determined);
+    EXPECT_GT(std::abs(id.directions[1].vector[1]), 0.9);  // mostly b_ground
+    EXPECT_FALSE(id.directions[1].determined);
+    EXPECT_EQ(id.determined, 1);
+}
+
+TEST(Calibration, TheDefaultSetLeavesTheGroundDamperOut) {
+    const CalibrationSettings settings;
+    EXPECT_EQ(std::count(settings.parameters.begin(), settings.parameters.end(), "b_ground"), 0);
+    EXPECT_EQ(settings.parameters.size(), 5u);
+}
+
+TEST(Calibration, BadPriorsAreRefused) {
+    const ModelSetup start = make_setup(synthetic_rows(), 32, 2e-5);
+    const std::vector<Measurement> data = at_five_percent(start);
+    CalibrationSettings settings;
+    settings.parameters = {"b_bend"};
+    settings.priors["b_ground"] = {1.0, std::nullopt};
+    EXPECT_THROW(
+        try { calibrate(start, data, settings); } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("prior on b_ground: not a fitted parameter"), std::string::npos) << e.what();
+            throw;
+        },
+        InputError);
+    settings.priors.clear();
+    settings.priors["b_bend"] = {0.0, std::nullopt};
+    EXPECT_THROW(calibrate(start, data, settings), InputError);
 }
 
 void expect_data_error(const std::string& text, const std::string& fragment) {
