@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <exception>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -561,13 +562,14 @@ arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN 
     m.def("calibrate",
           [](const py::object& data, const std::optional<std::vector<std::string>>& params,
              const std::string& loss, bool cross_validate, double relative_step, int max_iterations,
-             int particles, double dt, int threads) {
+             int particles, double dt, int threads, const std::map<std::string, double>& priors) {
               std::vector<optim::Measurement> rows;
               if (data.is_none()) rows = optim::paper_measurements();
               else if (py::isinstance<py::str>(data)) rows = optim::read_measurements(data.cast<std::string>());
               else rows = optim::parse_measurements(columns_as_csv(data), "data (as a CSV: line 1 the header, line 2 row 0)");
               optim::CalibrationSettings settings;
               if (params) settings.parameters = *params;
+              for (const auto& [name, width] : priors) settings.priors[name].width = width;
               settings.loss = loss;
               settings.relative_step = relative_step;
               settings.max_iterations = max_iterations;
@@ -598,6 +600,15 @@ arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN 
               d["max_relative_error"] = fit.max_relative_error;
               d["cv_rms_relative_error"] = cv ? py::cast(cv->rms_relative_error) : py::none();
               d["cv_max_relative_error"] = cv ? py::cast(cv->max_relative_error) : py::none();
+              py::dict at_bound;
+              for (std::size_t i = 0; i < fit.names.size(); ++i)
+                  at_bound[py::str(fit.names[i])] = fit.at_bound[i].empty() ? py::none() : py::cast(fit.at_bound[i]);
+              d["at_bound"] = at_bound;
+              d["chi2"] = fit.chi2;
+              d["chi2_prior"] = fit.chi2_prior;
+              d["dof"] = fit.dof;
+              d["chi2_per_dof"] = fit.dof > 0 ? py::cast(fit.chi2_per_dof) : py::none();
+              d["termination_type"] = fit.termination_type;
               d["summary"] = fit.summary;
               return d;
           },
@@ -605,11 +616,17 @@ arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN 
           py::arg("cross_validate") = false, py::arg("relative_step") = 0.05,
           py::arg("max_iterations") = 40, py::arg("particles") = 64,
           py::arg("dt") = kDefaultTimeStep_s, py::arg("threads") = 0,
-          R"(Runs `ringjump calibrate`: fits params (default b_bend, b_ground and the presets' widths) to
+          py::arg("priors") = std::map<std::string, double>{},
+          R"(Runs `ringjump calibrate`: fits params (default b_bend and the four presets' widths; b_ground
+only by name, best with a prior) to
 measured heights. data: None (the paper's Table I), a CSV file, or columns: a dict of equal-length
 sequences (or a pandas DataFrame, or anything with .items() of columns) named as the CSV's
 header: shape, level or stored_energy_J, height_mm or height_m, and optionally sigma_mm or
 sigma_m (None or NaN for an empty cell). Keywords as the command line's options: loss,
-relative_step, max_iterations, particles, dt, threads, cross_validate. Returns fitted, std_dev,
-simulated_m, rms_relative_error, max_relative_error, cv_* (with cross_validate=True), summary.)");
+relative_step, max_iterations, particles, dt, threads, cross_validate; priors: {name: width} as
+--prior, a Gaussian prior on ln name about its start value with that standard deviation. Returns
+fitted, std_dev, simulated_m, rms_relative_error, max_relative_error, cv_* (with
+cross_validate=True), at_bound ({name: 'lower', 'upper' or None}), chi2, chi2_prior, dof,
+chi2_per_dof (None when dof <= 0), termination_type (Ceres': CONVERGENCE, NO_CONVERGENCE, ...),
+summary.)");
 }

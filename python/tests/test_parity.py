@@ -105,6 +105,17 @@ def test_calibrate_refuses_bad_columns_as_it_refuses_a_bad_file():
         ringjump.calibrate(particles=2)
 
 
+def test_calibrate_takes_priors_and_reports_the_fit_as_the_command_line_does():
+    data = {"shape": ["dish", "dish", "dish"], "level": [1, 2, 3], "height_mm": [570, 920, 1180]}
+    options = {"max_iterations": 3, "threads": 1, "particles": 32, "dt": 2e-5}
+    fit = ringjump.calibrate(data=data, params=["b_bend", "b_ground"], priors={"b_ground": 0.5}, **options)
+    assert set(fit["at_bound"]) == {"b_bend", "b_ground"}
+    assert fit["dof"] == 3 - 2 and fit["chi2_per_dof"] == fit["chi2"] / fit["dof"]
+    assert fit["chi2_prior"] >= 0 and fit["termination_type"] in ("CONVERGENCE", "NO_CONVERGENCE")
+    with pytest.raises(ringjump.InputError, match="prior on k_bend: not a fitted parameter"):
+        ringjump.calibrate(data=data, params=["b_bend"], priors={"k_bend": 1.0}, **options)
+
+
 def test_sensitivity_takes_a_study_as_a_dict_and_gives_the_command_lines_analysis(tmp_path):
     study = {"shape": "dish", "level": 1, "method": "sweep", "points": 3,
              "parameters": [{"name": "b_bend", "lower": 1e-5, "upper": 4e-5}]}
