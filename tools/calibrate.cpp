@@ -278,7 +278,7 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
        << kDefaultRelativeSigma * 100 << " % of each height where the data give none; "
        << (fit.priors.empty() ? std::string("no priors") : "priors " + json["priors"].dump()) << ").\n\n"
        << "![measured against simulated heights, and the cost](calibration.png)\n\n"
-       << "Ceres ends with **" << fit.termination_type << "** after " << fit.iterations << " iterations ("
+       << "Ceres ends with **" << fit.termination_type << "** after " << fit.iterations << " iterations past the start ("
        << fit.termination << ").\n\n"
        << "## Fitted values\n\n| parameter | paper's value (start) | fitted | std. dev. | relative | on a bound |\n"
        << "|---|---|---|---|---|---|\n";

@@ -39,7 +39,12 @@ def main(json_path, png_path):
     cost.semilogy(range(len(history)), history, "o-")
     cost.set_xlabel("successful Ceres step")
     cost.set_ylabel("cost (1/2 sum of squared residuals)")
-    cost.set_title("Cost against iterations")
+    title = "Cost against iterations"
+    if fit["solver"].get("termination_type"):  # older calibration.json files have none
+        title += f": {fit['solver']['termination_type']}"
+    if fit.get("chi2_per_dof") is not None:
+        title += f", chi2/dof {fit['chi2_per_dof']:.2f}"
+    cost.set_title(title)
     cost.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     fig.savefig(png_path, dpi=110)
