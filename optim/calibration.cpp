@@ -461,7 +461,11 @@ Identifiability identifiability(const ModelSetup& setup, const std::vector<Measu
     if (data.empty()) throw InputError("no measurements to study the parameters with");
     if (!(settings.relative_step > 0 && settings.relative_step < 0.5))
         throw InputError("relative_step must be in (0, 0.5)");
-    for (const std::string& name : parameters) (void)parameter_value(setup, name);
+    std::set<std::string> seen;
+    for (const std::string& name : parameters) {
+        if (!seen.insert(name).second) throw InputError("parameter " + name + " is listed twice");
+        (void)parameter_value(setup, name);
+    }
     const LogParameters at(setup, parameters);
     const HeightResiduals residuals(at, data, std::log1p(settings.relative_step));
     const std::size_t n = parameters.size();

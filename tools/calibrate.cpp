@@ -80,6 +80,7 @@ Json identifiability_json(const Identifiability& id) {
                               {"vector", d.vector},
                               {"determined", d.determined}});
     return {{"parameters", id.names},
+            {"ok", id.ok},  // false: the Jacobian could not be evaluated, no directions
             {"determined", id.determined},
             {"rule", identifiability_rule()},
             {"directions", directions}};
