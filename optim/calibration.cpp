@@ -18,6 +18,7 @@
 #include <ringjump/input_file.hpp>
 #include <ringjump/limits.hpp>
 #include <ringjump/shapes.hpp>
+#include <ringjump/version.hpp>
 
 namespace ringjump::optim {
 
@@ -406,6 +407,58 @@ void set_parameter(ModelSetup& setup, const std::string& name, double value) {
 std::vector<std::optional<double>> simulate_heights(const ModelSetup& setup,
                                                     const std::vector<Measurement>& data) {
     return simulate_all({setup}, data)[0];
+}
+
+ConstantsFile fit_constants_file(const ModelSetup& start, const Fit& fit,
+                                 const std::vector<Measurement>& data, const std::string& data_name) {
+    const ModelSetup fitted = apply(start, fit);
+    ConstantsFile file;
+    file.made_by = "ringjump calibrate --save (" + provenance() + ")";
+    for (const std::string& name : constant_names()) file.constants[name] = constant_value(fitted.constants, name);
+    std::vector<int> posterior_index;
+    std::vector<std::string> left_out;
+    for (std::size_t i = 0; i < fit.names.size(); ++i) {
+        const auto [shape, is_width] = width_parameter(fit.names[i]);
+        if (is_width && fit.free[i]) file.shape_widths[shape] = fit.values[i];
+        // A held parameter was not fitted; one on a bound has no meaningful spread.
+        if (fit.free[i] && fit.at_bound[i].empty() && fit.covariance_ok) posterior_index.push_back(static_cast<int>(i));
+        else left_out.push_back(fit.names[i]);
+    }
+    if (!posterior_index.empty()) {
+        Posterior posterior;
+        const auto n = static_cast<Eigen::Index>(posterior_index.size());
+        posterior.covariance_log.resize(n, n);
+        for (Eigen::Index a = 0; a < n; ++a) {
+            posterior.parameters.push_back(fit.names[static_cast<std::size_t>(posterior_index[a])]);
+            for (Eigen::Index b = 0; b < n; ++b)
+                posterior.covariance_log(a, b) = fit.log_covariance(posterior_index[a], posterior_index[b]);
+        }
+        // Symmetric to the last bit, as the reader requires.
+        posterior.covariance_log = 0.5 * (posterior.covariance_log + posterior.covariance_log.transpose()).eval();
+        file.posterior = std::move(posterior);
+    }
+    nlohmann::json rows = nlohmann::json::array();
+    for (std::size_t r = 0; r < data.size(); ++r)
+        rows.push_back({{"shape", data[r].shape},
+                        {"level", data[r].level > 0 ? nlohmann::json(data[r].level) : nlohmann::json(nullptr)},
+                        {"stored_energy_J", data[r].stored_energy_J},
+                        {"measured_m", data[r].height_m},
+                        {"sigma_m", data[r].sigma_m},
+                        {"fitted_m", fit.simulated_m[r]}});
+    file.fit = {{"data", data_name},
+                {"particles", start.particles},
+                {"dt_s", start.run.dt_s ? nlohmann::json(*start.run.dt_s) : nlohmann::json(nullptr)},
+                {"parameters", fit.names},
+                {"values", fit.values},
+                {"at_bound", fit.at_bound},
+                {"left_out_of_posterior", left_out},
+                {"termination_type", fit.termination_type},
+                {"chi2", fit.chi2},
+                {"dof", fit.dof},
+                {"chi2_per_dof", std::isfinite(fit.chi2_per_dof) ? nlohmann::json(fit.chi2_per_dof) : nlohmann::json(nullptr)},
+                {"rms_relative_error", fit.rms_relative_error},
+                {"rows", rows}};
+    return file;
 }
 
 ModelSetup apply(const ModelSetup& start, const Fit& fit) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <ringjump/constants_file.hpp>
 #include <ringjump/model.hpp>
 #include <ringjump/problem.hpp>
 #include <ringjump/simulate.hpp>
@@ -180,6 +181,12 @@ struct StepScanRow {
 std::vector<StepScanRow> step_scan(const ModelSetup& setup, const std::vector<Measurement>& data,
                                    const std::vector<std::string>& parameters,
                                    const std::vector<double>& relative_steps);
+
+// The fit as a constants file (`calibrate --save`): every constant at its fitted (or start)
+// value, the fitted dent widths, and the posterior over the free parameters not on a bound
+// (Gaussian in ln p, the fit's covariance); `fit` records the data, settings and quality.
+ConstantsFile fit_constants_file(const ModelSetup& start, const Fit& fit,
+                                 const std::vector<Measurement>& data, const std::string& data_name);
 
 // The fitted setup: `start` with the fit's values set.
 ModelSetup apply(const ModelSetup& start, const Fit& fit);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -266,6 +267,9 @@ Scene make_scene(const ShapeProblem& problem, const SceneRequest& request,
         if (p.basis != CurvatureProfile::Basis::bumps || p.bumps.empty())
             throw InputError("'" + request.shape + "': a dent width is given for it, but it has no dents (bumps)");
         for (CurvatureProfile::Bump& b : p.bumps) b.width = width->second;
+        // A fitted width is a measured ring's: the yield rule is lifted as the calibration
+        // lifted it (calibration.cpp, make_setup), so the fit's heights are what this gives.
+        spec.yield_strain = std::numeric_limits<double>::infinity();
     }
     spec.stored_energy_J =
         request.energy_J || request.level ? energy : problem.stored_energy_J.value_or(energy);

@@ -69,7 +69,7 @@ struct SceneRequest {
     std::optional<int> level;      // 1, 2, 3; else the problem file's stored_energy_J, else 3
     std::optional<int> particles;  // overrides the problem's (64 by default)
     // Dent widths by shape name (a constants file's fitted widths): applied when `shape` is
-    // that name, as the calibration fitted them.
+    // that name, as the calibration fitted them (the yield rule lifted, as in the fit).
     std::map<std::string, double> shape_widths;
 };
 

@@ -435,6 +435,25 @@ for command in simulate reproduce fit-presets bench optimize calibrate render fi
     expect 0 "^  ringjump $command( |$)" $command --help
 done
 
+# Issue 19: a saved fit run back through simulate --constants gives the fit's own heights.
+printf 'shape,level,height_mm\ndish,1,560\ncap,1,280\n' > "$work/two-rows.csv"
+expect 0 "saved the fit to" calibrate --data "$work/two-rows.csv" --params b_bend,dish.width --particles 32 --dt 4e-5 \
+    --no-cv --max-iterations 2 --quiet --save "$work/saved-fit.json"
+if python3 - "$ringjump" "$work/saved-fit.json" <<'PY'
+import json, subprocess, sys
+rj, path = sys.argv[1], sys.argv[2]
+fit = json.load(open(path))
+assert fit["posterior"]["parameters"], fit
+for row in fit["fit"]["rows"]:
+    out = json.loads(subprocess.run([rj, "simulate", "--shape", row["shape"], "--level", str(row["level"]),
+                                     "--particles", "32", "--dt", "4e-5", "--constants", path, "--json"],
+                                    check=True, capture_output=True, text=True).stdout)
+    assert out["apex_height_m"] == row["fitted_m"], (row, out["apex_height_m"])
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: the saved fit does not give the fit's heights"; fi
+mkdir -p "$work/keep" && echo '{"constants": {}}' > "$work/keep/fit.json"
+expect 4 "--save .*is a folder" calibrate --data "$work/two-rows.csv" --save "$work/keep"
+
 # Issue 19: constants files (--constants) under explicit flags; predict over a posterior.
 echo '{"constants": {"b_bend": 4e-5}, "shapes": {"dish": {"width": 0.06}},
   "posterior": {"parameters": ["b_bend", "dish.width"], "covariance_log": [[0.09, 0.01], [0.01, 0.004]]}}' > "$work/fit.json"

@@ -187,6 +187,39 @@ TEST(Calibration, AParameterEndingOnItsBoundIsFlagged) {
     EXPECT_EQ(fit.at_bound[0], "upper");
 }
 
+// The saved fit: every constant, the free widths, and a posterior over the free parameters off
+// their bounds only, with their block of the covariance.
+TEST(Calibration, TheSavedFitHoldsWhatTheFitDetermined) {
+    const std::vector<Measurement> data = paper_measurements();
+    const ModelSetup start = make_setup(data, 32, 4e-5);
+    Fit fit;
+    fit.names = {"b_bend", "dish.width", "cap.width", "b_ground"};
+    fit.start = {2e-5, 0.054, 0.045, 1000};
+    fit.values = {7e-5, 0.08, 0.045, 50};
+    fit.free = {true, true, false, true};
+    fit.at_bound = {"", "", "", "lower"};
+    fit.covariance_ok = true;
+    fit.log_covariance = Eigen::MatrixXd::Zero(4, 4);
+    fit.log_covariance << 0.18, 0.09, 0, 0.01,  //
+        0.09, 0.05, 0, 0.02,                    //
+        0, 0, 0, 0,                             //
+        0.01, 0.02, 0, 9;
+    fit.simulated_m.assign(data.size(), 0.5);
+    const ConstantsFile file = fit_constants_file(start, fit, data, "the paper's");
+    EXPECT_NEAR(file.constants.at("b_bend"), 7e-5, 1e-18);
+    EXPECT_DOUBLE_EQ(file.constants.at("b_ground"), 50);  // fitted, if flagged
+    EXPECT_EQ(file.constants.size(), constant_names().size());
+    EXPECT_EQ(file.shape_widths, (std::map<std::string, double>{{"dish", 0.08}}));
+    ASSERT_TRUE(file.posterior);
+    EXPECT_EQ(file.posterior->parameters, (std::vector<std::string>{"b_bend", "dish.width"}));
+    EXPECT_DOUBLE_EQ(file.posterior->covariance_log(0, 1), 0.09);
+    EXPECT_DOUBLE_EQ(file.posterior->covariance_log(1, 1), 0.05);
+    EXPECT_EQ(file.fit["left_out_of_posterior"], nlohmann::json({"cap.width", "b_ground"}));
+    // What is saved reads back as a constants file.
+    const ConstantsFile back = parse_constants_file(nlohmann::json::parse(constants_file_json(file).dump()), "saved");
+    EXPECT_EQ(back.posterior->covariance_log, file.posterior->covariance_log);
+}
+
 // chi2 over the fitted rows only, from the heights as simulated; dof = fitted rows - free
 // parameters (a width whose shape is all held out is held, not free); the covariance matrix of
 // ln p with zeros for the held parameter and its diagonal the variances reported.

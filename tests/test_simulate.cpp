@@ -280,7 +280,7 @@ TEST(Simulate, DefaultStepIsAccurateOnALightlyDampedGround) {
     // tenth of it.
     PhysicalConstants light;
     light.ground_damping_Ns_per_m = 10;
-    const Scene scene = make_scene(SceneRequest{"cup", std::nullopt, 3, std::nullopt}, light);
+    const Scene scene = make_scene(SceneRequest{"cup", std::nullopt, 3, std::nullopt, {}}, light);
     const Outcome at_default = simulate(scene, RunOptions{});
     RunOptions fine;
     fine.dt_s = default_time_step(scene.model) / 10;

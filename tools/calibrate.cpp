@@ -451,6 +451,7 @@ int calibrate(const CalibrateOptions& o) {
     const std::vector<Measurement> data =
         o.data.empty() ? paper_measurements() : read_measurements(o.data);
     prepare_output_folder(o.results_dir, "--results");
+    prepare_output_file(o.save, "--save");
     if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     CalibrationSettings settings;
     if (!o.parameters.empty()) settings.parameters = split_names(o.parameters);
@@ -492,10 +493,18 @@ int calibrate(const CalibrateOptions& o) {
         write_report(o.results_dir, data, fit, cv, before, scan, settings,
                      o.data.empty() ? "the paper's 12 measured heights (Table I)" : "'" + o.data + "'",
                      setup, json, *at_start);
+    if (!o.save.empty()) {
+        const ConstantsFile saved = fit_constants_file(
+            setup, fit, data, o.data.empty() ? "the paper's 12 measured heights (Table I)" : o.data);
+        const std::string text = constants_file_json(saved).dump(2) + "\n";
+        (void)parse_constants_file(nlohmann::json::parse(text), o.save);  // what is saved reads back
+        write_file_atomically(o.save, text);
+    }
     if (o.json)
         std::cout << json.dump(2) << "\n";
     else
         print_summary(data, fit, cv);
+    if (!o.save.empty() && !o.json) std::cout << "saved the fit to " << o.save << " (use it with --constants)\n";
     return 0;
 }
 

@@ -109,6 +109,7 @@ struct CalibrateOptions {
     bool json = false;
     bool quiet = false;
     std::string results_dir;  // write calibration.md/.json here (with the step scan)
+    std::string save;         // write the fit as a constants file (--constants elsewhere)
 };
 int calibrate(const CalibrateOptions& options);
 

@@ -298,6 +298,8 @@ int main(int argc, char** argv) {
     calibrate_cmd->add_flag("--no-cv", cal.no_cv, "skip the cross-validation refits");
     calibrate_cmd->add_flag("--json", cal.json, "print one JSON object instead of the summary");
     calibrate_cmd->add_flag("--quiet", cal.quiet, "no progress lines");
+    calibrate_cmd->add_option("--save", cal.save,
+                              "write the fit as a constants file (FIT.json) for --constants elsewhere");
     calibrate_cmd->add_option("--results", cal.results_dir,
                               "write calibration.md and calibration.json here (with a step scan)");
 
@@ -392,7 +394,7 @@ int main(int argc, char** argv) {
     examples(optimize_cmd, {"optimize", "optimize --objective conversion --json",
                             "optimize --problem optimize-threads-level3 --out best.json "
                             "--checkpoint run.ckpt"});
-    examples(calibrate_cmd, {"calibrate", "calibrate --data my-heights.csv --params b_bend,k_ground",
+    examples(calibrate_cmd, {"calibrate --save fit.json", "calibrate --data my-heights.csv --params b_bend,k_ground",
                              "calibrate --params b_bend,b_ground --prior b_ground=1",
                              "calibrate --results results --quiet"});
     examples(render_cmd, {"render --shape dish --level 3 --out dish-render",
