@@ -651,7 +651,8 @@ failed ones left out), has_posterior.)");
     m.def("calibrate",
           [](const py::object& data, const std::optional<std::vector<std::string>>& params,
              const std::string& loss, bool cross_validate, double relative_step, int max_iterations,
-             int particles, double dt, int threads, const std::map<std::string, double>& priors) {
+             int particles, double dt, int threads, const std::map<std::string, double>& priors,
+             const std::optional<std::string>& save) {
               std::vector<optim::Measurement> rows;
               if (data.is_none()) rows = optim::paper_measurements();
               else if (py::isinstance<py::str>(data)) rows = optim::read_measurements(data.cast<std::string>());
@@ -668,6 +669,7 @@ failed ones left out), has_posterior.)");
               if (!(dt > 0 && dt <= 1e-3)) throw InputError("dt: must be in (0, 1e-3] s");
               if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
               const optim::ModelSetup setup = optim::make_setup(rows, particles, dt);
+              if (save) prepare_output_file(*save, "save");
               py::dict d;
               optim::Fit fit;
               std::optional<optim::CrossValidation> cv;
@@ -699,13 +701,22 @@ failed ones left out), has_posterior.)");
               d["chi2_per_dof"] = fit.dof > 0 ? py::cast(fit.chi2_per_dof) : py::none();
               d["termination_type"] = fit.termination_type;
               d["summary"] = fit.summary;
+              if (save) {
+                  const std::string name = data.is_none() ? "the paper's 12 measured heights (Table I)"
+                                           : py::isinstance<py::str>(data) ? data.cast<std::string>()
+                                                                           : "columns from Python";
+                  const std::string text =
+                      constants_file_json(optim::fit_constants_file(setup, fit, rows, name)).dump(2) + "\n";
+                  (void)parse_constants_file(nlohmann::json::parse(text), *save);
+                  write_file_atomically(*save, text);
+              }
               return d;
           },
           py::arg("data") = py::none(), py::arg("params") = py::none(), py::arg("loss") = "none",
           py::arg("cross_validate") = false, py::arg("relative_step") = 0.05,
           py::arg("max_iterations") = 40, py::arg("particles") = 64,
           py::arg("dt") = kDefaultTimeStep_s, py::arg("threads") = 0,
-          py::arg("priors") = std::map<std::string, double>{},
+          py::arg("priors") = std::map<std::string, double>{}, py::arg("save") = py::none(),
           R"(Runs `ringjump calibrate`: fits params (default b_bend and the four presets' widths; b_ground
 only by name, best with a prior) to
 measured heights. data: None (the paper's Table I), a CSV file, or columns: a dict of equal-length
@@ -717,5 +728,5 @@ relative_step, max_iterations, particles, dt, threads, cross_validate; priors: {
 fitted, std_dev, simulated_m, rms_relative_error, max_relative_error, cv_* (with
 cross_validate=True), at_bound ({name: 'lower', 'upper' or None}), chi2, chi2_prior, dof,
 chi2_per_dof (None when dof <= 0), termination_type (Ceres': CONVERGENCE, NO_CONVERGENCE, ...),
-summary.)");
+summary. save: a path, as --save: the fit as a constants file for constants= elsewhere.)");
 }

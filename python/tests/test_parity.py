@@ -178,3 +178,15 @@ def test_predict_gives_the_command_lines_numbers_on_any_thread_count(tmp_path):
                            seed=4, quantile=0.2, threads=2)
     for key in ("nominal_m", "mean_m", "std_m", "q05_m", "q50_m", "q95_m", "quantile_m", "apex_m"):
         assert one[key] == theirs[key] == two[key], key
+
+
+def test_a_fit_saved_from_python_reads_back_as_the_command_lines(tmp_path):
+    path = tmp_path / "fit.json"
+    data = {"shape": ["dish", "cap"], "level": [1, 1], "height_mm": [560, 280]}
+    fit = ringjump.calibrate(data, params=["b_bend", "dish.width"], particles=32, dt=4e-5,
+                             max_iterations=2, save=str(path))
+    saved = json.loads(path.read_text())
+    assert saved["constants"]["b_bend"] == fit["fitted"]["b_bend"]
+    assert saved["shapes"]["dish"]["width"] == fit["fitted"]["dish.width"]
+    again = ringjump.simulate("dish", level=1, particles=32, dt=4e-5, constants=str(path))
+    assert again["apex_height_m"] == fit["simulated_m"][0]
