@@ -473,9 +473,10 @@ one=$("$ringjump" predict --shape dish --level 1 --particles 32 --dt 4e-5 --cons
 two=$("$ringjump" predict --shape dish --level 1 --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 8 --seed 3 --threads 2 --json | grep -v made_by)
 if [[ -n "$one" && "$one" == "$two" ]] && grep -q '"q95_m"' <<<"$one"; then passed=$((passed + 1)); else
     failed=$((failed + 1)); echo "FAIL: predict on 1 and 2 threads differ or printed nothing"; fi
-expect 0 "of 12 measured heights fall inside their 90 % band" reproduce --constants "$work/fit.json" --samples 2 --dt 4e-5 --results "$work/bands"
+expect 0 "of 12 measured heights fall inside their 90 % band" reproduce --bands "$work/fit.json" --samples 2 --dt 4e-5 --results "$work/bands"
 if grep -q "Predicted heights with the fit's uncertainty" "$work/bands/reproduction.md"; then passed=$((passed + 1)); else
-    failed=$((failed + 1)); echo "FAIL: reproduce --constants wrote no bands"; fi
+    failed=$((failed + 1)); echo "FAIL: reproduce --bands wrote no bands"; fi
+expect 2 "has no posterior" reproduce --bands "$work/width.json" --results ""
 expect 0 "quantile 0.1 " predict --shape dish --level 1 --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 4 --quantile 0.1
 
 echo "$passed passed, $failed failed"

@@ -34,8 +34,9 @@ struct ReproduceOptions {
     int threads = 0;                      // 0: OpenMP's default
     double dt_s = kDefaultTimeStep_s;
     ConstantsChoice constants;
-    // With a constants file that holds a posterior: each scene's band over this many draws
-    // (0: none), beside the measured height.
+    // A fit's constants file (calibrate --save): each scene's band over `samples` draws of its
+    // posterior, beside the measured height; the table above stays at `constants`.
+    std::string bands;
     int samples = 200;
     long seed = 1;
 };

@@ -50,10 +50,8 @@ bool inside_band(const Row& r) {
 
 // Each scene over the posterior of the constants file: the same draws for every scene.
 void add_bands(std::vector<Row>& rows, const ReproduceOptions& options) {
-    const ConstantsFile file = options.constants.read();
-    if (!file.posterior || options.samples == 0) return;
-    if (!options.constants.flags.empty())
-        throw InputError("--samples with flags over the constants file: the posterior is the file's alone");
+    if (options.bands.empty()) return;
+    const ConstantsFile file = read_constants_file(options.bands);
     optim::PredictSettings settings;
     settings.samples = options.samples;
     settings.seed = static_cast<std::uint64_t>(options.seed);
@@ -73,7 +71,7 @@ void write_bands(std::ostream& md, const std::vector<Row>& rows, const Reproduce
     int inside = 0, failed = 0;
     md << "\n## Predicted heights with the fit's uncertainty\n\n"
        << "Each scene over " << options.samples << " draws (seed " << options.seed
-       << ") of the posterior in `" << options.constants.file
+       << ") of the posterior in `" << options.bands
        << "` (`ringjump predict`): the constants and dent widths drawn together, as fitted. The "
           "band is the 5 % to 95 % quantiles of the simulated apex.\n\n"
        << "| shape | level | measured [mm] | at the fitted values [mm] | mean [mm] | std. dev. [mm] | "
@@ -279,10 +277,12 @@ void write_results(const std::vector<Row>& rows, const Checks& c, const Reproduc
 int reproduce(const ReproduceOptions& options) {
     if (options.threads < 0) throw InputError("--threads " + std::to_string(options.threads) + ": must be 0 (all cores) or more");
     prepare_output_folder(options.results_dir, "--results");
-    if (options.samples < 0 || options.samples > optim::kMaxSamples)
-        throw InputError("--samples " + std::to_string(options.samples) + ": must be from 0 to " +
+    if (options.samples < 1 || options.samples > optim::kMaxSamples)
+        throw InputError("--samples " + std::to_string(options.samples) + ": must be from 1 to " +
                          std::to_string(optim::kMaxSamples));
     if (options.threads > 0) omp_set_num_threads(capped_threads(options.threads));
+    if (!options.bands.empty() && !read_constants_file(options.bands).posterior)  // before the work
+        throw InputError("--bands " + options.bands + ": the file has no posterior to draw from");
     std::vector<Row> rows = run_scenes(options.dt_s, capped_threads(options.threads), options.constants);
     add_bands(rows, options);
     const Checks c = check(rows);
@@ -334,7 +334,7 @@ int reproduce(const ReproduceOptions& options) {
             int inside = 0;
             for (const Row& r : rows) inside += inside_band(r);
             std::printf("bands: %d of 12 measured heights fall inside their 90 %% band (%d draws of %s)\n",
-                        inside, options.samples, options.constants.file.c_str());
+                        inside, options.samples, options.bands.c_str());
         }
     }
     if (!options.results_dir.empty()) {

@@ -216,8 +216,9 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     reproduce_cmd->add_option("--threads", reproduce.threads, "OpenMP threads (0: all cores)");
     reproduce_cmd->add_option("--dt", reproduce.dt_s, "time step [s]")->capture_default_str();
-    reproduce_cmd->add_option("--samples", reproduce.samples,
-                              "with a fit's --constants: each scene's band over this many posterior draws (0: none)")
+    reproduce_cmd->add_option("--bands", reproduce.bands,
+                              "a fit's constants file: each scene's 90 % band over its posterior");
+    reproduce_cmd->add_option("--samples", reproduce.samples, "posterior draws for --bands")
         ->capture_default_str();
     reproduce_cmd->add_option("--seed", reproduce.seed, "seed of the draws")->capture_default_str();
 
@@ -387,7 +388,8 @@ int main(int argc, char** argv) {
     examples(simulate, {"simulate --shape dish --level 3",
                         "simulate --shape my-profile.json --energy 0.05 --json",
                         "simulate --shape my-traced-ring.csv --record out/"});
-    examples(reproduce_cmd, {"reproduce", "reproduce --json --results ''"});
+    examples(reproduce_cmd, {"reproduce", "reproduce --json --results ''",
+                             "reproduce --constants fit.json --bands fit.json"});
     examples(fit_cmd, {"fit-presets --problems problems", "fit-presets --problems my-problems --threads 2"});
     examples(bench_cmd, {"bench --quick", "bench --scenes dish:3,cap:1 --results bench-out",
                          "bench --stress --runs 30"});
