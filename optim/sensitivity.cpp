@@ -258,7 +258,7 @@ Study parse_study(const Json& document, const std::string& where) {
                     const std::optional<double> sd = posterior_std_log(constants_file, p.name);
                     if (!sd)
                         read.fail(path + ".sigmas", "'" + p.name + "' has no posterior in " +
-                                                        (s.constants_file.empty() ? std::string("the study (give \"constants\": FILE)")
+                                                        (s.constants_file.empty() ? std::string("the study (give \"constants\": FILE, or --constants FILE)")
                                                                                   : "'" + s.constants_file + "'"));
                     if (!(*sd > 0)) read.fail(path + ".sigmas", "'" + p.name + "' has no spread in its posterior");
                     const double centre = file_value(constants_file, p.name);
