@@ -110,18 +110,24 @@ bool energy_spent(const RunContext& run, const StateEnergy& energy, double apex_
     return energy.total() / run.model.weight_N() <= apex_m;
 }
 
-// The whole ring in flight, rising, and clear of the ground by the look-ahead's margin: worth a
-// look ahead (once a flight).
-bool worth_a_look_ahead(bool in_contact, const RingState& state) {
-    return !in_contact && state.velocity.row(1).mean() > 0 &&
-           state.position.row(1).minCoeff() > kLookAheadMargin_m;
+// The whole ring in flight, rising, clear of the ground by the look-ahead's margin, and on a
+// parabola that takes its centre of gravity above the height no particle can reach the ground
+// from: worth a look ahead (once a flight). A lower flight's apex need not be the run's: the
+// ring lands and may jump again, higher (a ring let go can hop at release before its jump).
+bool worth_a_look_ahead(const RunContext& run, bool in_contact, const RingState& state) {
+    const double rising = state.velocity.row(1).mean();
+    const double cog_height = centre_of_gravity(state.position).y();
+    return !in_contact && rising > 0 && state.position.row(1).minCoeff() > kLookAheadMargin_m &&
+           cog_height + rising * rising / (2 * run.gravity) > run.clear_height;
 }
 
 // The flight look-ahead: a copy of the state flown ahead at a coarser step until its centre of
-// gravity stops rising or passes the height no particle can reach the ground from. True when
-// it got there before max_time with every particle at least kLookAheadMargin_m above the ground
-// and no sign of its own error (SHAKE held, finite, no energy gained beyond the tolerance):
-// then no landing comes before the apex, and the parabola from `state` gives it exactly.
+// gravity passes the height no particle can reach the ground from. True when it got there
+// before max_time with every particle at least kLookAheadMargin_m above the ground and no sign
+// of its own error (SHAKE held, finite, no energy gained beyond the tolerance): then no landing
+// comes before the apex, the run would stop at that apex (clear_for_good), and the parabola from
+// `state` gives it exactly. A copy whose centre of gravity stops rising below that height is
+// refused: after a low flight the ring lands, and the run goes on.
 template <class Stepper>
 bool no_landing_before_the_apex(const RunContext& run, const RingState& state, Stepper& copy,
                                 RingState& copy_state, long& steps) {
@@ -137,7 +143,7 @@ bool no_landing_before_the_apex(const RunContext& run, const RingState& state, S
         if (!step_failure(report, copy_state).empty() || report.contact.contacts > 0) return false;
         if (copy_state.position.row(1).minCoeff() < kLookAheadMargin_m) return false;
         if (copy.energy(model, copy_state).total() > energy_limit) return false;
-        if (copy_state.velocity.row(1).mean() <= 0) return true;  // its apex, clear of the ground
+        if (copy_state.velocity.row(1).mean() <= 0) return false;  // a low flight: it lands
         if (centre_of_gravity(copy_state.position).y() > run.clear_height) return true;
         if (copy_state.time_s >= run.options.max_time_s) return false;
     }
@@ -283,7 +289,7 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
             }
         }
         if (in_contact) looked_ahead = false;  // a new flight gets a new look
-        if (may_look_ahead && !looked_ahead && worth_a_look_ahead(in_contact, state)) {
+        if (may_look_ahead && !looked_ahead && worth_a_look_ahead(context, in_contact, state)) {
             looked_ahead = true;
             if (no_landing_before_the_apex(context, state, look_ahead_stepper, look_ahead_state,
                                            outcome.look_ahead_steps)) {

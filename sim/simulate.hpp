@@ -58,11 +58,12 @@ struct RunOptions {
     // from the ballistic flight (the check on the shortcut).
     bool full = false;
     // Flight look-ahead (no effect with `full` or when recording): once the ring in flight is
-    // kLookAheadMargin_m clear of the ground, a copy of its state is flown ahead at
-    // kLookAheadStepFactor times the step; if no particle of the copy comes within
-    // kLookAheadMargin_m of the ground before its centre of gravity stops rising, or is too
-    // high for any particle to reach the ground, the apex is taken at once from the ballistic
-    // flight. Otherwise the run goes on step by step, as without it.
+    // kLookAheadMargin_m clear of the ground on a parabola that rises above L/4, a copy of its
+    // state is flown ahead at kLookAheadStepFactor times the step; if no particle of the copy
+    // comes within kLookAheadMargin_m of the ground before its centre of gravity is too high for
+    // any particle to reach the ground, the apex is taken at once from the ballistic flight.
+    // Otherwise (a landing, or a low flight whose apex need not be the run's: the ring may land
+    // and jump again) the run goes on step by step, as without it.
     bool look_ahead = true;
 };
 

@@ -142,21 +142,31 @@ TEST(Simulate, FlightLookAheadAgreesWithTheStepByStepFlight) {
         taken += expect_same(make_scene(request, PhysicalConstants{}), RunOptions{}, shape);
     }
     EXPECT_EQ(taken, 4);  // every paper scene at level 3 gets its apex from the look-ahead
-    // Low jumps, whose centre of gravity never rises above L/4: the look-ahead takes the apex
-    // from the parabola when the copy's centre of gravity stops rising clear of the ground; step
-    // by step the highest whole-step height samples that parabola, up to g dt^2 / 8 below it.
+    // Low jumps, whose centre of gravity never rises above L/4: their flight's apex need not be
+    // the run's (the ring lands and may jump again), so the look-ahead is not tried and the run
+    // is the plain one.
     for (const double energy : {1e-3, 1.5e-3}) {
         const Scene low = oval_scene(energy);
+        const std::string what = "the oval at " + std::to_string(energy) + " J";
         RunOptions plain;
         plain.look_ahead = false;
-        const Outcome fast = simulate(low, RunOptions{}), slow = simulate(low, plain);
-        const std::string what = "the oval at " + std::to_string(energy) + " J";
-        ASSERT_LT(slow.apex_height_m, 0.25 * low.model.circumference_m) << what;
-        EXPECT_NE(fast.stop_reason.find("look-ahead"), std::string::npos) << what;
-        EXPECT_GE(fast.apex_height_m, slow.apex_height_m - 1e-12) << what;
-        EXPECT_LE(fast.apex_height_m - slow.apex_height_m, 9.81 * slow.dt_s * slow.dt_s / 8 + 1e-12) << what;
-        EXPECT_EQ(fast.takeoff_time_s, slow.takeoff_time_s) << what;
-        EXPECT_LT(fast.steps + fast.look_ahead_steps, slow.steps / 2) << what;
+        ASSERT_LT(simulate(low, plain).apex_height_m, 0.25 * low.model.circumference_m) << what;
+        EXPECT_FALSE(expect_same(low, RunOptions{}, what)) << what;
+    }
+    // A hop before the jump: the cap at level 2 on a ring twice as damped as the fit's leaves the
+    // ground at 0.2 ms for a 30 mm hop, lands, and jumps 357 mm at 13.5 ms. Taking the hop's apex
+    // (as a look-ahead that accepted any apex clear of the ground did) reported 30 mm.
+    {
+        PhysicalConstants damped;
+        set_constant(damped, "b_bend", 1.3e-4);
+        ShapeProblem cap = preset_problem("cap");
+        for (CurvatureProfile::Bump& b : cap.spec.profile.bumps) b.width = 0.05;
+        SceneRequest request;
+        request.shape = "cap";
+        request.level = 2;
+        const Scene hop = make_scene(cap, request, damped);
+        expect_same(hop, RunOptions{}, "the cap that hops first");
+        EXPECT_GT(simulate(hop, RunOptions{}).apex_height_m, 0.3);
     }
     std::mt19937 random(5);
     for (int i = 0; i < 8; ++i) {
@@ -170,20 +180,27 @@ TEST(Simulate, FlightLookAheadAgreesWithTheStepByStepFlight) {
 }
 
 // The look-ahead's promise is a flight with every particle kLookAheadMargin_m clear of the
-// ground, the margin covering what its coarser step may miss. The cup at 1 mJ leaves the ground
-// at 17 ms with every particle above the margin, rising; its vibration then brings a particle
-// back to within 1.7 mm of the ground before the apex, without touching. The look-ahead must
-// refuse that flight (the run goes on step by step) and the answer stay that of the plain run.
+// ground, the margin covering what its coarser step may miss. A case of the stress suite (a soft,
+// nearly undamped ground, N = 32) leaves the ground with every particle above the margin, rising
+// on a parabola that passes L/4; its vibration then brings a particle back to within 0.9 mm of
+// the ground before its centre of gravity passes L/4, without touching (found by a search over
+// the paper's shapes at many energies and 150 stress cases: the only two such flights). The
+// look-ahead must refuse that flight (the run goes on step by step) and the answer stay that of
+// the plain run.
 TEST(Simulate, FlightLookAheadRefusesAFlightThatComesWithinItsMargin) {
-    SceneRequest request;
-    request.shape = "cup";
-    request.energy_J = 1e-3;
-    const Scene scene = make_scene(request, PhysicalConstants{});
+    std::mt19937 random(11);
+    StressCase c = random_stress_case(random, 32);
+    for (int i = 0; i < 132; ++i) c = random_stress_case(random, 32);
+    const Model model = make_model(c.constants, c.particles);
+    const ShapeResult shape = build_shape(model, c.shape);
+    ASSERT_TRUE(shape.validity.valid()) << c.describe();
+    const Scene scene{model, shape.position};
+    const double quarter = 0.25 * model.circumference_m;
 
     // The premise, from the recorded full run: a flight the look-ahead is tried on (in flight,
-    // rising, every particle above the margin, after a contact) that comes within the margin
-    // before the centre of gravity stops rising, with no contact.
-    RunOptions full;
+    // rising above L/4 on its parabola, every particle above the margin, after a contact) that
+    // comes within the margin before the centre of gravity passes L/4, with no contact.
+    RunOptions full = c.options;
     full.full = true;
     full.record_every = 1;
     Recording recording;
@@ -191,24 +208,26 @@ TEST(Simulate, FlightLookAheadRefusesAFlightThatComesWithinItsMargin) {
     std::size_t tried = 0;
     bool touched = false;
     for (std::size_t i = 0; i < recording.series.size() && tried == 0; ++i) {
-        if (recording.series[i].contacts > 0) touched = true;
-        else if (touched && recording.series[i].cog_velocity_m_per_s > 0 &&
+        const auto& row = recording.series[i];
+        const double parabola_apex = row.cog_height_m + row.cog_velocity_m_per_s * row.cog_velocity_m_per_s / (2 * 9.81);
+        if (row.contacts > 0) touched = true;
+        else if (touched && row.cog_velocity_m_per_s > 0 && parabola_apex > quarter &&
                  recording.frames[i].row(1).minCoeff() > kLookAheadMargin_m)
             tried = i;
     }
     ASSERT_GT(tried, 0u);
     double lowest = 1;
     for (std::size_t i = tried; i < recording.series.size(); ++i) {
-        ASSERT_EQ(recording.series[i].contacts, 0) << "lands before its apex at " << i;
-        if (recording.series[i].cog_velocity_m_per_s <= 0) break;
+        ASSERT_EQ(recording.series[i].contacts, 0) << "lands before passing L/4 at " << i;
+        if (recording.series[i].cog_height_m > quarter) break;
         lowest = std::min(lowest, recording.frames[i].row(1).minCoeff());
     }
     ASSERT_GT(lowest, 0.0);
     ASSERT_LT(lowest, kLookAheadMargin_m);
 
-    RunOptions plain;
+    RunOptions plain = c.options;
     plain.look_ahead = false;
-    const Outcome fast = simulate(scene, RunOptions{}), slow = simulate(scene, plain);
+    const Outcome fast = simulate(scene, c.options), slow = simulate(scene, plain);
     ASSERT_EQ(fast.status, RunStatus::ok);
     EXPECT_GT(fast.look_ahead_steps, 0);  // it was tried
     EXPECT_EQ(fast.stop_reason.find("look-ahead"), std::string::npos) << fast.stop_reason;
