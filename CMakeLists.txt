@@ -32,6 +32,14 @@ find_package(Ceres REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# MPI, optional: with it the batches of optimize, calibrate, predict and sensitivity spread over
+# the ranks of mpirun or srun (optim/batch.hpp); without it the program is as it always was.
+find_package(MPI COMPONENTS CXX)
+option(RINGJUMP_MPI "Spread batches over MPI ranks (needs MPI's C++ bindings)" ${MPI_CXX_FOUND})
+if(RINGJUMP_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "RINGJUMP_MPI is on but no MPI was found (Debian: libopenmpi-dev)")
+endif()
+message(STATUS "ringjump: MPI ${RINGJUMP_MPI}")
 # The tests and benchmarks (off in pip's build, setup.py).
 option(RINGJUMP_TESTS "Build the tests and the benchmarks" ON)
 if(RINGJUMP_TESTS)
@@ -115,10 +123,15 @@ add_library(ringjump_optim
   optim/calibration.cpp
   optim/sensitivity_methods.cpp
   optim/sensitivity.cpp
-  optim/posterior.cpp)
+  optim/posterior.cpp
+  optim/batch.cpp)
 target_include_directories(ringjump_optim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/optim)
 target_link_libraries(ringjump_optim PUBLIC ringjump_sim PRIVATE NLopt::nlopt_cxx Ceres::ceres OpenMP::OpenMP_CXX
   ringjump_warnings)
+if(RINGJUMP_MPI)
+  target_compile_definitions(ringjump_optim PRIVATE RINGJUMP_HAVE_MPI)
+  target_link_libraries(ringjump_optim PRIVATE MPI::MPI_CXX)
+endif()
 
 add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp tools/optimize.cpp
   tools/calibrate.cpp tools/render.cpp tools/figures.cpp tools/fit_threads.cpp
@@ -138,6 +151,9 @@ target_compile_definitions(ringjump PRIVATE
   RINGJUMP_BUILD_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type_upper}}")
 target_link_libraries(ringjump PRIVATE ringjump_sim ringjump_optim CLI11::CLI11 nlohmann_json::nlohmann_json
   OpenMP::OpenMP_CXX ringjump_warnings)
+if(RINGJUMP_MPI)
+  target_link_libraries(ringjump PRIVATE MPI::MPI_CXX)
+endif()
 
 # The installable package: `cmake --install build --prefix P`, then find_package(ringjump) and
 # ringjump::sim, ringjump::optim. The headers installed are the public ones and what they include.
@@ -153,7 +169,7 @@ install(FILES
   sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp sim/version.hpp
   sim/constants_file.hpp
   optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
-  optim/sensitivity.hpp optim/posterior.hpp
+  optim/sensitivity.hpp optim/posterior.hpp optim/batch.hpp
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump)
 install(EXPORT ringjumpTargets NAMESPACE ringjump:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringjump)
 configure_package_config_file(cmake/ringjumpConfig.cmake.in
