@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/csv.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/input_file.hpp>
@@ -59,25 +60,15 @@ std::optional<double> simulate_row(const ModelSetup& setup, const Measurement& m
     }
 }
 
-// Every (setup, row) pair at once, in parallel; results[s][r].
+// Every (setup, row) pair at once, spread over the MPI ranks and their threads; results[s][r].
 std::vector<std::vector<std::optional<double>>> simulate_all(
     const std::vector<ModelSetup>& setups, const std::vector<Measurement>& rows) {
+    const int count = static_cast<int>(setups.size() * rows.size());
+    const std::vector<std::optional<double>> heights = batch::run<std::optional<double>>(
+        count, [&](int k) { return simulate_row(setups[k / rows.size()], rows[k % rows.size()]); });
     std::vector<std::vector<std::optional<double>>> out(setups.size(),
                                                         std::vector<std::optional<double>>(rows.size()));
-    const int count = static_cast<int>(setups.size() * rows.size());
-    // No exception may leave the parallel loop (it would end the program): kept, raised after.
-    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
-#pragma omp parallel for schedule(dynamic)
-    for (int k = 0; k < count; ++k) {
-        const std::size_t s = k / rows.size(), r = k % rows.size();
-        try {
-            out[s][r] = simulate_row(setups[s], rows[r]);
-        } catch (...) {
-            errors[static_cast<std::size_t>(k)] = std::current_exception();
-        }
-    }
-    for (const std::exception_ptr& e : errors)
-        if (e) std::rethrow_exception(e);
+    for (int k = 0; k < count; ++k) out[k / rows.size()][k % rows.size()] = heights[static_cast<std::size_t>(k)];
     return out;
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/errors.hpp>
 
 namespace ringjump::optim {
@@ -35,6 +36,20 @@ private:
     std::mt19937_64 bits_;
     std::optional<double> spare_;
 };
+
+// One sample's apex, or why it has none; as bytes between MPI ranks (batch.hpp).
+struct Draw {
+    std::optional<double> apex_m;
+    std::string failure;
+};
+void put(batch::Writer& w, const Draw& d) {
+    batch::put(w, d.apex_m);
+    batch::put(w, d.failure);
+}
+void get(batch::Reader& r, Draw& d) {
+    batch::get(r, d.apex_m);
+    batch::get(r, d.failure);
+}
 
 }  // namespace
 
@@ -89,24 +104,22 @@ Prediction predict(const SceneRequest& request, const ConstantsFile& file, const
         if (o.status != RunStatus::ok) throw UnstableError("at the file's own values: " + o.message);
         prediction.nominal_m = o.apex_height_m;
     }
-    const int count = static_cast<int>(samples.size());
-    std::vector<std::optional<double>> apex(samples.size());
-    std::vector<std::string> failure(samples.size());
-#pragma omp parallel for schedule(dynamic)
-    for (int i = 0; i < count; ++i) {
+    const std::vector<Draw> draws = batch::run<Draw>(static_cast<int>(samples.size()), [&](int i) {
+        Draw d;
         try {
             SceneRequest r = request;
             r.shape_widths = samples[static_cast<std::size_t>(i)].shape_widths;
             const Outcome o = simulate(make_scene(r, samples[static_cast<std::size_t>(i)].constants), settings.run);
-            if (o.status == RunStatus::ok) apex[static_cast<std::size_t>(i)] = o.apex_height_m;
-            else failure[static_cast<std::size_t>(i)] = "unstable: " + o.message;
+            if (o.status == RunStatus::ok) d.apex_m = o.apex_height_m;
+            else d.failure = "unstable: " + o.message;
         } catch (const std::exception& e) {
-            failure[static_cast<std::size_t>(i)] = e.what();
+            d.failure = e.what();
         }
-    }
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-        if (apex[i]) prediction.apex_m.push_back(*apex[i]);
-        else if (prediction.failed++ == 0) prediction.first_failure = "sample " + std::to_string(i) + ": " + failure[i];
+        return d;
+    });
+    for (std::size_t i = 0; i < draws.size(); ++i) {
+        if (draws[i].apex_m) prediction.apex_m.push_back(*draws[i].apex_m);
+        else if (prediction.failed++ == 0) prediction.first_failure = "sample " + std::to_string(i) + ": " + draws[i].failure;
     }
     if (prediction.apex_m.empty())
         throw UnstableError("no sample could be simulated (" + prediction.first_failure + ")");

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <utility>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/json_reader.hpp>
 #include <ringjump/limits.hpp>
@@ -94,6 +95,24 @@ Record record_from_json(const Json& j, const JsonReader& read, const std::string
 
 }  // namespace
 
+// A record as bytes between MPI ranks (batch.hpp): a generation's evaluations are spread over them.
+void put(batch::Writer& w, const Record& r) {
+    w.raw(static_cast<std::int32_t>(r.x.size()));
+    for (Eigen::Index i = 0; i < r.x.size(); ++i) w.raw(r.x(i));
+    w.raw(r.score);
+    for (const double c : r.constraints) w.raw(c);
+    for (const bool flag : {r.valid, r.unstable, r.explored}) w.raw(static_cast<std::uint8_t>(flag));
+    w.raw(r.wall_s);
+}
+void get(batch::Reader& in, Record& r) {
+    r.x.resize(in.raw<std::int32_t>());
+    for (Eigen::Index i = 0; i < r.x.size(); ++i) r.x(i) = in.raw<double>();
+    r.score = in.raw<double>();
+    for (double& c : r.constraints) c = in.raw<double>();
+    for (bool* flag : {&r.valid, &r.unstable, &r.explored}) *flag = in.raw<std::uint8_t>() != 0;
+    r.wall_s = in.raw<double>();
+}
+
 // FNV-1a over the records as written: a checkpoint edited by hand (or cut by a copy) is
 // refused rather than replayed into another search.
 std::string checkpoint_checksum(const Json& starts) {
@@ -118,12 +137,17 @@ public:
 
     const SearchSettings& settings() const { return settings_; }
 
-    // The reason to stop now, or empty.
+    // The reason to stop now, or empty. With several MPI ranks, the same on all: each rank's
+    // clock and signals differ, and one that stopped alone would leave the others waiting.
     std::string stop_reason() const {
-        if (stop_requested()) return "interrupted";
-        if (settings_.time_limit_s && seconds_since(started_) > *settings_.time_limit_s)
-            return "time limit";
-        return {};
+        std::string why = stop_requested() ? "interrupted"
+                          : settings_.time_limit_s && seconds_since(started_) > *settings_.time_limit_s
+                              ? "time limit"
+                              : "";
+        if (batch::ranks() == 1) return why;
+        const int agreed = batch::largest(why == "interrupted" ? 2 : why.empty() ? 0 : 1);
+        if (agreed == 2) stop_requested() = true;  // so every rank reports the interruption
+        return agreed == 2 ? "interrupted" : agreed == 1 ? "time limit" : "";
     }
 
     void add(int start, const Record& record, bool fresh) {
@@ -168,6 +192,7 @@ private:
     }
 
     void write_locked() {
+        if (!batch::is_root()) return;  // rank 0 writes every output
         Json starts = Json::array();
         for (std::size_t k = 0; k < logs_.size(); ++k) {
             // A start that stopped inside its replay (a target reached sooner) keeps every record
@@ -331,19 +356,10 @@ private:
                 stop_reason_ = why;
                 throw nlopt::forced_stop();
             }
-            const int count = static_cast<int>(missing.size());
-            // No exception may leave the parallel loop: kept, raised after it.
-            std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
-#pragma omp parallel for schedule(dynamic)
-            for (int m = 0; m < count; ++m) {
-                try {
-                    out[missing[m]] = simulate_record(points[missing[m]]);
-                } catch (...) {
-                    errors[static_cast<std::size_t>(m)] = std::current_exception();
-                }
-            }
-            for (const std::exception_ptr& e : errors)
-                if (e) std::rethrow_exception(e);
+            // Over the MPI ranks and their threads; each record depends on its point alone.
+            const std::vector<Record> simulated = batch::run<Record>(
+                static_cast<int>(missing.size()), [&](int m) { return simulate_record(points[missing[m]]); });
+            for (std::size_t m = 0; m < missing.size(); ++m) out[missing[m]] = simulated[m];
         }
         for (std::size_t k = 0; k < points.size(); ++k) keep(out[k], first + k >= replay_.size());
         return out;
@@ -576,8 +592,11 @@ SearchResult search(const ShapeObjective& objective, const SearchSettings& setti
     result.starts.resize(settings.starts);
     std::vector<std::exception_ptr> errors(settings.starts);
     const int threads = settings.threads > 0 ? capped_threads(settings.threads) : omp_get_max_threads();
-    // Starts in parallel; with one start, a CMA-ES generation is what runs in parallel.
-#pragma omp parallel for schedule(dynamic) num_threads(threads) if (settings.starts > 1)
+    // Starts in parallel; with one start, a CMA-ES generation is what runs in parallel. With
+    // several MPI ranks the starts run one after another (every rank in step, MPI from the
+    // main thread only) and each generation is spread over the ranks and their threads.
+    const bool parallel_starts = settings.starts > 1 && batch::ranks() == 1;
+#pragma omp parallel for schedule(dynamic) num_threads(threads) if (parallel_starts)
     for (int k = 0; k < settings.starts; ++k) {
         try {
             omp_set_num_threads(threads);

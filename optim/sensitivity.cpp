@@ -15,6 +15,7 @@
 #include <map>
 #include <sstream>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/constants_file.hpp>
 #include <ringjump/csv.hpp>
 #include <ringjump/errors.hpp>
@@ -538,6 +539,22 @@ StudyOutputs run_point(const Study& study, const Eigen::VectorXd& values) {
     return out;
 }
 
+// A run's outputs as bytes between MPI ranks (batch.hpp).
+void put(batch::Writer& w, const StudyOutputs& o) {
+    w.raw(static_cast<std::uint8_t>(o.ok));
+    w.text(o.failure);
+    for (const double x : {o.apex_height_m, o.conversion, o.takeoff_time_s, o.peak_ground_force_N,
+                           o.ground_impulse_Ns})
+        w.raw(x);
+}
+void get(batch::Reader& r, StudyOutputs& o) {
+    o.ok = r.raw<std::uint8_t>() != 0;
+    o.failure = r.text();
+    for (double* x : {&o.apex_height_m, &o.conversion, &o.takeoff_time_s, &o.peak_ground_force_N,
+                      &o.ground_impulse_Ns})
+        *x = r.raw<double>();
+}
+
 std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool progress) {
     if (shards < 1 || shard < 0 || shard >= shards)
         throw InputError("shard " + std::to_string(shard + 1) + "/" + std::to_string(shards) +
@@ -547,36 +564,33 @@ std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool 
     for (Eigen::Index r = shard; r < design.rows(); r += shards)
         rows.push_back({static_cast<long>(r), design.row(r).transpose(), {}});
     const int count = static_cast<int>(rows.size());
+    // The bar counts this rank's runs (rank 0's alone draws it): with several ranks, each runs
+    // an equal share of the rows.
+    const int local = batch::share(count);
     std::atomic<int> done = 0;
     const auto t0 = std::chrono::steady_clock::now();
     double last = -1;
     const bool tty = isatty(fileno(stderr));
-    // No exception may leave the parallel loop (it would end the program): kept, raised after.
-    std::vector<std::exception_ptr> errors(static_cast<std::size_t>(count));
-#pragma omp parallel for schedule(dynamic)
-    for (int i = 0; i < count; ++i) {
-        try {
-            rows[i].outputs = run_point(study, rows[i].values);
-        } catch (...) {
-            errors[static_cast<std::size_t>(i)] = std::current_exception();
-        }
+    const bool bar = progress && batch::is_root() && local > 0;
+    const std::vector<StudyOutputs> outputs = batch::run<StudyOutputs>(count, [&](int i) {
+        const StudyOutputs out = run_point(study, rows[static_cast<std::size_t>(i)].values);
         const int now = ++done;
-        if (progress) {
+        if (bar) {
 #pragma omp critical(study_progress)
             {
                 const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-                if (t - last > (tty ? 0.25 : 10.0) || now == count) {
+                if (t - last > (tty ? 0.25 : 10.0) || now == local) {
                     last = t;
                     std::fprintf(stderr, "%ssensitivity [%-24.*s] %d/%d runs, %.0f s, ETA %.0f s%s",
-                                 tty ? "\r" : "", 24 * now / count, "########################",
-                                 now, count, t, t * (count - now) / now, tty ? "   " : "\n");
-                    if (tty && now == count) std::fputc('\n', stderr);
+                                 tty ? "\r" : "", 24 * now / local, "########################",
+                                 now, local, t, t * (local - now) / now, tty ? "   " : "\n");
+                    if (tty && now == local) std::fputc('\n', stderr);
                 }
             }
         }
-    }
-    for (const std::exception_ptr& e : errors)
-        if (e) std::rethrow_exception(e);
+        return out;
+    });
+    for (int i = 0; i < count; ++i) rows[static_cast<std::size_t>(i)].outputs = outputs[static_cast<std::size_t>(i)];
     return rows;
 }
 
