@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/calibration.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/limits.hpp>
@@ -293,14 +294,15 @@ int calibrate(const CalibrateOptions& o) {
         throw InputError("--relative-step: must be in (0, 0.5)");
     const std::vector<Measurement> data =
         o.data.empty() ? paper_measurements() : read_measurements(o.data);
-    prepare_output_folder(o.results_dir, "--results");
+    const bool writes = batch::is_root();  // rank 0 writes every output; the fit is everyone's
+    if (writes) prepare_output_folder(o.results_dir, "--results");
     if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     CalibrationSettings settings;
     if (!o.parameters.empty()) settings.parameters = split_names(o.parameters);
     settings.loss = o.loss;
     settings.relative_step = o.relative_step;
     settings.max_iterations = o.max_iterations;
-    settings.progress = !o.quiet;
+    settings.progress = !o.quiet && writes;
     const ModelSetup setup = make_setup(data, o.particles, o.dt_s);
     for (const std::string& name : settings.parameters) (void)parameter_value(setup, name);
 
@@ -311,7 +313,7 @@ int calibrate(const CalibrateOptions& o) {
                              "is not valid at this energy, or the run is unstable at this dt)");
     std::vector<StepScanRow> scan;
     if (!o.results_dir.empty()) {
-        if (!o.quiet) std::cerr << "calibrate: scanning the differentiation step\n";
+        if (!o.quiet && writes) std::cerr << "calibrate: scanning the differentiation step\n";
         scan = step_scan(setup, data, settings.parameters, {1e-4, 1e-3, 5e-3, 2e-2, 5e-2, 2e-1});
     }
     const Fit fit = calibrate(setup, data, settings);
@@ -320,6 +322,7 @@ int calibrate(const CalibrateOptions& o) {
     std::optional<CrossValidation> cv;
     if (!o.no_cv) cv = cross_validate(setup, fit, data, settings);
     const Json json = fit_json(data, fit, cv, before);
+    if (!writes) return 0;
     if (!o.results_dir.empty())
         write_report(o.results_dir, data, fit, cv, before, scan, settings,
                      o.data.empty() ? "the paper's 12 measured heights (Table I)" : "'" + o.data + "'",

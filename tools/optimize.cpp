@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/limits.hpp>
 #include <ringjump/optimize_problem.hpp>
@@ -135,15 +136,18 @@ int optimize(const OptimizeOptions& o) {
     if (o.time_limit_s) s.time_limit_s = *o.time_limit_s;
     if (o.target) s.target = *o.target;
     s.checkpoint_path = o.checkpoint;
-    s.progress = !o.quiet;
+    s.progress = !o.quiet && batch::is_root();
     s.interrupt_after = o.interrupt_after;
     validate(s);
     // Every output checked before the search: a path that cannot be written fails now, not
-    // after the search's minutes.
-    prepare_output_file(o.checkpoint, "--checkpoint");
-    prepare_output_file(o.trace, "--trace");
-    prepare_output_file(o.out, "--out");
-    if (!o.checkpoint.empty() && std::filesystem::exists(o.checkpoint) && !o.quiet)
+    // after the search's minutes. Rank 0 writes every output (the others read the checkpoint).
+    const bool writes = batch::is_root();
+    if (writes) {
+        prepare_output_file(o.checkpoint, "--checkpoint");
+        prepare_output_file(o.trace, "--trace");
+        prepare_output_file(o.out, "--out");
+    }
+    if (!o.checkpoint.empty() && std::filesystem::exists(o.checkpoint) && !o.quiet && writes)
         std::cerr << "optimise: resuming from checkpoint '" << o.checkpoint << "'\n";
 
     received_signal = 0;
@@ -156,9 +160,10 @@ int optimize(const OptimizeOptions& o) {
         }
     } restore;
     const SearchResult result = search(problem.objective, s);
-    if (!o.trace.empty()) write_trace(o.trace, result);
+    if (!o.trace.empty() && writes) write_trace(o.trace, result);
     if (result.interrupted) {
-        std::cerr << "optimise: interrupted after " << result.evaluations << " evaluations; "
+        if (writes)
+            std::cerr << "optimise: interrupted after " << result.evaluations << " evaluations; "
                   << (o.checkpoint.empty()
                           ? "nothing kept (give --checkpoint FILE to resume a search)"
                           : "run the same command again to resume from '" + o.checkpoint + "'")
@@ -177,9 +182,7 @@ int optimize(const OptimizeOptions& o) {
     const Outcome dish = simulate(dish_start, problem.objective.run);
     if (dish.status != RunStatus::ok) throw UnstableError("the dish went unstable: " + dish.message);
     const Json file = optimum_shape_file(problem, result, dish);
-    if (!o.out.empty()) {
-        write_file_atomically(o.out, file.dump(2) + "\n");
-    }
+    if (!o.out.empty() && writes) write_file_atomically(o.out, file.dump(2) + "\n");
     if (o.json) {
         Json j;
         j["problem"] = problem.name;
@@ -208,8 +211,8 @@ int optimize(const OptimizeOptions& o) {
                               {"found_by", st.found_by},
                               {"stop_reason", st.stop_reason}});
         j["starts"] = starts;
-        std::cout << j.dump(2) << "\n";
-    } else {
+        if (writes) std::cout << j.dump(2) << "\n";
+    } else if (writes) {
         print_summary(problem, result, dish);
     }
     return 0;

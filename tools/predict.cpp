@@ -8,6 +8,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/limits.hpp>
 #include <ringjump/posterior.hpp>
@@ -35,7 +36,8 @@ int predict(const PredictOptions& o) {
     settings.seed = static_cast<std::uint64_t>(o.seed);
     settings.quantile = o.quantile;
     settings.run.dt_s = o.dt_s;
-    const optim::Prediction p = optim::predict(o.scene, file, settings);
+    const optim::Prediction p = optim::predict(o.scene, file, settings);  // over the MPI ranks
+    if (!batch::is_root()) return 0;  // rank 0 reports
     using Json = nlohmann::ordered_json;
     if (o.json) {
         Json j;

@@ -13,6 +13,7 @@
 #include <optional>
 #include <sstream>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/explicit_integrator.hpp>
 #include <ringjump/limits.hpp>
@@ -36,7 +37,14 @@ constexpr int kExitBadInput = 2;
 constexpr int kExitUnstable = 3;
 constexpr int kExitOutput = 4;
 
+// The error said once, by rank 0 (the other ranks' stderr is silenced). With several MPI ranks,
+// an input or unstable error is met by every rank alike (each runs the same code on the same
+// input, and a batch gives its items' errors to all), so each returns the code; an output error
+// is rank 0's alone (it alone writes) and an internal one may be any rank's alone: those end
+// every rank, or the others would wait for it in their next gather.
 int report(int code, const std::string& what) {
+    const bool alone = code == kExitOutput || code == kExitInternal;
+    if (ringjump::batch::ranks() > 1 && alone) ringjump::batch::abort_all(code, what);
     std::cerr << "ringjump: error: " << what << "\n";
     return code;
 }
@@ -167,6 +175,7 @@ int run_simulate(const SimulateOptions& o) {
 
 
 int main(int argc, char** argv) {
+    const ringjump::batch::Session mpi(argc, argv);  // MPI when started by mpirun or srun
     CLI::App app{"ringjump: simulate, optimise and calibrate the jump of an elastic ring", "ringjump"};
     app.require_subcommand(0, 1);
     app.set_version_flag("--version", ringjump::provenance());

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/limits.hpp>
 #include <ringjump/output.hpp>
@@ -90,8 +91,9 @@ void print_summary(const Study& study, const nlohmann::json& a) {
 int finish(const Study& study, const std::vector<StudyRow>& rows, const std::string& dir, bool json) {
     const std::string base = dir + "/" + study.name;
     require_some_run(rows, study.name);
-    write_rows(base + ".csv", study, rows);
     const nlohmann::json analysis = analyse(study, rows);
+    if (!batch::is_root()) return 0;  // rank 0 writes every output
+    write_rows(base + ".csv", study, rows);
     write_file_atomically(base + ".json", analysis.dump(2) + "\n");
     draw_figure("plot_sensitivity.py", {base + ".json", base + ".png"});
     if (json) std::cout << analysis.dump(2) << "\n";
@@ -112,15 +114,18 @@ int sensitivity(const SensitivityOptions& o) {
         std::vector<std::string> names;
         for (const StudyParameter& p : study.parameters) names.push_back(p.name);
         const Eigen::MatrixXd design = study_design(study);
+        if (!batch::is_root()) return 0;
         write_design_file(o.export_design, names, design);
         std::cout << "sensitivity: wrote the " << design.rows() << " rows of the design of " << study.name
                   << " to " << o.export_design << "\n";
         return 0;
     }
-    prepare_output_folder(o.results_dir, "--results");
+    if (batch::is_root()) prepare_output_folder(o.results_dir, "--results");
     if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
+    // With MPI, the runs of this shard are spread over the ranks.
     const std::vector<StudyRow> rows = run_shard(study, shard, shards, !o.quiet);
     if (shards > 1) {
+        if (!batch::is_root()) return 0;
         const std::string path = o.results_dir + "/" + study.name + ".shard-" + std::to_string(shard + 1) +
                                  "-of-" + std::to_string(shards) + ".csv";
         write_rows(path, study, rows, shard, shards);
