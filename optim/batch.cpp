@@ -160,7 +160,9 @@ int largest(int value) {
 }
 
 void abort_all(int exit_code, const std::string& what) {
-    const std::string line = "ringjump: error (rank " + std::to_string(the_rank) + "): " + what + "\n";
+    const std::string line = "ringjump: error" +
+                             (the_rank == 0 ? std::string() : " (rank " + std::to_string(the_rank) + ")") +
+                             ": " + what + "\n";
     if (write(own_stderr, line.data(), line.size()) < 0) {
         // Nothing more can be said: the exit code still tells.
     }

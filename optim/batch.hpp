@@ -34,8 +34,8 @@ int share(int count);
 // The largest of every rank's `value`: a decision the ranks take together (to stop, say).
 int largest(int value);
 
-// Ends every rank at once with `exit_code`, after printing "ringjump: error (rank R): what" on
-// this rank's own stderr: for an error only this rank met, which the others would wait on.
+// Ends every rank at once with `exit_code`, after printing "ringjump: error: what" on this
+// rank's own stderr ("error (rank R)" on another than rank 0): for an error only this rank met, which the others would wait on.
 [[noreturn]] void abort_all(int exit_code, const std::string& what);
 
 // What the gathers moved so far, as this rank received it (for the README's scaling notes;

@@ -18,7 +18,8 @@ add_executable(ringjump_tests
   test_sensitivity.cpp
   test_robust.cpp
   test_threads.cpp
-  test_posterior.cpp)
+  test_posterior.cpp
+  test_batch.cpp)
 target_link_libraries(ringjump_tests PRIVATE ringjump_sim ringjump_optim GTest::gtest_main OpenMP::OpenMP_CXX
   ringjump_warnings)
 # The paper's data as shared with the project (a copy sits beside every clone, CI's too).
@@ -28,6 +29,19 @@ gtest_discover_tests(ringjump_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:ringjump>)
 set_tests_properties(cli PROPERTIES TIMEOUT 900)
+
+# The program's batches over 2 MPI ranks give the numbers of one process (tests/mpi_test.sh),
+# and a failing item an error that names its rank; skipped in a build without MPI.
+if(RINGJUMP_MPI)
+  add_executable(ringjump_batch_check batch_check.cpp)
+  target_link_libraries(ringjump_batch_check PRIVATE ringjump_optim ringjump_warnings)
+  add_test(NAME mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_test.sh $<TARGET_FILE:ringjump>
+    $<TARGET_FILE:ringjump_batch_check> ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi PROPERTIES TIMEOUT 300)
+else()
+  add_test(NAME mpi COMMAND sh -c "echo 'mpi: skipped: built without MPI (install libopenmpi-dev and openmpi-bin, then configure again)'; exit 77")
+  set_tests_properties(mpi PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 
 # The installed package, used by an outside project.
 add_test(NAME package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${PROJECT_BINARY_DIR}
