@@ -46,8 +46,9 @@ struct Prediction {
     std::optional<double> quantile_m;
 };
 
-// The apex of `request` (a shape at a level or energy) at each sample, in parallel (each sample
-// writes its own slot: the same numbers on any thread count). InputError when the shape cannot be
+// The apex of `request` (a shape at a level or energy) at each sample, in parallel over the MPI
+// ranks and their threads (batch.hpp; each sample depends on its draw alone: the same numbers
+// on any thread or rank count). InputError when the shape cannot be
 // built at the file's values; UnstableError when the nominal run or every sample fails.
 Prediction predict(const SceneRequest& request, const ConstantsFile& file, const PredictSettings& settings);
 

@@ -96,7 +96,9 @@ std::vector<std::vector<Record>> read_checkpoint_file(const std::string& path,
 std::string checkpoint_checksum(const nlohmann::json& starts);
 
 // Runs the search. A start's path depends only on the problem, the settings and its seed, so
-// the answer is the same on any thread count. Throws InputError for bad settings or a
+// the answer is the same on any thread count and any number of MPI ranks (batch.hpp: with
+// several, the starts run in turn and each CMA-ES generation is spread over the ranks; every
+// rank reads the checkpoint, rank 0 alone writes it). Throws InputError for bad settings or a
 // checkpoint of another problem.
 SearchResult search(const ShapeObjective& objective, const SearchSettings& settings);
 

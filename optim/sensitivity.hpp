@@ -82,8 +82,9 @@ struct StudyRow {
     Eigen::VectorXd values;
     StudyOutputs outputs;
 };
-// Runs the rows of shard `shard` of `shards` (rows r with r % shards == shard), in parallel with
-// OpenMP, with a progress bar on stderr when asked. The same numbers on any thread count.
+// Runs the rows of shard `shard` of `shards` (rows r with r % shards == shard), in parallel over
+// the MPI ranks and their OpenMP threads (batch.hpp), with a progress bar on stderr when asked
+// (rank 0's runs). The same numbers on any thread or rank count.
 std::vector<StudyRow> run_shard(const Study& study, int shard, int shards, bool progress);
 
 // Writes rows (whole, by rename) with the study, its design's size and the part I/N they are
