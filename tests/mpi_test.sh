@@ -101,6 +101,12 @@ code=$?
 if [[ $code -eq 2 && $(grep -c "unknown shape 'blob'" <<<"$out") -eq 1 ]]; then pass; else
     fail "an input error on 2 ranks: exit $code, said $(grep -c "unknown shape 'blob'" <<<"$out") times: $out"; fi
 
+# A command that does not spread over ranks is refused, not run twice.
+out=$(mpi "$ringjump" simulate --shape dish --level 1 --particles 32 2>&1)
+code=$?
+if [[ $code -eq 2 && $(grep -c "simulate: runs on one process" <<<"$out") -eq 1 ]]; then pass; else
+    fail "simulate on 2 ranks: exit $code: $out"; fi
+
 # A failing item on rank 1: every rank throws the error naming it (a hang would time out).
 out=$(mpi "$batch_check" 2>&1)
 code=$?

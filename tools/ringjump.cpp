@@ -427,6 +427,13 @@ int main(int argc, char** argv) {
     }
 
     try {
+        // The commands whose batches spread over MPI ranks; any other would only run N times.
+        if (ringjump::batch::ranks() > 1 && !*optimize_cmd && !*calibrate_cmd && !*predict_cmd &&
+            !*sensitivity_cmd)
+            throw InputError((app.get_subcommands().empty() ? std::string("ringjump")
+                                                            : app.get_subcommands().front()->get_name()) +
+                             ": runs on one process; only optimize, calibrate, predict and "
+                             "sensitivity spread over MPI ranks (run it without mpirun or srun)");
         if (*simulate) return run_simulate(sim);
         if (*reproduce_cmd) return ringjump::commands::reproduce(reproduce);
         if (*fit_cmd) return ringjump::commands::fit_presets(fit);
