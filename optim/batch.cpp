@@ -66,7 +66,9 @@ void compute_all(const std::vector<int>& items, const std::function<void(int)>& 
                  std::vector<std::exception_ptr>& errors) {
     const int n = static_cast<int>(items.size());
     // No exception may leave the parallel loop (it would end the program): kept, raised after.
-#pragma omp parallel for schedule(dynamic)
+    // One item alone keeps every thread for its own loops (a robust shape's draws): one rank
+    // per point of a CMA-ES generation, threads for the draws.
+#pragma omp parallel for schedule(dynamic) if (n > 1)
     for (int m = 0; m < n; ++m) {
         const int i = items[static_cast<std::size_t>(m)];
         try {

@@ -112,7 +112,8 @@ void run_items(int count, const std::function<void(int)>& compute,
                const std::function<void(int, Reader&)>& decode);
 }  // namespace detail
 
-// item(i) for i = 0..count-1, each on one rank (i % ranks()), in parallel threads inside it;
+// item(i) for i = 0..count-1, each on one rank (i % ranks()), in parallel threads inside it (a
+// rank's only item keeps the threads for its own parallel loops);
 // the results in item order, the same on every rank. An item's exception is kept and, once
 // every rank has its results, thrown on every rank: on one rank as it was; with several, as the
 // same type (InputError, UnstableError, IoError, else std::runtime_error) saying
