@@ -21,9 +21,29 @@ namespace ringjump::batch {
 namespace {
 
 int the_rank = 0, the_ranks = 1;
-bool joined = false;  // this Session called MPI_Init_thread
 int own_stderr = 2;   // this rank's stderr before the silencing, for abort_all
 Traffic the_traffic;
+
+// Every item of `items` computed here, in parallel; an item's exception kept in errors[item].
+void compute_all(const std::vector<int>& items, const std::function<void(int)>& compute,
+                 std::vector<std::exception_ptr>& errors) {
+    const int n = static_cast<int>(items.size());
+    // No exception may leave the parallel loop (it would end the program): kept, raised after.
+    // One item alone keeps every thread for its own loops (a robust shape's draws): one rank
+    // per point of a CMA-ES generation, threads for the draws.
+#pragma omp parallel for schedule(dynamic) if (n > 1)
+    for (int m = 0; m < n; ++m) {
+        const int i = items[static_cast<std::size_t>(m)];
+        try {
+            compute(i);
+        } catch (...) {
+            errors[static_cast<std::size_t>(i)] = std::current_exception();
+        }
+    }
+}
+
+#ifdef RINGJUMP_HAVE_MPI
+bool joined = false;  // this Session called MPI_Init_thread
 
 // A failed item, as every rank rethrows it.
 enum class Kind : std::uint8_t { input = 1, unstable = 2, output = 3, other = 4 };
@@ -61,25 +81,6 @@ Kind kind_of(const std::exception_ptr& e, std::string& what) {
     }
 }
 
-// Every item of `items` computed here, in parallel; an item's exception kept in errors[item].
-void compute_all(const std::vector<int>& items, const std::function<void(int)>& compute,
-                 std::vector<std::exception_ptr>& errors) {
-    const int n = static_cast<int>(items.size());
-    // No exception may leave the parallel loop (it would end the program): kept, raised after.
-    // One item alone keeps every thread for its own loops (a robust shape's draws): one rank
-    // per point of a CMA-ES generation, threads for the draws.
-#pragma omp parallel for schedule(dynamic) if (n > 1)
-    for (int m = 0; m < n; ++m) {
-        const int i = items[static_cast<std::size_t>(m)];
-        try {
-            compute(i);
-        } catch (...) {
-            errors[static_cast<std::size_t>(i)] = std::current_exception();
-        }
-    }
-}
-
-#ifdef RINGJUMP_HAVE_MPI
 // Started by a launcher: OpenMPI's mpirun, Slurm's srun (PMIx or PMI-2), MPICH's hydra. Alone,
 // the program does not join MPI (a singleton MPI_Init is slow and may warn; nothing to share).
 bool launched_by_mpi() {
