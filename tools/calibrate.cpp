@@ -15,6 +15,7 @@
 #include <optional>
 #include <sstream>
 
+#include <ringjump/batch.hpp>
 #include <ringjump/calibration.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/limits.hpp>
@@ -450,8 +451,9 @@ int calibrate(const CalibrateOptions& o) {
         throw InputError("--relative-step: must be in (0, 0.5)");
     const std::vector<Measurement> data =
         o.data.empty() ? paper_measurements() : read_measurements(o.data);
-    prepare_output_folder(o.results_dir, "--results");
-    prepare_output_file(o.save, "--save");
+    const bool writes = batch::is_root();  // rank 0 writes every output; the fit is everyone's
+    if (writes) prepare_output_folder(o.results_dir, "--results");
+    if (writes) prepare_output_file(o.save, "--save");
     if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     CalibrationSettings settings;
     if (!o.parameters.empty()) settings.parameters = split_names(o.parameters);
@@ -459,7 +461,7 @@ int calibrate(const CalibrateOptions& o) {
     settings.loss = o.loss;
     settings.relative_step = o.relative_step;
     settings.max_iterations = o.max_iterations;
-    settings.progress = !o.quiet;
+    settings.progress = !o.quiet && writes;
     const ModelSetup setup = make_setup(data, o.particles, o.dt_s);
     for (const std::string& name : settings.parameters) (void)parameter_value(setup, name);
     // Before any run: a prior on a parameter that is not fitted would be silently ignored.
@@ -475,12 +477,12 @@ int calibrate(const CalibrateOptions& o) {
     std::vector<StepScanRow> scan;
     std::optional<Identifiability> at_start;
     if (!o.results_dir.empty()) {
-        if (!o.quiet) std::cerr << "calibrate: scanning the differentiation step\n";
+        if (!o.quiet && writes) std::cerr << "calibrate: scanning the differentiation step\n";
         scan = step_scan(setup, data, settings.parameters, {1e-4, 1e-3, 5e-3, 2e-2, 5e-2, 2e-1});
         // The fitted set with the ground damper, at the start: why the default leaves it out.
         std::vector<std::string> studied = settings.parameters;
         if (std::find(studied.begin(), studied.end(), "b_ground") == studied.end()) studied.push_back("b_ground");
-        if (!o.quiet) std::cerr << "calibrate: identifiability at the start values\n";
+        if (!o.quiet && writes) std::cerr << "calibrate: identifiability at the start values\n";
         at_start = identifiability(setup, data, studied, settings);
     }
     const Fit fit = calibrate(setup, data, settings);
@@ -489,6 +491,7 @@ int calibrate(const CalibrateOptions& o) {
     std::optional<CrossValidation> cv;
     if (!o.no_cv) cv = cross_validate(setup, fit, data, settings);
     const Json json = fit_json(data, fit, cv, before, at_start);
+    if (!writes) return 0;
     if (!o.results_dir.empty())
         write_report(o.results_dir, data, fit, cv, before, scan, settings,
                      o.data.empty() ? "the paper's 12 measured heights (Table I)" : "'" + o.data + "'",
