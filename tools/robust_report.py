@@ -42,8 +42,8 @@ posterior = fit.get("posterior", {})
 spread = ", ".join(f"{p} ({100 * posterior['covariance_log'][i][i] ** 0.5:.0f} % in ln)"
                    for i, p in enumerate(posterior.get("parameters", [])))
 print("# Robust design: the best shape on the ring as fitted\n")
-print(f"Made by `tools/robust-study` at commit {commit} ({made_by}). The fit is "
-      f"`results/robust/fit.json` (`ringjump calibrate --save`, {fit.get('made_by', 'by hand')}); "
+print(f"Made by `tools/robust-study` at commit {commit} (the search: {made_by}). The fit is "
+      f"`results/robust/fit.json` ({fit.get('made_by', 'written by hand')}); "
       f"its posterior is a Gaussian in ln p over {spread}. The problem "
       "`problems/optimize-robust-level3.json` is the level-3 height problem with each shape scored "
       "by the **10 % quantile** of its apex over 32 draws of the posterior, the same draws for every "
@@ -70,8 +70,24 @@ print(f"- At the fitted values themselves the robust optimum jumps {mm(search['r
       f"the optimum at the fitted values {mm(search['fitted']['nominal_m'])} mm: what robustness "
       "costs where the fit is right.")
 print(f"- Every optimum beats the dish, whose 10 % quantile on fresh draws is "
-      f"{mm(fresh['dish']['quantile_m'])} mm (its draws vary the dent width too; a draw whose dent "
-      "passes the yield strain cannot be built and is left out).")
+      f"{mm(fresh['dish']['quantile_m'])} mm (its draws vary its fitted dent width too).")
+# The same draws for every shape: differences are paired, far more precise than either quantile.
+for other, label in (("fitted", "the optimum at the fitted values"), ("paper", "the optimum at the paper's values")):
+    a, b = fresh["robust"]["apex_m"], fresh[other]["apex_m"]
+    if len(a) == len(b) and fresh["robust"]["failed"] == fresh[other]["failed"] == 0:
+        d = [x - y for x, y in zip(a, b)]
+        mean = sum(d) / len(d)
+        se = (sum((x - mean) ** 2 for x in d) / (len(d) - 1) / len(d)) ** 0.5
+        higher = sum(x > 0 for x in d)
+        print(f"- Paired over the same {len(d)} fresh draws, the robust optimum minus {label}: "
+              f"{mean * 1e3:+.1f} +- {se * 1e3:.1f} mm (mean +- standard error); higher in {higher} "
+              f"of {len(d)} draws.")
+gain_fitted = r["quantile_m"] / n["quantile_m"] - 1
+if abs(gain_fitted) < 0.005:
+    print("- So on this fit, designing for the 10 % quantile gives about what re-optimising at the "
+          "fitted values gives: the posterior's spread (mostly b_bend, which lowers every shape's "
+          "jump together) barely reorders the shapes. What moves the design is the fit itself, "
+          "the optimum at the fitted values against the one at the paper's.")
 print("- The search's score is the 10 % quantile over its own 32 draws; the fresh draws check that "
       "the ranking is not an artefact of those draws.")
 nominal_shape = json.load(open(os.path.join(out, "optimal-level3.json")))["shape"]
