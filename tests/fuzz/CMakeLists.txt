@@ -3,11 +3,11 @@
 # fuzz_<name>; in every other build each becomes fuzz_replay_<name>, a plain program that runs
 # the target over its seed corpus and some thousands of generated inputs, a CTest test.
 set(fuzz_targets shape_json optimize_problem study_json shape_csv calibration_csv checkpoint
-                 shard_csv)
+                 shard_csv constants_json)
 set(fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
 
 if(NOT RINGJUMP_FUZZ)
-  add_library(fuzz_replay_main OBJECT replay_main.cpp)  # compiled once for the seven
+  add_library(fuzz_replay_main OBJECT replay_main.cpp)  # compiled once for them all
   target_link_libraries(fuzz_replay_main PRIVATE ringjump_warnings)
 endif()
 
