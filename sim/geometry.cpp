@@ -35,6 +35,17 @@ TurningGradient turning_gradient(const Points& x, int j) {
 
 Eigen::Vector2d centre_of_gravity(const Points& x) { return x.rowwise().mean(); }
 
+double spin_rate(const Points& x, const Points& v) {
+    const Eigen::Vector2d centre = centre_of_gravity(x), drift = v.rowwise().mean();
+    double momentum = 0, inertia = 0;
+    for (Eigen::Index j = 0; j < x.cols(); ++j) {
+        const Eigen::Vector2d r = x.col(j) - centre, u = v.col(j) - drift;
+        momentum += r.x() * u.y() - r.y() * u.x();
+        inertia += r.squaredNorm();
+    }
+    return inertia > 0 ? momentum / inertia : 0.0;
+}
+
 double signed_area(const Points& x) {
     const int n = static_cast<int>(x.cols());
     double twice_area = 0;

@@ -42,6 +42,10 @@ struct TurningGradient {
 TurningGradient turning_gradient(const Points& x, int j);
 
 Eigen::Vector2d centre_of_gravity(const Points& x);
+// The ring's angular velocity about its centre of gravity [rad/s, counterclockwise positive]:
+// its angular momentum over its moment of inertia there (equal particle masses); 0 for a ring
+// gathered at one point.
+double spin_rate(const Points& x, const Points& v);
 double signed_area(const Points& x);  // positive when counterclockwise
 double perimeter(const Points& x);
 

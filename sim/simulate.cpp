@@ -171,6 +171,16 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
     outcome.apex_height_m = outcome.start_height_m;
 
     double last_contact_time = -1;  // none yet
+    const double release_x = centre_of_gravity(state.position).x();
+    // The start of the current flight: the centre of gravity's velocity and the ring's spin at
+    // the first step without contact.
+    bool was_in_contact = true;
+    Eigen::Vector2d flight_velocity = Eigen::Vector2d::Zero();
+    double flight_spin = 0;
+    auto note_flight_start = [&]() {
+        outcome.takeoff_angle_deg = std::atan2(flight_velocity.x(), flight_velocity.y()) * 180 / kPi;
+        outcome.takeoff_spin_rad_per_s = flight_spin;
+    };
     // The flight look-ahead: once per flight, on a copy of the state.
     const bool may_look_ahead = options.look_ahead && !options.full && recording == nullptr;
     bool looked_ahead = false;
@@ -210,6 +220,10 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         apex_in_flight = true;
         outcome.takeoff_time_s = last_contact_time;
         outcome.ground_impulse_Ns = impulse;
+        // The horizontal motion is uniform in flight: x at the apex from x and vx now.
+        outcome.horizontal_displacement_m = centre_of_gravity(state.position).x() +
+                                            state.velocity.row(0).mean() * rising / context.gravity - release_x;
+        note_flight_start();
     };
 
     auto fail = [&](const std::string& why) {
@@ -241,6 +255,11 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         }
         const bool in_contact = report.contact.contacts > 0;
         if (in_contact) last_contact_time = state.time_s;
+        if (!in_contact && was_in_contact) {
+            flight_velocity = state.velocity.rowwise().mean();
+            flight_spin = spin_rate(state.position, state.velocity);
+        }
+        was_in_contact = in_contact;
         impulse += report.contact.normal_impulse_Ns;
         outcome.peak_ground_force_N =
             std::max(outcome.peak_ground_force_N, report.contact.normal_impulse_Ns / dt);
@@ -268,10 +287,12 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         if (height > outcome.apex_height_m) {
             outcome.apex_height_m = height;
             outcome.apex_time_s = state.time_s;
+            outcome.horizontal_displacement_m = centre_of_gravity(state.position).x() - release_x;
             apex_in_flight = !in_contact;
             if (apex_in_flight) {
                 outcome.takeoff_time_s = last_contact_time;
                 outcome.ground_impulse_Ns = impulse;
+                note_flight_start();
             }
         }
         const double rising = state.velocity.row(1).mean();
@@ -311,6 +332,8 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
     if (!outcome.took_off) {
         outcome.takeoff_time_s = 0;
         outcome.ground_impulse_Ns = impulse;
+        outcome.takeoff_angle_deg = 0;
+        outcome.takeoff_spin_rad_per_s = 0;
     }
     outcome.final_energy = state_energy(model, state);
     const Ledger& ledger = state.ledger;
@@ -402,6 +425,9 @@ nlohmann::ordered_json outcome_json(const Outcome& r) {
     j["start_height_m"] = r.start_height_m;
     j["took_off"] = r.took_off;
     j["takeoff_time_s"] = r.took_off ? Json(r.takeoff_time_s) : Json(nullptr);
+    j["horizontal_displacement_m"] = r.horizontal_displacement_m;
+    j["takeoff_angle_deg"] = r.took_off ? Json(r.takeoff_angle_deg) : Json(nullptr);
+    j["takeoff_spin_rad_per_s"] = r.took_off ? Json(r.takeoff_spin_rad_per_s) : Json(nullptr);
     j["conversion"] = r.conversion;
     j["conversion_paper"] = r.conversion_paper;
     j["stored_energy_J"] = r.stored_energy_J;

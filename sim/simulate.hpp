@@ -99,6 +99,13 @@ struct Outcome {
     double start_height_m = 0;    // centre of gravity at release
     bool took_off = false;        // the apex was reached in flight
     double takeoff_time_s = 0;    // last loss of contact before the apex (valid if took_off)
+    // Where it lands: the centre of gravity's horizontal travel from release to the apex, and,
+    // at the start of the flight that reaches the apex (valid if took_off), the direction of its
+    // velocity from the vertical (positive towards +x) and the ring's spin about it
+    // (counterclockwise positive). Asymmetric shapes jump sideways.
+    double horizontal_displacement_m = 0;
+    double takeoff_angle_deg = 0;
+    double takeoff_spin_rad_per_s = 0;
     double stored_energy_J = 0;   // dU, bending energy above the circle at release
     double conversion = 0;        // M g (h_apex - h_start) / dU
     double conversion_paper = 0;  // h_apex W / dU with W = 63.8 mN (NOTES item 3)

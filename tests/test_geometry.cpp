@@ -57,5 +57,15 @@ TEST(Geometry, SelfDistanceSeesCrossingsAndNearTouches) {
     EXPECT_EQ(min_self_distance(bow), 0.0);
 }
 
+TEST(Geometry, SpinRateOfARigidlyTurningRingIsItsTurningRate) {
+    const Model model = testing::paper_model(32);
+    const RingState state = testing::ring_in_flight(model, 0.02);  // 5 rad/s about its centre, drifting
+    EXPECT_NEAR(spin_rate(state.position, state.velocity), 5.0, 1e-12);
+    // Moving without turning: no spin, whatever the drift.
+    Points drift = state.velocity;
+    for (Eigen::Index j = 0; j < drift.cols(); ++j) drift.col(j) = Eigen::Vector2d(0.3, 2.0);
+    EXPECT_NEAR(spin_rate(state.position, drift), 0.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace ringjump

@@ -234,6 +234,46 @@ TEST(Simulate, FlightLookAheadRefusesAFlightThatComesWithinItsMargin) {
     EXPECT_NEAR(fast.apex_height_m, slow.apex_height_m, 1e-12 * slow.apex_height_m);
 }
 
+// Where it lands. A left-right symmetric shape jumps straight up without spin; the mirror image
+// of an asymmetric shape (its profile's sines negated) lands as far the other way, leaning and
+// spinning the other way; and the shortcut's landing is the plain flight's.
+TEST(Simulate, AMirroredShapeJumpsAsFarTheOtherWay) {
+    SceneRequest dish;
+    dish.shape = "dish";
+    dish.level = 2;
+    const Outcome straight = simulate(make_scene(dish, PhysicalConstants{}), RunOptions{});
+    ASSERT_TRUE(straight.took_off);
+    EXPECT_NEAR(straight.horizontal_displacement_m, 0, 1e-9);
+    EXPECT_NEAR(straight.takeoff_angle_deg, 0, 1e-9);
+    EXPECT_NEAR(straight.takeoff_spin_rad_per_s, 0, 1e-9);
+
+    auto jump = [](double sine, bool full) {
+        ShapeProblem p;
+        p.spec.profile.basis = CurvatureProfile::Basis::fourier;
+        p.spec.profile.cosines = {-1, 0.2};
+        p.spec.profile.sines = {sine, 0.1 * sine / 0.15};
+        SceneRequest r;
+        r.shape = "asymmetric";
+        r.level = 2;
+        RunOptions run;
+        run.full = full;
+        return simulate(make_scene(p, r, PhysicalConstants{}), run);
+    };
+    const Outcome right = jump(0.15, false), left = jump(-0.15, false), plain = jump(0.15, true);
+    ASSERT_TRUE(right.took_off && left.took_off);
+    EXPECT_GT(std::abs(right.horizontal_displacement_m), 0.01);  // it does jump sideways
+    EXPECT_GT(std::abs(right.takeoff_spin_rad_per_s), 0.1);
+    EXPECT_NEAR(left.apex_height_m, right.apex_height_m, 1e-9 * right.apex_height_m);
+    EXPECT_NEAR(left.horizontal_displacement_m, -right.horizontal_displacement_m, 1e-9);
+    EXPECT_NEAR(left.takeoff_angle_deg, -right.takeoff_angle_deg, 1e-9);
+    EXPECT_NEAR(left.takeoff_spin_rad_per_s, -right.takeoff_spin_rad_per_s, 1e-9);
+    // The plain run steps to its apex: the same take-off, and x within a step's travel.
+    EXPECT_EQ(plain.takeoff_angle_deg, right.takeoff_angle_deg);
+    EXPECT_EQ(plain.takeoff_spin_rad_per_s, right.takeoff_spin_rad_per_s);
+    const double vx = std::tan(right.takeoff_angle_deg * kPi / 180) * 5;  // a bound: |v| < 5 m/s
+    EXPECT_NEAR(plain.horizontal_displacement_m, right.horizontal_displacement_m, std::abs(vx) * plain.dt_s + 1e-12);
+}
+
 TEST(Simulate, SymmetricShapeStaysSymmetric) {
     // The oval is symmetric about the vertical through particle 0: j <-> N - j.
     Recording recording;
