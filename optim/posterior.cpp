@@ -7,6 +7,7 @@
 
 #include <ringjump/batch.hpp>
 #include <ringjump/errors.hpp>
+#include <ringjump/scene.hpp>
 
 namespace ringjump::optim {
 

@@ -10,6 +10,7 @@
 
 #include <ringjump/constants_file.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/simulate.hpp>
 
 namespace ringjump::optim {

@@ -24,6 +24,7 @@
 #include <ringjump/output.hpp>
 #include <ringjump/posterior.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/search.hpp>
 #include <ringjump/sensitivity.hpp>
 #include <ringjump/shapes.hpp>

@@ -10,6 +10,7 @@
 #include <ringjump/geometry.hpp>
 #include <ringjump/integrator.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 
 #include "helpers.hpp"

@@ -9,8 +9,9 @@
 
 #include <ringjump/constants_file.hpp>
 #include <ringjump/errors.hpp>
-#include <ringjump/posterior.hpp>
 #include <ringjump/optimize_problem.hpp>
+#include <ringjump/posterior.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/sensitivity.hpp>
 
 namespace ringjump {

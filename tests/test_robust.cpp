@@ -20,6 +20,7 @@
 #include <ringjump/optimize_problem.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/search.hpp>
 #include <ringjump/sensitivity.hpp>
 #include <ringjump/shapes.hpp>

@@ -9,6 +9,7 @@
 #include <ringjump/errors.hpp>
 #include <ringjump/geometry.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 
 #include "helpers.hpp"

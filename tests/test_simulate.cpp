@@ -5,6 +5,7 @@
 #include <ringjump/errors.hpp>
 #include <ringjump/geometry.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/simulate.hpp>
 #include <ringjump/stress.hpp>
 

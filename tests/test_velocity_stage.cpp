@@ -5,6 +5,7 @@
 #include <ringjump/bending.hpp>
 #include <ringjump/geometry.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/velocity_stage.hpp>
 

@@ -19,6 +19,7 @@
 #include <ringjump/explicit_integrator.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
 #include <ringjump/stress.hpp>

@@ -8,6 +8,7 @@
 #include <ringjump/explicit_integrator.hpp>
 #include <ringjump/integrator.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
 

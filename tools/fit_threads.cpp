@@ -10,6 +10,7 @@
 #include <ringjump/errors.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/threads.hpp>
 

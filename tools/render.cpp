@@ -11,6 +11,7 @@
 #include <ringjump/limits.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
 

@@ -20,6 +20,7 @@
 #include <ringjump/model.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
 #include <ringjump/version.hpp>

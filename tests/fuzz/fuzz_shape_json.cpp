@@ -1,6 +1,7 @@
 // Fuzz target: shape problem files (sim/problem.cpp load_shape_problem), then the shape they
 // describe built at level 3 (make_scene) when its particle count is a buildable one.
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 
 #include "fuzz_target.hpp"
 

@@ -5,6 +5,7 @@
 #include <ringjump/objective.hpp>
 #include <ringjump/optimize_problem.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/simulate.hpp>
 #include <ringjump/version.hpp>
 

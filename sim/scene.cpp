@@ -1,0 +1,94 @@
+#include "scene.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+
+#include "errors.hpp"
+#include "limits.hpp"
+
+namespace ringjump {
+
+namespace {
+
+// The energy a request asks for (its energy, its level, else level 3), checked against the
+// limits a user's request has: InputError otherwise.
+double requested_energy(const SceneRequest& request) {
+    if (request.energy_J && request.level) throw InputError("give an energy or a level, not both");
+    // A request's energy (the command line's --energy, Python's energy=): below the floor the
+    // rise is rounding and the conversion a ratio of noise (limits.hpp). The library's own
+    // shape builders take any energy (small vibrations are tested with them).
+    if (request.energy_J && std::isfinite(*request.energy_J) && *request.energy_J > 0 &&
+        *request.energy_J < kMinStoredEnergy_J) {
+        std::ostringstream out;
+        out << "energy " << *request.energy_J << " J is below the least a shape may store, "
+            << kMinStoredEnergy_J << " J (0 gives the circle, for the oval)";
+        throw InputError(out.str());
+    }
+    if (request.energy_J && *request.energy_J > 100)
+        throw InputError("energy " + std::to_string(*request.energy_J) + " J: above the limit of 100 J");
+    return request.energy_J ? *request.energy_J : level_energy(request.level.value_or(3));
+}
+
+}  // namespace
+
+Scene make_scene(const ShapeProblem& problem, const SceneRequest& request,
+                 const PhysicalConstants& constants) {
+    const double energy = requested_energy(request);
+    const Model model = make_model(constants, request.particles.value_or(problem.particles));
+    ShapeSpec spec = problem.spec;
+    if (const auto width = request.shape_widths.find(request.shape); width != request.shape_widths.end()) {
+        CurvatureProfile& p = spec.profile;
+        if (p.basis != CurvatureProfile::Basis::bumps || p.bumps.empty())
+            throw InputError("'" + request.shape + "': a dent width is given for it, but it has no dents (bumps)");
+        for (CurvatureProfile::Bump& b : p.bumps) b.width = width->second;
+        // A fitted width is a measured ring's: the yield rule is lifted as the calibration
+        // lifted it (calibration.cpp, make_setup), so the fit's heights are what this gives.
+        spec.yield_strain = std::numeric_limits<double>::infinity();
+    }
+    spec.stored_energy_J =
+        request.energy_J || request.level ? energy : problem.stored_energy_J.value_or(energy);
+    std::ostringstream what;
+    what << "'" << request.shape << "' at " << spec.stored_energy_J << " J";
+    ShapeResult built = build_shape(model, spec);
+    if (!built.validity.valid())
+        throw InputError(what.str() + " cannot be built: " + built.validity.problems());
+    Scene scene{model, std::move(built.position), {}};
+    if (built.hold) scene.hold = hold_json(*built.hold);
+    return scene;
+}
+
+Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants) {
+    const double energy = requested_energy(request);  // checked before any work, whatever the shape
+    const std::string& shape = request.shape;
+    if (shape == "oval") {
+        const Model model = make_model(constants, request.particles.value_or(64));
+        return {model, oval_shape(model, energy)};
+    }
+    std::error_code error;
+    if (std::filesystem::is_directory(shape, error))
+        throw InputError("shape '" + shape + "' is a folder; give a shape name or file");
+    const bool is_file = std::filesystem::exists(shape, error);
+    if (is_preset(shape) || (is_file && shape.size() > 5 && shape.substr(shape.size() - 5) == ".json")) {
+        return make_scene(is_file ? load_shape_problem(shape) : preset_problem(shape), request, constants);
+    }
+    if (!is_file) {
+        const bool looks_like_path =
+            shape.find('/') != std::string::npos || shape.find('.') != std::string::npos;
+        throw InputError(looks_like_path ? "shape file '" + shape + "' does not exist"
+                                         : "unknown shape '" + shape +
+                                               "': give oval, cap, cup, peanut, dish, a problem "
+                                               "file (.json) or particle coordinates (.csv)");
+    }
+    if (request.energy_J || request.level)
+        throw InputError("a file of coordinates fixes its own stored energy; drop the energy/level");
+    const Points raw = read_shape_csv(shape);
+    if (request.particles && *request.particles != raw.cols())
+        throw InputError("particles " + std::to_string(*request.particles) + " but '" + shape +
+                         "' has " + std::to_string(raw.cols()));
+    const Model model = make_model(constants, static_cast<int>(raw.cols()));
+    return {model, prepare_traced_shape(model, raw, shape)};
+}
+
+}  // namespace ringjump
