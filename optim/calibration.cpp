@@ -400,6 +400,17 @@ std::vector<std::optional<double>> simulate_heights(const ModelSetup& setup,
     return simulate_all({setup}, data)[0];
 }
 
+std::vector<std::string> default_parameters(const std::vector<Measurement>& data) {
+    std::vector<std::string> names;
+    for (const std::string& name : CalibrationSettings{}.parameters) {
+        const auto [shape, is_width] = width_parameter(name);
+        const bool named = std::any_of(data.begin(), data.end(),
+                                       [&](const Measurement& m) { return m.shape == shape; });
+        if (!is_width || named) names.push_back(name);
+    }
+    return names;
+}
+
 ConstantsFile fit_constants_file(const ModelSetup& start, const Fit& fit,
                                  const std::vector<Measurement>& data, const std::string& data_name) {
     const ModelSetup fitted = apply(start, fit);

@@ -116,6 +116,10 @@ struct Identifiability {
 // The same analysis of a weighted Jacobian (rows: residuals, columns: ln p of `names`).
 Identifiability identifiability_of(const Eigen::MatrixXd& jacobian, const std::vector<std::string>& names);
 
+// The default set for these data: CalibrationSettings' default less the widths of the presets
+// the data do not name (nothing could fit them).
+std::vector<std::string> default_parameters(const std::vector<Measurement>& data);
+
 struct Fit {
     std::vector<std::string> names;
     std::vector<double> start, values;

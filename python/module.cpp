@@ -659,7 +659,7 @@ failed ones left out), has_posterior.)");
               else if (py::isinstance<py::str>(data)) rows = optim::read_measurements(data.cast<std::string>());
               else rows = optim::parse_measurements(columns_as_csv(data), "data (as a CSV: line 1 the header, line 2 row 0)");
               optim::CalibrationSettings settings;
-              if (params) settings.parameters = *params;
+              settings.parameters = params ? *params : optim::default_parameters(rows);
               for (const auto& [name, width] : priors) settings.priors[name].width = width;
               settings.loss = loss;
               settings.relative_step = relative_step;
@@ -718,7 +718,7 @@ failed ones left out), has_posterior.)");
           py::arg("max_iterations") = 40, py::arg("particles") = 64,
           py::arg("dt") = kDefaultTimeStep_s, py::arg("threads") = 0,
           py::arg("priors") = std::map<std::string, double>{}, py::arg("save") = py::none(),
-          R"(Runs `ringjump calibrate`: fits params (default b_bend and the four presets' widths; b_ground
+          R"(Runs `ringjump calibrate`: fits params (default b_bend and the widths of the presets the data name; b_ground
 only by name, best with a prior) to
 measured heights. data: None (the paper's Table I), a CSV file, or columns: a dict of equal-length
 sequences (or a pandas DataFrame, or anything with .items() of columns) named as the CSV's

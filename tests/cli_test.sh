@@ -451,6 +451,8 @@ for row in fit["fit"]["rows"]:
     assert out["apex_height_m"] == row["fitted_m"], (row, out["apex_height_m"])
 PY
 then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: the saved fit does not give the fit's heights"; fi
+# The default set on data naming two of the presets: their widths and b_bend, not the others'.
+expect 0 "dish.width" calibrate --data "$work/two-rows.csv" --particles 32 --dt 4e-5 --no-cv --max-iterations 1 --quiet
 mkdir -p "$work/keep" && echo '{"constants": {}}' > "$work/keep/fit.json"
 expect 4 "--save .*is a folder" calibrate --data "$work/two-rows.csv" --save "$work/keep"
 

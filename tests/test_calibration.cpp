@@ -301,6 +301,15 @@ TEST(Calibration, IdentifiabilityAtTheStartSeparatesWhatTheDataSee) {
     EXPECT_EQ(id.determined, 1);
 }
 
+TEST(Calibration, TheDefaultSetFitsOnlyTheWidthsOfShapesTheDataName) {
+    std::vector<Measurement> data = paper_measurements();
+    EXPECT_EQ(default_parameters(data), CalibrationSettings{}.parameters);
+    data.erase(std::remove_if(data.begin(), data.end(),
+                              [](const Measurement& m) { return m.shape == "cup" || m.shape == "peanut"; }),
+               data.end());
+    EXPECT_EQ(default_parameters(data), (std::vector<std::string>{"b_bend", "cap.width", "dish.width"}));
+}
+
 TEST(Calibration, TheDefaultSetLeavesTheGroundDamperOut) {
     const CalibrationSettings settings;
     EXPECT_EQ(std::count(settings.parameters.begin(), settings.parameters.end(), "b_ground"), 0);

@@ -456,7 +456,7 @@ int calibrate(const CalibrateOptions& o) {
     if (writes) prepare_output_file(o.save, "--save");
     if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     CalibrationSettings settings;
-    if (!o.parameters.empty()) settings.parameters = split_names(o.parameters);
+    settings.parameters = o.parameters.empty() ? default_parameters(data) : split_names(o.parameters);
     settings.priors = parse_priors(o.priors);
     settings.loss = o.loss;
     settings.relative_step = o.relative_step;
