@@ -42,7 +42,8 @@ posterior = fit.get("posterior", {})
 spread = ", ".join(f"{p} ({100 * posterior['covariance_log'][i][i] ** 0.5:.0f} % in ln)"
                    for i, p in enumerate(posterior.get("parameters", [])))
 print("# Robust design: the best shape on the ring as fitted\n")
-print(f"Made by `tools/robust-study` at commit {commit} (the search: {made_by}). The fit is "
+print(f"Made by `tools/robust-study`: the runs by {made_by.replace('ringjump optimize (', '').rstrip(')')}, "
+      f"this report written at commit {commit}. The fit is "
       f"`results/robust/fit.json` ({fit.get('made_by', 'written by hand')}); "
       f"its posterior is a Gaussian in ln p over {spread}. The problem "
       "`problems/optimize-robust-level3.json` is the level-3 height problem with each shape scored "
