@@ -24,6 +24,7 @@
 #include <ringjump/limits.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
 #include <ringjump/version.hpp>
@@ -323,7 +324,7 @@ Study parse_study(const Json& document, const std::string& where) {
     try {  // read once: every run of the study starts from it
         s.shape_problem = is_preset(s.shape) ? preset_problem(s.shape) : load_shape_problem(s.shape);
         if (const auto w = constants_file.shape_widths.find(s.shape); w != constants_file.shape_widths.end())
-            for (CurvatureProfile::Bump& b : s.shape_problem.spec.profile.bumps) b.width = w->second;
+            apply_fitted_width(s.shape_problem.spec, w->second, s.shape);
     } catch (const InputError& e) {
         read.fail("shape", e.what());
     }

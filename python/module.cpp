@@ -123,35 +123,23 @@ py::array_t<double> points_array(const Points& x) {
 
 // The constants of a call: the paper's, under a constants file's (constants='FIT.json', as
 // --constants), under keyword overrides named as on the command line.
-struct CallConstants {
-    PhysicalConstants physical;
-    std::map<std::string, double> shape_widths;  // the file's fitted dent widths
-};
-
-CallConstants constants_from(const py::dict& kw) {
-    CallConstants call;
-    PhysicalConstants& c = call.physical;
-    if (kw.contains("constants")) {
-        const py::object path = kw["constants"];
-        if (!py::isinstance<py::str>(path)) throw InputError("constants: expected the path of a constants file");
-        const ConstantsFile file = read_constants_file(path.cast<std::string>());
-        c = apply_constants(file);
-        call.shape_widths = file.shape_widths;
-    }
+ChosenConstants constants_from(const py::dict& kw) {
+    std::string path;
+    std::map<std::string, double> overrides;
     for (const auto& [key, value] : kw) {
         const std::string name = py::str(key);
-        if (name == "constants") continue;
-        double number = 0;
+        if (name == "constants") {
+            if (!py::isinstance<py::str>(value)) throw InputError("constants: expected the path of a constants file");
+            path = value.cast<std::string>();
+            continue;
+        }
         try {
-            number = value.cast<double>();
+            overrides[name] = value.cast<double>();
         } catch (const py::cast_error&) {
             throw InputError(name + ": " + std::string(py::str(py::repr(value))) + " is not a number");
         }
-        set_constant(c, name, number);
     }
-    if (const std::string problem = c.validate(); !problem.empty())
-        throw InputError("non-physical constant: " + problem);
-    return call;
+    return choose_constants(path, overrides);
 }
 
 // OpenMP's thread count for the calls of one Python function (0: left as it is), put back
@@ -182,7 +170,7 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
              std::optional<int> particles, std::optional<double> dt, bool full, bool record,
              const py::dict& constants) {
     Job job;
-    const CallConstants call = constants_from(constants);
+    const ChosenConstants call = constants_from(constants);
     const PhysicalConstants& c = call.physical;
     SceneRequest request;
     request.level = level;

@@ -36,6 +36,19 @@ PhysicalConstants apply_constants(const ConstantsFile& file, PhysicalConstants b
     return base;
 }
 
+ChosenConstants choose_constants(const std::string& path, const std::map<std::string, double>& overrides) {
+    ChosenConstants chosen;
+    if (!path.empty()) {
+        const ConstantsFile file = read_constants_file(path);
+        chosen.physical = apply_constants(file);
+        chosen.shape_widths = file.shape_widths;
+    }
+    for (const auto& [name, value] : overrides) set_constant(chosen.physical, name, value);
+    if (const std::string problem = chosen.physical.validate(); !problem.empty())
+        throw InputError("non-physical constant: " + problem);
+    return chosen;
+}
+
 ConstantsFile parse_constants_file(const Json& document, const std::string& where) {
     const JsonReader read{where};
     read.only_keys(document, "(top)", {"made_by", "description", "constants", "shapes", "posterior", "fit"});

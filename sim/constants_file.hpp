@@ -44,6 +44,15 @@ nlohmann::ordered_json constants_file_json(const ConstantsFile& file);
 
 // `base` with the file's constants set (the caller then sets explicit flags over them).
 PhysicalConstants apply_constants(const ConstantsFile& file, PhysicalConstants base = {});
+// The constants a run uses: the paper's, under the file's at `path` (none when empty), under
+// `overrides` by constant name (explicit flags, keywords); and the file's fitted dent widths,
+// for SceneRequest::shape_widths. InputError for a bad file or a non-physical result.
+struct ChosenConstants {
+    PhysicalConstants physical;
+    std::map<std::string, double> shape_widths;
+};
+ChosenConstants choose_constants(const std::string& path, const std::map<std::string, double>& overrides = {});
+
 // The value of a posterior parameter in the file (a constant or SHAPE.width).
 double file_value(const ConstantsFile& file, const std::string& parameter);
 // "SHAPE.width" -> {"SHAPE", true}; anything else {"", false}.

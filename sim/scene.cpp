@@ -33,20 +33,21 @@ double requested_energy(const SceneRequest& request) {
 
 }  // namespace
 
+void apply_fitted_width(ShapeSpec& spec, double width, const std::string& shape) {
+    CurvatureProfile& p = spec.profile;
+    if (p.basis != CurvatureProfile::Basis::bumps || p.bumps.empty())
+        throw InputError("'" + shape + "': a dent width is given for it, but it has no dents (bumps)");
+    for (CurvatureProfile::Bump& b : p.bumps) b.width = width;
+    spec.yield_strain = std::numeric_limits<double>::infinity();
+}
+
 Scene make_scene(const ShapeProblem& problem, const SceneRequest& request,
                  const PhysicalConstants& constants) {
     const double energy = requested_energy(request);
     const Model model = make_model(constants, request.particles.value_or(problem.particles));
     ShapeSpec spec = problem.spec;
-    if (const auto width = request.shape_widths.find(request.shape); width != request.shape_widths.end()) {
-        CurvatureProfile& p = spec.profile;
-        if (p.basis != CurvatureProfile::Basis::bumps || p.bumps.empty())
-            throw InputError("'" + request.shape + "': a dent width is given for it, but it has no dents (bumps)");
-        for (CurvatureProfile::Bump& b : p.bumps) b.width = width->second;
-        // A fitted width is a measured ring's: the yield rule is lifted as the calibration
-        // lifted it (calibration.cpp, make_setup), so the fit's heights are what this gives.
-        spec.yield_strain = std::numeric_limits<double>::infinity();
-    }
+    if (const auto width = request.shape_widths.find(request.shape); width != request.shape_widths.end())
+        apply_fitted_width(spec, width->second, request.shape);
     spec.stored_energy_J =
         request.energy_J || request.level ? energy : problem.stored_energy_J.value_or(energy);
     std::ostringstream what;

@@ -25,6 +25,11 @@ struct SceneRequest {
     std::map<std::string, double> shape_widths;
 };
 
+// A fitted dent width (a constants file's) applied to a shape: every dent at that width, and the
+// yield rule lifted as the calibration lifted it (calibration.cpp, make_setup: a measured ring
+// existed), so the fit's heights are what the shape gives. InputError when it has no dents.
+void apply_fitted_width(ShapeSpec& spec, double width, const std::string& shape);
+
 // Builds the scene, or throws InputError saying what is wrong with the request or the shape.
 Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants);
 // The scene of a shape problem already read (a file's, a preset's, a Python dict's), at the

@@ -59,10 +59,7 @@ std::vector<SceneId> parse_scenes(const std::string& text) {
 }
 
 // The constants the study's scenes run on (--constants), read once.
-struct SceneConstants {
-    PhysicalConstants physical;
-    std::map<std::string, double> shape_widths;
-};
+using SceneConstants = ChosenConstants;
 
 Scene make(const SceneId& id, int particles, const SceneConstants& constants) {
     SceneRequest request;
@@ -361,7 +358,7 @@ int work_precision(const BenchOptions& options) {
     if (!options.baseline.empty() && !options.constants.file.empty())
         throw InputError("--baseline with --constants: the earlier program is timed on the paper's "
                          "constants only (it may not read constants files); drop one");
-    const SceneConstants constants{options.constants.resolve(), options.constants.shape_widths()};
+    const SceneConstants constants = options.constants.choose();
     const double default_dt = default_time_step(make_model(constants.physical, 64));
     const std::vector<Setting> settings = study_settings(options.quick, default_dt, constants.physical);
     const double reference_dt = options.quick ? 2.5e-6 : 1.25e-6;

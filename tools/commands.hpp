@@ -20,11 +20,8 @@ struct ConstantsChoice {
     std::string file;
     std::map<std::string, double> flags;
 
-    // The constants file read (empty when none is given): InputError for a bad one.
-    [[nodiscard]] ConstantsFile read() const;
-    [[nodiscard]] PhysicalConstants resolve() const;
-    // The file's fitted dent widths, for SceneRequest::shape_widths.
-    [[nodiscard]] std::map<std::string, double> shape_widths() const;
+    // The constants and the file's fitted widths (choose_constants): InputError for a bad file.
+    [[nodiscard]] ChosenConstants choose() const { return choose_constants(file, flags); }
     // "the paper's constants" or "the constants of FILE", and the flags, for a report.
     [[nodiscard]] std::string describe() const;
 };

@@ -130,7 +130,7 @@ void print_summary(const OptimizeProblem& problem, const SearchResult& result, c
 
 int optimize(const OptimizeOptions& o) {
     const nlohmann::json document = document_with_overrides(o);
-    OptimizeProblem problem = parse_optimize_problem(document, o.problem, o.constants.resolve(), o.constants.file);
+    OptimizeProblem problem = parse_optimize_problem(document, o.problem, o.constants.choose().physical, o.constants.file);
     SearchSettings& s = problem.search;
     s.threads = capped_threads(o.threads);
     if (o.time_limit_s) s.time_limit_s = *o.time_limit_s;

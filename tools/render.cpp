@@ -26,8 +26,9 @@ int render(const RenderOptions& o) {
     if (o.record_every < 1) throw InputError("--record-every " + std::to_string(o.record_every) + ": must be at least 1");
     prepare_output_folder(o.out_dir, "--out");
     SceneRequest request = o.scene;
-    request.shape_widths = o.constants.shape_widths();
-    const Scene scene = make_scene(request, o.constants.resolve());
+    const ChosenConstants constants = o.constants.choose();
+    request.shape_widths = constants.shape_widths;
+    const Scene scene = make_scene(request, constants.physical);
     RunOptions run;
     run.dt_s = o.dt_s;
     run.full = true;  // the flight is what a picture shows

@@ -50,9 +50,7 @@ bool inside_band(const Row& r) {
 }
 
 // Each scene over the posterior of the constants file: the same draws for every scene.
-void add_bands(std::vector<Row>& rows, const ReproduceOptions& options) {
-    if (options.bands.empty()) return;
-    const ConstantsFile file = read_constants_file(options.bands);
+void add_bands(std::vector<Row>& rows, const ConstantsFile& file, const ReproduceOptions& options) {
     optim::PredictSettings settings;
     settings.samples = options.samples;
     settings.seed = static_cast<std::uint64_t>(options.seed);
@@ -106,15 +104,15 @@ Outcome simulate_preset(const ShapeProblem& problem, double energy_J, double dt_
 }
 
 std::vector<Row> run_scenes(double dt_s, int threads, const ConstantsChoice& choice) {
-    const PhysicalConstants constants = choice.resolve();
-    const std::map<std::string, double> widths = choice.shape_widths();
+    const ChosenConstants chosen = choice.choose();
+    const PhysicalConstants& constants = chosen.physical;
     std::vector<Row> rows;
     std::vector<ShapeProblem> problems;
     for (const PaperRow& p : paper_table()) {
         rows.push_back({p, {}, std::nullopt});
         problems.push_back(preset_problem(p.shape));
-        if (const auto w = widths.find(p.shape); w != widths.end())
-            for (CurvatureProfile::Bump& b : problems.back().spec.profile.bumps) b.width = w->second;
+        if (const auto w = chosen.shape_widths.find(p.shape); w != chosen.shape_widths.end())
+            apply_fitted_width(problems.back().spec, w->second, p.shape);
     }
     // Each scene is independent and written to its own slot: the same numbers on any thread
     // count.
@@ -282,10 +280,13 @@ int reproduce(const ReproduceOptions& options) {
         throw InputError("--samples " + std::to_string(options.samples) + ": must be from 1 to " +
                          std::to_string(optim::kMaxSamples));
     if (options.threads > 0) omp_set_num_threads(capped_threads(options.threads));
-    if (!options.bands.empty() && !read_constants_file(options.bands).posterior)  // before the work
-        throw InputError("--bands " + options.bands + ": the file has no posterior to draw from");
+    std::optional<ConstantsFile> bands;  // read before the work
+    if (!options.bands.empty()) {
+        bands = read_constants_file(options.bands);
+        if (!bands->posterior) throw InputError("--bands " + options.bands + ": the file has no posterior to draw from");
+    }
     std::vector<Row> rows = run_scenes(options.dt_s, capped_threads(options.threads), options.constants);
-    add_bands(rows, options);
+    if (bands) add_bands(rows, *bands, options);
     const Checks c = check(rows);
     if (options.json) {
         Json out;

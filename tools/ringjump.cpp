@@ -135,10 +135,10 @@ int run_simulate(const SimulateOptions& o) {
     if (!(o.max_time_s > 0 && std::isfinite(o.max_time_s))) throw InputError("--max-time: must be positive");
     if (o.record_every < 1) throw InputError("--record-every " + std::to_string(o.record_every) + ": must be at least 1");
     ringjump::prepare_output_folder(o.record_dir, "--record");
-    const ringjump::commands::ConstantsChoice constants = o.constants.choice();
+    const ringjump::ChosenConstants constants = o.constants.choice().choose();
     ringjump::SceneRequest request = o.scene;
-    request.shape_widths = constants.shape_widths();
-    const ringjump::Scene scene = ringjump::make_scene(request, constants.resolve());
+    request.shape_widths = constants.shape_widths;
+    const ringjump::Scene scene = ringjump::make_scene(request, constants.physical);
     ringjump::RunOptions run;
     if (o.integrator == "explicit") run.integrator = ringjump::IntegratorKind::explicit_;
     if (o.dt_s) run.dt_s = *o.dt_s;
