@@ -403,10 +403,11 @@ std::vector<std::optional<double>> simulate_heights(const ModelSetup& setup,
 std::vector<std::string> default_parameters(const std::vector<Measurement>& data) {
     std::vector<std::string> names;
     for (const std::string& name : CalibrationSettings{}.parameters) {
-        const auto [shape, is_width] = width_parameter(name);
+        // Not a structured binding: clang before 16 cannot capture one in a lambda.
+        const std::pair<std::string, bool> width = width_parameter(name);
         const bool named = std::any_of(data.begin(), data.end(),
-                                       [&](const Measurement& m) { return m.shape == shape; });
-        if (!is_width || named) names.push_back(name);
+                                       [&](const Measurement& m) { return m.shape == width.first; });
+        if (!width.second || named) names.push_back(name);
     }
     return names;
 }
