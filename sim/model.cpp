@@ -34,6 +34,9 @@ std::string PhysicalConstants::validate() const {
     check(out, mu_kinetic <= mu_static, "mu_kinetic", mu_kinetic,
           "at most mu_static (kinetic friction cannot exceed static)");
     check(out, gravity_m_per_s2 > 0, "gravity_m_per_s2", gravity_m_per_s2, "positive");
+    check(out, strip_thickness_m > 0 && strip_thickness_m < 0.1 * diameter_m, "thickness_m",
+          strip_thickness_m, "positive and under a tenth of the diameter");
+    check(out, yield_strain > 0, "yield_strain", yield_strain, "positive");
     return out.str();
 }
 

@@ -25,6 +25,12 @@ struct PhysicalConstants {
     double mu_static = 0.5;
     double mu_kinetic = 0.3;
     double gravity_m_per_s2 = 9.81;
+    // The strip's thickness and the strain at which it yields, which the rigidity alone does not
+    // tell: the surface strain |kappa| t / 2 of a shape, and the gap at which the strip meets
+    // itself (sim/shapes.hpp). Spring steel yields near 1.4 GPa with E = 206 GPa (the paper's
+    // R_flex = E w t^3 / 12 with w = 12 mm, t = 0.15 mm gives E = 206 GPa): 6.8e-3.
+    double strip_thickness_m = 0.15e-3;
+    double yield_strain = 6.8e-3;
 
     // The particle count at which the ground constants above are per particle.
     static constexpr int kGroundReferenceParticles = 64;

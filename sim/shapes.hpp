@@ -49,10 +49,9 @@ Points prepare_traced_shape(const Model& model, const Points& raw, const std::st
 
 void write_shape_csv(const std::string& path, const Points& x);
 
-// Spring steel yields near 1.4 GPa with E = 206 GPa (the paper's R_flex = E w t^3 / 12 with
-// w = 12 mm, t = 0.15 mm gives E = 206 GPa): a yield strain of 6.8e-3.
-constexpr double kDefaultYieldStrain = 6.8e-3;
-constexpr double kStripThickness_m = 0.15e-3;
+// The paper's strip (model.hpp, PhysicalConstants): its yield strain and thickness.
+constexpr double kDefaultYieldStrain = PhysicalConstants{}.yield_strain;
+constexpr double kStripThickness_m = PhysicalConstants{}.strip_thickness_m;
 
 // A shape to build: the profile f, its stored energy, and what makes it usable.
 struct ShapeSpec {
