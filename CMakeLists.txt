@@ -108,6 +108,7 @@ add_library(ringjump_sim
   sim/stress.cpp
   sim/threads.cpp
   sim/constants_file.cpp
+  sim/ring.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_dependencies(ringjump_sim ringjump_version_info)

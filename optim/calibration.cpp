@@ -418,6 +418,11 @@ ConstantsFile fit_constants_file(const ModelSetup& start, const Fit& fit,
     ConstantsFile file;
     file.made_by = "ringjump calibrate --save (" + provenance() + ")";
     for (const std::string& name : constant_names()) file.constants[name] = constant_value(fitted.constants, name);
+    // The ring the data were measured on, when it is not the paper's; its rigidity is k_bend's.
+    if (!is_paper_ring(fitted.constants)) {
+        file.ring = ring_of(fitted.constants);
+        file.ring.flexural_rigidity_Nm2.reset();
+    }
     std::vector<int> posterior_index;
     std::vector<std::string> left_out;
     for (std::size_t i = 0; i < fit.names.size(); ++i) {

@@ -13,6 +13,7 @@
 #include <ringjump/limits.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/ring.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
 #include <ringjump/version.hpp>
@@ -146,7 +147,7 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
     const Reader read{where};
     read.only_keys(document, "(top)",
                    {"description", "objective", "level", "stored_energy_J", "particles", "shape",
-                    "validity", "variables", "search", "simulation", "robust"});
+                    "validity", "variables", "search", "simulation", "robust", "ring"});
     for (const char* key : {"shape", "variables", "objective"})
         if (!document.contains(key)) read.fail("(top)", std::string("missing key '") + key + "'");
     OptimizeProblem problem;
@@ -257,10 +258,14 @@ nlohmann::ordered_json optimum_shape_file(const OptimizeProblem& problem, const 
     file["particles"] = objective.model.particles;
     file["stored_energy_J"] = spec.stored_energy_J;
     file["shape"] = profile_to_json(spec.profile);
-    file["validity"] = {{"self_gap_m", spec.self_gap_m},
-                        {"yield_strain", spec.yield_strain},
-                        {"thickness_m", spec.thickness_m},
+    // The limits as the search applied them (the ring's where the problem set none), and the ring
+    // itself when it is not the paper's, so that the file runs again on the ring it was made for.
+    const ShapeLimits limits = shape_limits(spec, objective.model);
+    file["validity"] = {{"self_gap_m", limits.self_gap_m},
+                        {"yield_strain", limits.yield_strain},
+                        {"thickness_m", limits.thickness_m},
                         {"rotate_to_rest", spec.rotate_to_rest}};
+    if (!is_paper_ring(objective.model.constants)) file["ring"] = ring_section(objective.model.constants);
     const StartResult& best_start = result.starts[result.best_start];
     file["optimum"] = {
         {"problem", problem.name},

@@ -175,7 +175,7 @@ std::optional<double> posterior_std_log(const ConstantsFile& file, const std::st
 }
 }  // namespace
 
-Study parse_study(const Json& document, const std::string& where) {
+Study parse_study(const Json& document, const std::string& where, const RingDescription& given_ring) {
     const JsonReader read{where};
     read.object(document, "(top)");
     Study s;
@@ -199,6 +199,11 @@ Study parse_study(const Json& document, const std::string& where) {
             read.fail("constants", e.what());
         }
     }
+    {
+        const RingDescription ring = ring_over(
+            document.contains("ring") ? parse_ring(document.at("ring"), where) : RingDescription{}, given_ring);
+        if (!ring.empty()) s.constants = apply_ring(ring, s.constants, where + ": ring");
+    }
     auto add_parameter = [&](const StudyParameter& p, const std::string& path, const std::string& name_path) {
         for (const StudyParameter& q : s.parameters)
             if (q.name == p.name) read.fail(name_path, "'" + p.name + "' is listed twice");
@@ -214,7 +219,7 @@ Study parse_study(const Json& document, const std::string& where) {
     };
     for (const auto& [key, value] : document.items()) {
         if (key == "description") s.description = read.text(value, key);
-        else if (key == "constants") continue;  // read first: the ranges may come from it
+        else if (key == "constants" || key == "ring") continue;  // read first: the ranges may come from it
         else if (key == "shape") s.shape = read.text(value, key);
         else if (key == "level") s.level = static_cast<int>(read.whole_in(value, key, 1, 3));
         else if (key == "stored_energy_J")
@@ -421,7 +426,8 @@ void validate_scene(const Study& study) {
     }
 }
 
-Study load_study(const std::string& name_or_path, const std::string& constants_file) {
+Study load_study(const std::string& name_or_path, const std::string& constants_file,
+                 const RingDescription& given_ring) {
     std::error_code error;
     Json document;
     if (!std::filesystem::exists(name_or_path, error)) {
@@ -439,7 +445,7 @@ Study load_study(const std::string& name_or_path, const std::string& constants_f
         if (document.is_object())
             document["constants"] = std::filesystem::absolute(constants_file).lexically_normal().string();
     }
-    return parse_study(document, name_or_path);
+    return parse_study(document, name_or_path, given_ring);
 }
 
 Eigen::VectorXd base_values(const Study& study) {

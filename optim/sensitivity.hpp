@@ -58,8 +58,12 @@ struct Study {
 // The parameters come as "parameters" ([{"name", "lower", "upper", "log"}, ...]) or as SALib's
 // problem dict, "problem": {"num_vars", "names", "bounds"} (uniform; no groups), not both.
 // `constants_file` (--constants) sets the study's "constants" (InputError if it has one).
-Study load_study(const std::string& name_or_path, const std::string& constants_file = "");
-Study parse_study(const nlohmann::json& document, const std::string& where);
+// `given_ring` (the command line's --ring, --diameter, ...) over the study's "ring" section, over
+// its constants file's.
+Study load_study(const std::string& name_or_path, const std::string& constants_file = "",
+                 const RingDescription& given_ring = {});
+Study parse_study(const nlohmann::json& document, const std::string& where,
+                  const RingDescription& given_ring = {});
 
 // What one run of the study gives.
 struct StudyOutputs {

@@ -121,25 +121,52 @@ py::array_t<double> points_array(const Points& x) {
     return a;
 }
 
+// The ring's keywords: the command line's flags without their dashes (ring.hpp).
+const std::map<std::string, std::optional<double> RingDescription::*>& ring_keywords() {
+    static const std::map<std::string, std::optional<double> RingDescription::*> keywords = {
+        {"diameter", &RingDescription::diameter_m},
+        {"mass", &RingDescription::mass_kg},
+        {"flexural_rigidity", &RingDescription::flexural_rigidity_Nm2},
+        {"youngs_modulus", &RingDescription::youngs_modulus_Pa},
+        {"width", &RingDescription::width_m},
+        {"thickness", &RingDescription::thickness_m},
+        {"yield_strain", &RingDescription::yield_strain},
+        {"yield_stress", &RingDescription::yield_stress_Pa}};
+    return keywords;
+}
+
+double number_keyword(const std::string& name, const py::handle& value) {
+    try {
+        return value.cast<double>();
+    } catch (const py::cast_error&) {
+        throw InputError(name + ": " + std::string(py::str(py::repr(value))) + " is not a number");
+    }
+}
+
 // The constants of a call: the paper's, under a constants file's (constants='FIT.json', as
-// --constants), under keyword overrides named as on the command line.
-ChosenConstants constants_from(const py::dict& kw) {
+// --constants), under the shape's own ring (`problem_ring`), under the call's ring (ring= a
+// preset, a ring file or a dict, then diameter=, mass=, ... over it), under keyword overrides
+// named as on the command line.
+ChosenConstants constants_from(const py::dict& kw, const RingDescription& problem_ring = {}) {
     std::string path;
     std::map<std::string, double> overrides;
+    RingDescription ring, parts;
     for (const auto& [key, value] : kw) {
         const std::string name = py::str(key);
         if (name == "constants") {
             if (!py::isinstance<py::str>(value)) throw InputError("constants: expected the path of a constants file");
             path = value.cast<std::string>();
-            continue;
-        }
-        try {
-            overrides[name] = value.cast<double>();
-        } catch (const py::cast_error&) {
-            throw InputError(name + ": " + std::string(py::str(py::repr(value))) + " is not a number");
+        } else if (name == "ring") {
+            if (py::isinstance<py::str>(value)) ring = read_ring_argument(value.cast<std::string>());
+            else if (py::isinstance<py::dict>(value)) ring = parse_ring(json_from_python(value, "ring"), "ring=");
+            else throw InputError("ring: expected a preset name, a ring file (.json) or a dict");
+        } else if (const auto field = ring_keywords().find(name); field != ring_keywords().end()) {
+            parts.*(field->second) = number_keyword(name, value);
+        } else {
+            overrides[name] = number_keyword(name, value);
         }
     }
-    return choose_constants(path, overrides);
+    return choose_constants(path, overrides, problem_ring, ring_over(ring, parts));
 }
 
 // OpenMP's thread count for the calls of one Python function (0: left as it is), put back
@@ -170,24 +197,27 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
              std::optional<int> particles, std::optional<double> dt, bool full, bool record,
              const py::dict& constants) {
     Job job;
-    const ChosenConstants call = constants_from(constants);
-    const PhysicalConstants& c = call.physical;
     SceneRequest request;
     request.level = level;
     request.energy_J = energy;
     request.particles = particles;
-    request.shape_widths = call.shape_widths;
     if (py::isinstance<py::dict>(shape)) {
         // A profile ({'basis': ...}, a problem file's "shape") or a whole shape problem
-        // ({'shape': {...}, 'validity': {...}, ...}), read as strictly as a file.
+        // ({'shape': {...}, 'validity': {...}, 'ring': {...}, ...}), read as strictly as a file.
         nlohmann::json document = json_from_python(shape, "shape");
         if (!document.contains("shape")) document = nlohmann::json{{"shape", document}};
         request.shape = "the shape dict";
-        job.scene = make_scene(parse_shape_problem(document, "shape (dict)"), request, c);
+        const ShapeProblem problem = parse_shape_problem(document, "shape (dict)");
+        const ChosenConstants call = constants_from(constants, problem.ring);
+        request.shape_widths = call.shape_widths;
+        job.scene = make_scene(problem, request, call.physical);
     } else if (py::isinstance<py::str>(shape)) {
         request.shape = shape.cast<std::string>();
-        job.scene = make_scene(request, c);
+        const ChosenConstants call = constants_from(constants, ring_of_shape(request.shape));
+        request.shape_widths = call.shape_widths;
+        job.scene = make_scene(request, call.physical);
     } else {
+        const PhysicalConstants c = constants_from(constants).physical;
         const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(shape);
         if (!a || a.ndim() != 2 || a.shape(1) != 2)
             throw InputError("shape: expected a name, a file, a profile dict, or an (N, 2) array of coordinates");
@@ -298,6 +328,10 @@ particles: N for shapes built from a profile; dt: time step [s] (default: 1.5e-5
 record: also return 'series' (numpy arrays against time), 'frames_m' (frames x N x 2) and
     'initial_coordinates_m'; implies full.
 constants: a constants file (calibrate --save, or by hand), as --constants.
+ring: the ring, as --ring: a preset ('paper'), a ring file (.json) or a dict of a "ring" section;
+    diameter (m), mass (kg), flexural_rigidity (N m^2), or youngs_modulus (Pa) with width and
+    thickness (m), thickness, yield_strain or yield_stress (Pa) over it, as the command line's
+    --diameter, ... (a shape file's own "ring" is under them).
 Further keywords override constants: k_bend, b_bend (at N = 64), k_ground, b_ground, mu_static, mu_kinetic.
 Raises InputError (a ValueError) with the command line's message for bad input, RuntimeError if unstable.)");
 

@@ -30,20 +30,33 @@ double file_value(const ConstantsFile& file, const std::string& parameter) {
 }
 
 PhysicalConstants apply_constants(const ConstantsFile& file, PhysicalConstants base) {
+    if (!file.ring.empty()) base = apply_ring(file.ring, base, file.source + ": ring");
     for (const auto& [name, value] : file.constants) set_constant(base, name, value);
     if (const std::string problem = base.validate(); !problem.empty())
         throw InputError(file.source + ": non-physical constant: " + problem);
     return base;
 }
 
-ChosenConstants choose_constants(const std::string& path, const std::map<std::string, double>& overrides) {
+ChosenConstants choose_constants(const std::string& path, const std::map<std::string, double>& overrides,
+                                 const RingDescription& problem_ring, const RingDescription& given_ring) {
     ChosenConstants chosen;
     if (!path.empty()) {
         const ConstantsFile file = read_constants_file(path);
         chosen.physical = apply_constants(file);
         chosen.shape_widths = file.shape_widths;
     }
-    for (const auto& [name, value] : overrides) set_constant(chosen.physical, name, value);
+    RingDescription given = given_ring;
+    std::map<std::string, double> constants = overrides;
+    if (const auto k_bend = constants.find("k_bend"); k_bend != constants.end()) {
+        if (given.flexural_rigidity_Nm2 || given.youngs_modulus_Pa || given.width_m)
+            throw InputError("k_bend and the ring's flexural rigidity are the same constant (R_flex = "
+                             "k_bend x the paper's particle length): give one of them");
+        given.flexural_rigidity_Nm2 = k_bend->second * kPaperEdge_m;
+        constants.erase(k_bend);
+    }
+    const RingDescription ring = ring_over(problem_ring, given);
+    if (!ring.empty()) chosen.physical = apply_ring(ring, chosen.physical, "the ring");
+    for (const auto& [name, value] : constants) set_constant(chosen.physical, name, value);
     if (const std::string problem = chosen.physical.validate(); !problem.empty())
         throw InputError("non-physical constant: " + problem);
     return chosen;
@@ -51,7 +64,7 @@ ChosenConstants choose_constants(const std::string& path, const std::map<std::st
 
 ConstantsFile parse_constants_file(const Json& document, const std::string& where) {
     const JsonReader read{where};
-    read.only_keys(document, "(top)", {"made_by", "description", "constants", "shapes", "posterior", "fit"});
+    read.only_keys(document, "(top)", {"made_by", "description", "ring", "constants", "shapes", "posterior", "fit"});
     ConstantsFile file;
     file.source = where;
     if (document.contains("made_by")) file.made_by = read.text(document.at("made_by"), "made_by");
@@ -68,7 +81,8 @@ ConstantsFile parse_constants_file(const Json& document, const std::string& wher
         if (!(x >= 0)) read.fail(path, JsonReader::readable(x) + " must not be negative");
         file.constants[name] = x;
     }
-    PhysicalConstants physical;
+    if (document.contains("ring")) file.ring = parse_ring(document.at("ring"), where);
+    PhysicalConstants physical = file.ring.empty() ? PhysicalConstants{} : apply_ring(file.ring, {}, where + ": ring");
     for (const auto& [name, value] : file.constants) set_constant(physical, name, value);
     if (const std::string problem = physical.validate(); !problem.empty())
         read.fail("constants", "non-physical constant: " + problem);
@@ -137,6 +151,7 @@ ConstantsFile read_constants_file(const std::string& path) {
 nlohmann::ordered_json constants_file_json(const ConstantsFile& file) {
     nlohmann::ordered_json j;
     if (!file.made_by.empty()) j["made_by"] = file.made_by;
+    if (!file.ring.empty()) j["ring"] = ring_json(file.ring);
     j["constants"] = nlohmann::ordered_json::object();
     for (const std::string& name : constant_names())
         if (const auto it = file.constants.find(name); it != file.constants.end()) j["constants"][name] = it->second;

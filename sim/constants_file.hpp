@@ -11,6 +11,7 @@
 
 #include "model.hpp"
 #include "problem.hpp"
+#include "ring.hpp"
 
 namespace ringjump {
 
@@ -30,6 +31,7 @@ struct ConstantsFile {
     std::string source;                            // the path, for messages and reports
     std::string made_by;
     std::map<std::string, double> constants;       // by name; the others stay as they were
+    RingDescription ring;                          // the ring the constants are for ("ring")
     std::map<std::string, double> shape_widths;    // "dish" -> dent width (fraction of L)
     std::optional<Posterior> posterior;
     nlohmann::json fit;                            // where the values came from (kept, not read)
@@ -42,16 +44,23 @@ ConstantsFile read_constants_file(const std::string& path);
 ConstantsFile parse_constants_file(const nlohmann::json& document, const std::string& where);
 nlohmann::ordered_json constants_file_json(const ConstantsFile& file);
 
-// `base` with the file's constants set (the caller then sets explicit flags over them).
+// `base` with the file's ring and constants set (the caller then sets explicit flags over them).
 PhysicalConstants apply_constants(const ConstantsFile& file, PhysicalConstants base = {});
-// The constants a run uses: the paper's, under the file's at `path` (none when empty), under
-// `overrides` by constant name (explicit flags, keywords); and the file's fitted dent widths,
-// for SceneRequest::shape_widths. InputError for a bad file or a non-physical result.
+// The constants a run uses, each source over the one before: the paper's; the constants file's
+// at `path` (none when empty), its ring and constants; the ring of the run's problem file
+// (`problem_ring`, its "ring" section) under the ring given on the command line or in Python
+// (`given_ring`: --ring, --diameter, ...); `overrides` by constant name (explicit flags,
+// keywords). `k_bend` among the overrides is a flexural rigidity on the paper's particle, so it
+// replaces the problem's rigidity, and giving it beside a given rigidity is an error. Also the
+// file's fitted dent widths, for SceneRequest::shape_widths. InputError for a bad file, an
+// incomplete ring or a non-physical result.
 struct ChosenConstants {
     PhysicalConstants physical;
     std::map<std::string, double> shape_widths;
 };
-ChosenConstants choose_constants(const std::string& path, const std::map<std::string, double>& overrides = {});
+ChosenConstants choose_constants(const std::string& path, const std::map<std::string, double>& overrides = {},
+                                 const RingDescription& problem_ring = {},
+                                 const RingDescription& given_ring = {});
 
 // The value of a posterior parameter in the file (a constant or SHAPE.width).
 double file_value(const ConstantsFile& file, const std::string& parameter);

@@ -42,9 +42,8 @@ std::string PhysicalConstants::validate() const {
 
 PhysicalConstants with_paper_bending(PhysicalConstants constants, double k_bend_at_64,
                                      double b_bend_at_64) {
-    const double edge_at_64 = kPi * constants.diameter_m / 64.0;
-    constants.flexural_rigidity_Nm2 = k_bend_at_64 * edge_at_64;
-    constants.bend_damping_Nm2s = b_bend_at_64 * edge_at_64;
+    constants.flexural_rigidity_Nm2 = k_bend_at_64 * kPaperEdge_m;
+    constants.bend_damping_Nm2s = b_bend_at_64 * kPaperEdge_m;
     return constants;
 }
 
@@ -61,9 +60,8 @@ bool is_constant_name(const std::string& name) {
 }
 
 double constant_value(const PhysicalConstants& c, const std::string& name) {
-    const double edge_at_64 = kPi * c.diameter_m / 64.0;
-    if (name == "k_bend") return c.flexural_rigidity_Nm2 / edge_at_64;
-    if (name == "b_bend") return c.bend_damping_Nm2s / edge_at_64;
+    if (name == "k_bend") return c.flexural_rigidity_Nm2 / kPaperEdge_m;
+    if (name == "b_bend") return c.bend_damping_Nm2s / kPaperEdge_m;
     if (name == "k_ground") return c.ground_stiffness_N_per_m;
     if (name == "b_ground") return c.ground_damping_Ns_per_m;
     if (name == "mu_static") return c.mu_static;
@@ -99,8 +97,8 @@ Model make_model(const PhysicalConstants& constants, int particles) {
     model.particle_mass_kg = constants.mass_kg / particles;
     model.k_bend = constants.flexural_rigidity_Nm2 / model.edge_length_m;
     model.b_bend = constants.bend_damping_Nm2s / model.edge_length_m;
-    const double ground_scale =
-        static_cast<double>(PhysicalConstants::kGroundReferenceParticles) / particles;
+    // l / kPaperEdge_m, written so that it is 64 / N to the last bit for the paper's ring.
+    const double ground_scale = (64.0 / particles) * (constants.diameter_m / kPaperDiameter_m);
     model.k_ground = constants.ground_stiffness_N_per_m * ground_scale;
     model.b_ground = constants.ground_damping_Ns_per_m * ground_scale;
     model.rest_turning_rad = 2.0 * kPi / particles;

@@ -9,17 +9,25 @@ namespace ringjump {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// The paper's particle: its ring's circumference over 64. The paper's per-particle constants
+// (k_bend, b_bend, k_ground, b_ground) are referred to it for every ring and particle count.
+constexpr double kPaperDiameter_m = 0.100;
+constexpr double kPaperEdge_m = kPi * kPaperDiameter_m / 64.0;
+
 // What a user sets: the paper's values by default (Section III, IV-E; NOTES items 1, 5, 6).
-// Everything here is a property of the strip or the ground, independent of the particle count.
+// Everything here is a property of the ring, its strip or the ground, independent of the particle
+// count; the ring's own parts are set by a ring description (ring.hpp).
 struct PhysicalConstants {
-    double diameter_m = 0.100;             // undeformed ring diameter
+    double diameter_m = kPaperDiameter_m;   // undeformed ring diameter
     double mass_kg = 0.0046;               // whole ring (NOTES 5: 4.6 g, not 64 x 0.071 g)
     double flexural_rigidity_Nm2 = 6.95e-4;  // R_flex = E I; k_bend = R_flex / l (NOTES 1)
-    // b_bend times the edge length, the material's bending viscosity: the paper's
-    // b_bend = 2e-5 N m s/rad at N = 64, so b_bend * l = 2e-5 * (pi * 0.1 / 64).
+    // The strip's bending viscosity, like R_flex a property of its section: the damping moment
+    // is this times the rate of curvature, so b_bend = this / l. The paper's b_bend = 2e-5 N m s/rad
+    // on its particle: 2e-5 * kPaperEdge_m.
     double bend_damping_Nm2s = 2e-5 * (kPi * 0.100 / 64.0);
-    // Ground Voigt constants per particle *at the paper's spacing* (N = 64). For another N they
-    // scale with the edge length, so the ground's stiffness per unit length is kept.
+    // The ground's Voigt constants per paper particle: per unit length of strip they are these
+    // over kPaperEdge_m, so a particle of length l gets these times l / kPaperEdge_m (a larger
+    // ring at the same N, proportionally stiffer particles; more particles, softer ones).
     double ground_stiffness_N_per_m = 1.0e6;
     double ground_damping_Ns_per_m = 1.0e3;
     double mu_static = 0.5;
@@ -32,20 +40,17 @@ struct PhysicalConstants {
     double strip_thickness_m = 0.15e-3;
     double yield_strain = 6.8e-3;
 
-    // The particle count at which the ground constants above are per particle.
-    static constexpr int kGroundReferenceParticles = 64;
-
     // Empty when every constant is physical; otherwise what is wrong, naming the constant.
     [[nodiscard]] std::string validate() const;
 };
 
-// The paper's k_bend and b_bend at N = 64, as a user might type them: converting keeps the
-// discretisation rule (k_bend = R_flex / l) in one place.
+// The paper's k_bend and b_bend on its particle (kPaperEdge_m), as a user might type them, for any
+// ring: converting keeps the discretisation rule (k_bend = R_flex / l) in one place.
 PhysicalConstants with_paper_bending(PhysicalConstants constants, double k_bend_at_64,
                                      double b_bend_at_64);
 
-// The constants a user names (command line, Python, calibration, studies): k_bend, b_bend (per
-// particle at N = 64, as the paper gives them), k_ground, b_ground, mu_static, mu_kinetic.
+// The constants a user names (command line, Python, calibration, studies): k_bend, b_bend,
+// k_ground, b_ground (on the paper's particle, as the paper gives them), mu_static, mu_kinetic.
 const std::vector<std::string>& constant_names();
 bool is_constant_name(const std::string& name);
 // Reads or sets one by name; InputError for any other name.
@@ -61,8 +66,8 @@ struct Model {
     double particle_mass_kg = 0;  // M / N
     double k_bend = 0;           // N m / rad, = R_flex / l
     double b_bend = 0;           // N m s / rad, = (b_bend l) / l
-    double k_ground = 0;         // N / m per particle, scaled with l
-    double b_ground = 0;         // N s / m per particle, scaled with l
+    double k_ground = 0;         // N / m per particle, = k_ground l / kPaperEdge_m
+    double b_ground = 0;         // N s / m per particle, = b_ground l / kPaperEdge_m
     double rest_turning_rad = 0;  // 2 pi / N: the circle is the rest shape
 
     [[nodiscard]] double total_mass() const { return particle_mass_kg * particles; }

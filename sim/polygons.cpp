@@ -57,7 +57,7 @@ void require_clear_of_itself(const Points& x, double self_gap_m, const std::stri
 
 }  // namespace
 
-Points oval_shape(const Model& model, double stored_energy_J, double self_gap_m) {
+Points oval_shape(const Model& model, double stored_energy_J, std::optional<double> self_gap_m) {
     if (!(stored_energy_J >= 0) || !std::isfinite(stored_energy_J))
         throw InputError("stored energy " + readable_number(stored_energy_J) +
                          " J must be finite and non-negative");
@@ -114,7 +114,7 @@ Points read_shape_csv(const std::string& path) {
 }
 
 Points prepare_traced_shape(const Model& model, const Points& raw, const std::string& source,
-                            double edge_tolerance, double self_gap_m) {
+                            double edge_tolerance, std::optional<double> self_gap_m) {
     if (raw.cols() != model.particles)
         throw InputError(source + ": has " + std::to_string(raw.cols()) +
                          " particles, the model " + std::to_string(model.particles));
@@ -131,7 +131,8 @@ Points prepare_traced_shape(const Model& model, const Points& raw, const std::st
     }
     if (signed_area(raw) <= 0)
         throw InputError(source + ": the particles run clockwise; list them counterclockwise");
-    require_clear_of_itself(raw, self_gap_m, source);
+    require_clear_of_itself(raw, self_gap_m.value_or(self_gap_of_strip(model.constants.strip_thickness_m)),
+                            source);
 
     // Least-distance projection onto exact edge lengths: SHAKE from the raw points.
     Points x = raw;

@@ -135,6 +135,7 @@ ShapeProblem parse_shape_part(const Json& document, const std::string& where) {
                                                  kMinStoredEnergy_J, 100,
                                                  "from " + Reader::readable(kMinStoredEnergy_J) + " to 100 J");
     if (document.contains("preset")) problem.preset = read.object(document.at("preset"), "preset");
+    if (document.contains("ring")) problem.ring = parse_ring(document.at("ring"), where);
     return problem;
 }
 
@@ -142,13 +143,22 @@ ShapeProblem parse_shape_problem(const Json& document, const std::string& where)
     const Reader read{where};
     // A shape file: what `ringjump optimize --out` and the presets hold, nothing else.
     read.only_keys(document, "(top)",
-                   {"description", "particles", "shape", "validity", "stored_energy_J", "preset", "optimum"});
+                   {"description", "particles", "shape", "validity", "stored_energy_J", "preset", "optimum",
+                    "ring"});
     if (document.contains("optimum")) read.object(document.at("optimum"), "optimum");
     return parse_shape_part(document, where);
 }
 
 ShapeProblem load_shape_problem(const std::string& path) {
     return parse_shape_problem(read_json_file(path), path);
+}
+
+RingDescription ring_of_shape(const std::string& shape) {
+    std::error_code error;
+    const bool json_file = shape.size() > 5 && shape.compare(shape.size() - 5, 5, ".json") == 0 &&
+                           std::filesystem::is_regular_file(shape, error);
+    if (is_preset(shape) || !json_file) return {};
+    return load_shape_problem(shape).ring;
 }
 
 Json profile_to_json(const CurvatureProfile& profile) {

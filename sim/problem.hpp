@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "model.hpp"
+#include "ring.hpp"
 #include "shapes.hpp"
 #include "simulate.hpp"
 
@@ -25,14 +26,21 @@ struct ShapeProblem {
     // energy or level.
     std::optional<double> stored_energy_J;
     nlohmann::json preset;    // for presets: the parameter, its rule and what it achieved
+    // The ring the shape is for (its "ring" section; empty: whatever ring the run is on). A
+    // command applies it under the ring of its own flags (choose_constants).
+    RingDescription ring;
 };
 
-// Reads {"shape": {...}, "particles": N, "validity": {...}, "stored_energy_J": E (optional)};
+// Reads {"shape": {...}, "particles": N, "validity": {...}, "stored_energy_J": E (optional),
+// "ring": {...} (optional)};
 // `where` names the source in errors.
 ShapeProblem parse_shape_problem(const nlohmann::json& document, const std::string& where);
 ShapeProblem load_shape_problem(const std::string& path);
+// The ring a shape request names: a shape file's (.json) "ring" section, else none (a preset, the
+// oval, coordinates). InputError for a file that cannot be read.
+RingDescription ring_of_shape(const std::string& shape);
 // The shape keys of a larger document (an optimisation problem): description, shape, particles,
-// validity, stored_energy_J, preset, strictly; other top-level keys are the caller's to check.
+// validity, stored_energy_J, preset, ring, strictly; other top-level keys are the caller's to check.
 ShapeProblem parse_shape_part(const nlohmann::json& document, const std::string& where);
 nlohmann::json profile_to_json(const CurvatureProfile& profile);
 

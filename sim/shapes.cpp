@@ -169,11 +169,11 @@ std::string ShapeValidity::problems() const {
 
 namespace {
 
-double max_surface_strain(const Model& model, const ShapeSpec& spec, const Eigen::VectorXd& theta) {
+double max_surface_strain(const Model& model, const ShapeLimits& limits, const Eigen::VectorXd& theta) {
     double strain = 0;
     for (int j = 0; j < theta.size(); ++j)
         strain = std::max(strain, std::abs(model.rest_turning_rad + theta(j)) /
-                                      model.edge_length_m * 0.5 * spec.thickness_m);
+                                      model.edge_length_m * 0.5 * limits.thickness_m);
     return strain;
 }
 
@@ -207,15 +207,25 @@ ShapeResult build_thread_shape(const Model& model, const ShapeSpec& spec) {
     place_hold_on_ground(hold);
     result.position = hold.position;
     result.theta = turning_angles(result.position).array() - model.rest_turning_rad;
-    v.self_clearance_m = min_self_distance(result.position) - spec.self_gap_m;
-    v.max_strain = max_surface_strain(model, spec, result.theta);
-    v.strain_margin = spec.yield_strain - v.max_strain;
+    const ShapeLimits limits = shape_limits(spec, model);
+    v.self_clearance_m = min_self_distance(result.position) - limits.self_gap_m;
+    v.max_strain = max_surface_strain(model, limits, result.theta);
+    v.strain_margin = limits.yield_strain - v.max_strain;
     v.hold_problem = hold_problems(hold, v.hold_violation_m);
     result.hold = std::move(hold);
     return result;
 }
 
 }  // namespace
+
+ShapeLimits shape_limits(const ShapeSpec& spec, const Model& model) {
+    const PhysicalConstants& ring = model.constants;
+    ShapeLimits limits;
+    limits.thickness_m = spec.thickness_m.value_or(ring.strip_thickness_m);
+    limits.self_gap_m = spec.self_gap_m.value_or(self_gap_of_strip(ring.strip_thickness_m));
+    limits.yield_strain = spec.yield_strain.value_or(ring.yield_strain);
+    return limits;
+}
 
 ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
     const int n = model.particles;
@@ -351,13 +361,11 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
     result.position = ring_from_bending_angles(model, result.theta);
     if (!v.closed) return result;
 
+    const ShapeLimits limits = shape_limits(spec, model);
     v.self_clearance_m =
-        min_self_distance(result.position, self_neighbour_arc(spec.self_gap_m)) - spec.self_gap_m;
-    v.max_strain = 0;
-    for (int j = 0; j < n; ++j)
-        v.max_strain = std::max(v.max_strain, std::abs(model.rest_turning_rad + result.theta(j)) /
-                                                  model.edge_length_m * 0.5 * spec.thickness_m);
-    v.strain_margin = spec.yield_strain - v.max_strain;
+        min_self_distance(result.position, self_neighbour_arc(limits.self_gap_m)) - limits.self_gap_m;
+    v.max_strain = max_surface_strain(model, limits, result.theta);
+    v.strain_margin = limits.yield_strain - v.max_strain;
     v.stand_offset_m = stand_offset(result.position);
     if (v.stand_offset_m > 0 && spec.rotate_to_rest) {
         rotate_to_resting(result.position);

@@ -14,9 +14,11 @@
 
 namespace ringjump {
 
-// Closest a ring may come to itself by default: the strip's thickness (0.15 mm) plus a margin
-// of the same size, so two touching layers of strip are never mistaken for a valid shape.
-constexpr double kDefaultSelfGap_m = 2 * 0.15e-3;
+// Closest a ring may come to itself by default: the strip's thickness plus a margin of the same
+// size, so two touching layers of strip are never mistaken for a valid shape (the paper's strip:
+// 0.3 mm).
+constexpr double self_gap_of_strip(double thickness_m) { return 2 * thickness_m; }
+constexpr double kDefaultSelfGap_m = self_gap_of_strip(PhysicalConstants{}.strip_thickness_m);
 
 // The polygon with edges of length l whose turning angle at particle j is
 // rest_turning + theta(j). Particle 0 sits at the bottom with its two edges symmetric about the
@@ -33,9 +35,9 @@ void place_on_ground(Points& x);
 // The circle squashed top and bottom by the second Fourier mode of curvature,
 // theta_j = -a cos(4 pi j / N) (the fourier profile a_2 = -1), with a set so the stored energy
 // is `stored_energy_J`; it closes by its two-fold symmetry. Energy 0 gives the circle. Throws
-// InputError when the shape is not valid (touches itself, yields).
+// InputError when the shape is not valid (touches itself, yields). No gap: the ring's.
 Points oval_shape(const Model& model, double stored_energy_J,
-                  double self_gap_m = kDefaultSelfGap_m);
+                  std::optional<double> self_gap_m = std::nullopt);
 
 // Reads particle coordinates (header `x,y`, one particle a line, metres, counterclockwise).
 // Throws InputError naming the file and line for anything malformed. Returns the raw points.
@@ -43,9 +45,10 @@ Points read_shape_csv(const std::string& path);
 
 // Checks a traced shape against a model with as many particles: equal edges within
 // `edge_tolerance` (relative) of l, counterclockwise, not touching itself; then moves it the
-// least distance onto exact edge lengths and places it on the ground. Throws InputError.
+// least distance onto exact edge lengths and places it on the ground. Throws InputError. No gap:
+// the ring's.
 Points prepare_traced_shape(const Model& model, const Points& raw, const std::string& source,
-                            double edge_tolerance = 0.02, double self_gap_m = kDefaultSelfGap_m);
+                            double edge_tolerance = 0.02, std::optional<double> self_gap_m = std::nullopt);
 
 void write_shape_csv(const std::string& path, const Points& x);
 
@@ -57,16 +60,25 @@ constexpr double kStripThickness_m = PhysicalConstants{}.strip_thickness_m;
 struct ShapeSpec {
     CurvatureProfile profile;
     double stored_energy_J = 0.0793;
-    double self_gap_m = kDefaultSelfGap_m;
-    // The strip's surface strain |kappa| t / 2 may not pass this. The strip is taken as
-    // straight when unstressed (the paper's eq. 1 counts the circle's own bending), so the
+    // The validity limits, each the ring's (the model's constants, shape_limits) unless set here.
+    // The strip's surface strain |kappa| t / 2 may not pass the yield strain. The strip is taken
+    // as straight when unstressed (the paper's eq. 1 counts the circle's own bending), so the
     // strain is that of the whole curvature, not of its change from the circle.
-    double yield_strain = kDefaultYieldStrain;
-    double thickness_m = kStripThickness_m;
+    std::optional<double> self_gap_m;
+    std::optional<double> yield_strain;
+    std::optional<double> thickness_m;
     // A shape whose centre of gravity is not above its support: rotate it to the orientation
     // it would rest in (true), or reject it (false).
     bool rotate_to_rest = true;
 };
+
+// A spec's validity limits on a model: the spec's own where it sets them, else its ring's.
+struct ShapeLimits {
+    double self_gap_m = 0;
+    double yield_strain = 0;
+    double thickness_m = 0;
+};
+ShapeLimits shape_limits(const ShapeSpec& spec, const Model& model);
 
 // How far a built shape is from each validity limit, as numbers (positive margins are valid).
 struct ShapeValidity {

@@ -462,7 +462,8 @@ int calibrate(const CalibrateOptions& o) {
     settings.relative_step = o.relative_step;
     settings.max_iterations = o.max_iterations;
     settings.progress = !o.quiet && writes;
-    const ModelSetup setup = make_setup(data, o.particles, o.dt_s);
+    ModelSetup setup = make_setup(data, o.particles, o.dt_s);
+    if (!o.ring.empty()) setup.constants = apply_ring(o.ring, setup.constants, "the ring");
     for (const std::string& name : settings.parameters) (void)parameter_value(setup, name);
     // Before any run: a prior on a parameter that is not fitted would be silently ignored.
     for (const auto& [name, prior] : settings.priors)

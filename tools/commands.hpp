@@ -15,13 +15,18 @@
 namespace ringjump::commands {
 
 // The constants a command runs on: the paper's, under a constants file's (--constants FILE, from
-// `calibrate --save` or written by hand), under explicit flags (by constant name).
+// `calibrate --save` or written by hand), under the ring of the command's problem file, under
+// the ring of the command line (--ring, --diameter, ...), under explicit flags (by constant name).
 struct ConstantsChoice {
     std::string file;
     std::map<std::string, double> flags;
+    RingDescription ring;           // the command line's
+    RingDescription problem_ring;   // the problem file's "ring" section, set by the command
 
     // The constants and the file's fitted widths (choose_constants): InputError for a bad file.
-    [[nodiscard]] ChosenConstants choose() const { return choose_constants(file, flags); }
+    [[nodiscard]] ChosenConstants choose() const {
+        return choose_constants(file, flags, problem_ring, ring);
+    }
     // "the paper's constants" or "the constants of FILE", and the flags, for a report.
     [[nodiscard]] std::string describe() const;
 };
@@ -109,6 +114,7 @@ struct CalibrateOptions {
     bool quiet = false;
     std::string results_dir;  // write calibration.md/.json here (with the step scan)
     std::string save;         // write the fit as a constants file (--constants elsewhere)
+    RingDescription ring;     // the ring the measurements were made on (--ring, --diameter, ...)
 };
 int calibrate(const CalibrateOptions& options);
 

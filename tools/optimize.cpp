@@ -130,7 +130,10 @@ void print_summary(const OptimizeProblem& problem, const SearchResult& result, c
 
 int optimize(const OptimizeOptions& o) {
     const nlohmann::json document = document_with_overrides(o);
-    OptimizeProblem problem = parse_optimize_problem(document, o.problem, o.constants.choose().physical, o.constants.file);
+    ConstantsChoice choice = o.constants;
+    if (document.is_object() && document.contains("ring"))
+        choice.problem_ring = parse_ring(document.at("ring"), o.problem);
+    OptimizeProblem problem = parse_optimize_problem(document, o.problem, choice.choose().physical, o.constants.file);
     SearchSettings& s = problem.search;
     s.threads = capped_threads(o.threads);
     if (o.time_limit_s) s.time_limit_s = *o.time_limit_s;

@@ -26,7 +26,9 @@ int render(const RenderOptions& o) {
     if (o.record_every < 1) throw InputError("--record-every " + std::to_string(o.record_every) + ": must be at least 1");
     prepare_output_folder(o.out_dir, "--out");
     SceneRequest request = o.scene;
-    const ChosenConstants constants = o.constants.choose();
+    ConstantsChoice choice = o.constants;
+    choice.problem_ring = ring_of_shape(o.scene.shape);
+    const ChosenConstants constants = choice.choose();
     request.shape_widths = constants.shape_widths;
     const Scene scene = make_scene(request, constants.physical);
     RunOptions run;

@@ -82,6 +82,34 @@ struct ConstantOptions {
     }
 };
 
+// The ring on the command line (ring.hpp): a preset or a ring file, and parts over it.
+struct RingOptions {
+    std::string ring;
+    ringjump::RingDescription parts;
+
+    void add_to(CLI::App& app) {
+        app.add_option("--ring", ring, "the ring: a preset (paper) or a ring file (.json); the parts below win");
+        app.add_option("--diameter", parts.diameter_m, "ring diameter [m] (paper 0.1)");
+        app.add_option("--mass", parts.mass_kg, "ring mass [kg] (paper 0.0046)");
+        app.add_option("--flexural-rigidity", parts.flexural_rigidity_Nm2,
+                       "R_flex = E I of the strip [N m^2] (paper 6.95e-4)");
+        app.add_option("--youngs-modulus", parts.youngs_modulus_Pa,
+                       "instead of R_flex, with --width and --thickness: E [Pa] (R_flex = E w t^3 / 12)");
+        app.add_option("--width", parts.width_m, "strip width [m] (with --youngs-modulus)");
+        app.add_option("--thickness", parts.thickness_m,
+                       "strip thickness [m]: its surface strain and self-contact gap (paper 1.5e-4)");
+        app.add_option("--yield-strain", parts.yield_strain, "the strain at which the strip yields (6.8e-3)");
+        app.add_option("--yield-stress", parts.yield_stress_Pa,
+                       "instead of the strain, with --youngs-modulus: the yield stress [Pa]");
+    }
+    // The command line's ring: InputError for a bad preset name or ring file.
+    [[nodiscard]] ringjump::RingDescription description() const {
+        const ringjump::RingDescription base = ring.empty() ? ringjump::RingDescription{}
+                                                            : ringjump::read_ring_argument(ring);
+        return ringjump::ring_over(base, parts);
+    }
+};
+
 struct SimulateOptions {
     ringjump::SceneRequest scene;
     std::optional<double> dt_s;  // default: kDefaultTimeStep_s, or half the explicit scheme's stable step
@@ -92,6 +120,7 @@ struct SimulateOptions {
     bool json = false;
     bool full = false;
     ConstantOptions constants;
+    RingOptions ring;
 };
 
 void print_summary(const std::string& label, const ringjump::Outcome& r) {
@@ -135,7 +164,10 @@ int run_simulate(const SimulateOptions& o) {
     if (!(o.max_time_s > 0 && std::isfinite(o.max_time_s))) throw InputError("--max-time: must be positive");
     if (o.record_every < 1) throw InputError("--record-every " + std::to_string(o.record_every) + ": must be at least 1");
     ringjump::prepare_output_folder(o.record_dir, "--record");
-    const ringjump::ChosenConstants constants = o.constants.choice().choose();
+    ringjump::commands::ConstantsChoice choice = o.constants.choice();
+    choice.ring = o.ring.description();
+    choice.problem_ring = ringjump::ring_of_shape(o.scene.shape);
+    const ringjump::ChosenConstants constants = choice.choose();
     ringjump::SceneRequest request = o.scene;
     request.shape_widths = constants.shape_widths;
     const ringjump::Scene scene = ringjump::make_scene(request, constants.physical);
@@ -214,6 +246,7 @@ int main(int argc, char** argv) {
     simulate->add_flag("--full", sim.full,
                        "no shortcuts: simulate the flight step by step to the apex");
     sim.constants.add_to(*simulate);
+    sim.ring.add_to(*simulate);
 
     ringjump::commands::ReproduceOptions reproduce;
     CLI::App* reproduce_cmd = app.add_subcommand(
@@ -240,10 +273,12 @@ int main(int argc, char** argv) {
     fit_cmd->add_option("--threads", fit.threads, "OpenMP threads (0: all cores)");
 
     ringjump::commands::BenchOptions bench;
+    RingOptions bench_ring;
     CLI::App* bench_cmd = app.add_subcommand(
         "bench", "run time against error over the paper's scenes (or --stress: the stability suite)");
     bench_cmd->add_option("--constants", bench.constants.file,
                      "a constants file (calibrate --save, or by hand)");
+    bench_ring.add_to(*bench_cmd);
     bench_cmd->add_option("--scenes", bench.scenes, "SHAPE:LEVEL,... (default: the 12 paper scenes)");
     bench_cmd->add_option("--results", bench.results_dir, "output folder")->capture_default_str();
     bench_cmd->add_flag("--quick", bench.quick, "a few settings only (a smoke test)");
@@ -255,11 +290,13 @@ int main(int argc, char** argv) {
                           "a ringjump program of an earlier commit, timed on the same scenes");
 
     ringjump::commands::OptimizeOptions opt;
+    RingOptions opt_ring;
     CLI::App* optimize_cmd = app.add_subcommand(
         "optimize", "search shapes at a fixed stored energy for the highest jump or the best "
                     "energy conversion (the main job)");
     optimize_cmd->add_option("--constants", opt.constants.file,
                      "a constants file (calibrate --save, or by hand)");
+    opt_ring.add_to(*optimize_cmd);
     optimize_cmd->add_option("--problem", opt.problem,
                              "problem file, or an embedded one: optimize-level1|2|3")
         ->capture_default_str();
@@ -285,11 +322,13 @@ int main(int argc, char** argv) {
         ->group("");
 
     ringjump::commands::CalibrateOptions cal;
+    RingOptions cal_ring;
     CLI::App* calibrate_cmd = app.add_subcommand(
         "calibrate", "fit the model's constants (and the presets' dent widths) to measured heights");
     calibrate_cmd->add_option("--data", cal.data,
                               "CSV: shape, level or stored_energy_J, height_mm, [sigma_mm] "
                               "(default: the paper's Table I)");
+    cal_ring.add_to(*calibrate_cmd);
     calibrate_cmd->add_option("--params", cal.parameters,
                               "comma-separated: k_bend, b_bend, k_ground, b_ground, mu_static, "
                               "mu_kinetic, SHAPE.width (default b_bend and the four presets' .width)");
@@ -315,10 +354,12 @@ int main(int argc, char** argv) {
                               "write calibration.md and calibration.json here (with a step scan)");
 
     ringjump::commands::RenderOptions ren;
+    RingOptions ren_ring;
     CLI::App* render_cmd = app.add_subcommand(
         "render", "simulate one jump and draw it: strip, animation, force, energies, shape");
     render_cmd->add_option("--constants", ren.constants.file,
                      "a constants file (calibrate --save, or by hand)");
+    ren_ring.add_to(*render_cmd);
     render_cmd->add_option("--shape", ren.scene.shape,
                            "oval, cap, cup, peanut, dish, a shape problem (.json) or coordinates (.csv)")
         ->capture_default_str();
@@ -351,10 +392,12 @@ int main(int argc, char** argv) {
     fit_threads_cmd->add_flag("--json", fth.json, "print one JSON object");
 
     ringjump::commands::SensitivityOptions sens;
+    RingOptions sens_ring;
     CLI::App* sensitivity_cmd = app.add_subcommand(
         "sensitivity", "a sensitivity study of the apex height: sweeps, elasticities, Morris, Sobol");
     sensitivity_cmd->add_option("--constants", sens.constants.file,
                      "a constants file (calibrate --save, or by hand)");
+    sens_ring.add_to(*sensitivity_cmd);
     sensitivity_cmd->add_option("--study", sens.study, "study file, or an embedded problems/study-*.json name")
         ->required();
     sensitivity_cmd->add_option("--shard", sens.shard, "I/N: run part I of N and write it (join with merge)");
@@ -446,6 +489,11 @@ int main(int argc, char** argv) {
         if (*simulate) return run_simulate(sim);
         if (*reproduce_cmd) return ringjump::commands::reproduce(reproduce);
         if (*fit_cmd) return ringjump::commands::fit_presets(fit);
+        bench.constants.ring = bench_ring.description();
+        opt.constants.ring = opt_ring.description();
+        cal.ring = cal_ring.description();
+        ren.constants.ring = ren_ring.description();
+        sens.constants.ring = sens_ring.description();
         if (*bench_cmd) return ringjump::commands::bench(bench);
         if (*optimize_cmd) return ringjump::commands::optimize(opt);
         if (*calibrate_cmd) return ringjump::commands::calibrate(cal);

@@ -107,7 +107,7 @@ int sensitivity(const SensitivityOptions& o) {
     if (o.threads < 0) throw InputError("--threads " + std::to_string(o.threads) + ": must be 0 (all cores) or more");
     int shard = 0, shards = 1;
     if (!o.shard.empty()) parse_shard(o.shard, shard, shards);
-    const Study study = load_study(o.study, o.constants.file);
+    const Study study = load_study(o.study, o.constants.file, o.constants.ring);
     validate_scene(study);
     if (!o.export_design.empty()) {
         // For SALib's analysers, or for runs elsewhere: the rows as the study would run them.
