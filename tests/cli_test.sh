@@ -481,5 +481,44 @@ if grep -q "Predicted heights with the fit's uncertainty" "$work/bands/reproduct
 expect 2 "has no posterior" reproduce --bands "$work/width.json" --results ""
 expect 0 "quantile 0.1 " predict --shape dish --level 1 --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 4 --quantile 0.1
 
+# Issue 17: the ring description. The paper's ring by name is the default to the last digit; a
+# shape file's "ring" is what the same flags give, and flags win over it; an optimum found on a
+# ring carries it, so its file runs again on that ring; bad descriptions are clear errors.
+ring_apex() { "$ringjump" simulate --level 1 --particles 32 --dt 4e-5 --json "$@" | python3 -c "import json,sys; print(json.load(sys.stdin)['apex_height_m'])"; }
+python3 - "$work" <<'PY'
+import json, sys
+work = sys.argv[1]
+shape = {"shape": {"basis": "fourier", "cosines": [-1, 0.2], "sines": [0, 0]}, "particles": 32}
+json.dump(shape, open(f"{work}/plain-shape.json", "w"))
+json.dump(dict(shape, ring={"diameter_m": 0.15, "mass_kg": 0.0069}), open(f"{work}/ring-shape.json", "w"))
+json.dump({"diameter_m": 0.15, "mass_kg": 0.0069}, open(f"{work}/ring150.json", "w"))
+small = json.load(open(f"{work}/small-optimize.json"))
+small["ring"] = {"preset": "paper", "diameter_m": 0.12, "mass_kg": 0.0055}
+small["search"]["evaluations"] = 20
+json.dump(small, open(f"{work}/ring-optimize.json", "w"))
+PY
+default=$(ring_apex --shape "$work/plain-shape.json") named=$(ring_apex --shape "$work/plain-shape.json" --ring paper)
+flags=$(ring_apex --shape "$work/plain-shape.json" --diameter 0.15 --mass 0.0069)
+file=$(ring_apex --shape "$work/ring-shape.json") ring_file=$(ring_apex --shape "$work/plain-shape.json" --ring "$work/ring150.json")
+over=$(ring_apex --shape "$work/ring-shape.json" --diameter 0.1 --mass 0.0046)
+if [[ -n "$default" && "$default" == "$named" && "$flags" == "$file" && "$flags" == "$ring_file" &&
+      "$flags" != "$default" && "$over" == "$default" ]]; then passed=$((passed + 1)); else
+    failed=$((failed + 1)); echo "FAIL: ring: default $default, --ring paper $named, flags $flags, file $file, --ring file $ring_file, flags over the file $over"; fi
+expect 0 "apex height" simulate --shape dish --level 3 --ring ring-stainless-150mm --particles 32 --dt 4e-5
+expect 0 "apex height" simulate --shape dish --youngs-modulus 2e11 --width 0.012 --thickness 1.5e-4 --particles 32 --dt 4e-5
+expect 2 "diameter_m \(--diameter\) = 150 m is out of range" simulate --shape dish --diameter 150
+expect 2 "thickness_m \(--thickness\) is missing" simulate --shape dish --youngs-modulus 2e11 --width 0.012
+expect 2 "the rigidity is given twice" simulate --shape dish --flexural-rigidity 1e-3 --youngs-modulus 2e11 --width 0.012 --thickness 1e-4
+expect 2 "k_bend and the ring's flexural rigidity" simulate --shape dish --k-bend 0.2 --flexural-rigidity 1e-3
+expect 2 "needs youngs_modulus_Pa" simulate --shape dish --yield-stress 1e9
+expect 2 "unknown ring preset|not a ring preset" simulate --shape dish --ring steel
+expect 2 "does not exist" simulate --shape dish --ring "$work/no-ring.json"
+echo '{"diameter": 0.15}' > "$work/typo-ring.json"
+expect 2 "typo-ring.json: ring.diameter: unknown key" simulate --shape dish --ring "$work/typo-ring.json"
+expect 0 "above the dish" optimize --problem "$work/ring-optimize.json" --quiet --out "$work/ring-best.json"
+if python3 -c "import json,sys; d=json.load(open(sys.argv[1])); sys.exit(0 if d['ring']['diameter_m'] == 0.12 else 1)" "$work/ring-best.json" &&
+   [[ $(ring_apex --shape "$work/ring-best.json") != $(ring_apex --shape "$work/ring-best.json" --ring paper) ]]; then
+    passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: an optimum on a 120 mm ring does not carry its ring"; fi
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -38,6 +38,27 @@ def test_constants_and_errors_are_those_of_the_command_line():
         ringjump.simulate(np.zeros((3, 2)))
 
 
+def test_a_ring_of_ones_own_by_keywords_as_on_the_command_line(tmp_path):
+    # Issue 17: diameter=, mass=, ... are --diameter, --mass, ...; ring= is --ring.
+    args = dict(level=1, particles=32, dt=4e-5)
+    ours = ringjump.simulate("dish", diameter=0.15, mass=0.0069, **args)
+    theirs = cli("simulate", "--shape", "dish", "--level", "1", "--particles", "32", "--dt", "4e-5",
+                 "--diameter", "0.15", "--mass", "0.0069", "--json")
+    assert ours["apex_height_m"] == theirs["apex_height_m"]
+    assert ringjump.simulate("dish", ring="paper", **args)["apex_height_m"] == \
+        ringjump.simulate("dish", **args)["apex_height_m"]
+    as_dict = ringjump.simulate("dish", ring={"diameter_m": 0.15, "mass_kg": 0.0069}, **args)
+    assert as_dict["apex_height_m"] == ours["apex_height_m"]
+    steel = ringjump.simulate("dish", youngs_modulus=2e11, width=0.012, thickness=1.5e-4, **args)
+    assert steel["apex_height_m"] != ours["apex_height_m"]
+    with pytest.raises(ringjump.InputError, match="thickness_m"):
+        ringjump.simulate("dish", youngs_modulus=2e11, width=0.012)
+    with pytest.raises(ringjump.InputError, match="out of range"):
+        ringjump.simulate("dish", diameter=150)
+    with pytest.raises(ringjump.InputError, match="not a number"):
+        ringjump.simulate("dish", mass="5 g")
+
+
 def test_recording_gives_time_series_and_frames():
     r = ringjump.simulate("cup", level=1, particles=32, dt=2e-5, record=True)
     series = r["series"]
