@@ -13,12 +13,20 @@
 
 namespace ringjump::optim {
 
-const char* goal_name(Goal goal) { return goal == Goal::height ? "height" : "conversion"; }
+const char* goal_name(Goal goal) {
+    switch (goal) {
+        case Goal::height: return "height";
+        case Goal::conversion: return "conversion";
+        case Goal::distance: return "distance";
+    }
+    return "height";
+}
 
 Goal parse_goal(const std::string& name) {
     if (name == "height") return Goal::height;
     if (name == "conversion") return Goal::conversion;
-    throw InputError("unknown objective '" + name + "' (height or conversion)");
+    if (name == "distance") return Goal::distance;
+    throw InputError("unknown objective '" + name + "' (height, conversion or distance)");
 }
 
 namespace {
@@ -178,8 +186,19 @@ Evaluation evaluate(const ShapeObjective& objective, const Eigen::VectorXd& x) {
         return e;
     }
     const auto goal_of = [&](const Outcome& o) {
-        return objective.goal == Goal::height ? o.apex_height_m : std::max(o.conversion, 0.0);
+        switch (objective.goal) {
+            case Goal::height: return o.apex_height_m;
+            case Goal::conversion: return std::max(o.conversion, 0.0);
+            case Goal::distance: return std::abs(o.horizontal_displacement_m);
+        }
+        return o.apex_height_m;
     };
+    // Below the height asked, a jump is infeasible: scored by its shortfall relative to that
+    // height (in (-1, 0), below every feasible distance), so the search climbs back to it.
+    if (objective.min_height_m > 0 && e.outcome.apex_height_m < objective.min_height_m) {
+        e.score = -violation - (objective.min_height_m - e.outcome.apex_height_m) / objective.min_height_m;
+        return e;
+    }
     if (!objective.robust) {
         e.valid = true;
         e.score = goal_of(e.outcome);

@@ -17,9 +17,10 @@ namespace ringjump::optim {
 enum class Goal {
     height,      // apex of the centre of gravity [m]
     conversion,  // M g (h_apex - h_start) / dU
+    distance,    // how far the centre of gravity lands sideways: |x at the apex - x at rest| [m]
 };
 const char* goal_name(Goal goal);
-Goal parse_goal(const std::string& name);  // InputError for anything but height, conversion
+Goal parse_goal(const std::string& name);  // InputError for anything but height, conversion, distance
 
 // One free number of a curvature profile, by name: cosines[i], sines[i], nodes[i],
 // bumps[i].at, bumps[i].width or bumps[i].height (i from 0).
@@ -54,6 +55,9 @@ struct ShapeObjective {
     // with no polish after it searches at run.dt_s.
     std::optional<double> explore_dt_s;
     std::optional<RobustGoal> robust;
+    // The farthest jump at a height: a shape whose apex is below this scores as infeasible, by
+    // its shortfall (distance only; 0: any height).
+    double min_height_m = 0;
 
     [[nodiscard]] int dimension() const { return static_cast<int>(variables.size()); }
     [[nodiscard]] Eigen::VectorXd lower() const;

@@ -147,7 +147,7 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
     const Reader read{where};
     read.only_keys(document, "(top)",
                    {"description", "objective", "level", "stored_energy_J", "particles", "shape",
-                    "validity", "variables", "search", "simulation", "robust", "ring"});
+                    "validity", "variables", "search", "simulation", "robust", "ring", "min_height_m"});
     for (const char* key : {"shape", "variables", "objective"})
         if (!document.contains(key)) read.fail("(top)", std::string("missing key '") + key + "'");
     OptimizeProblem problem;
@@ -177,6 +177,12 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
         objective.goal = parse_goal(read.text(document.at("objective"), "objective"));
     } catch (const InputError& e) {
         read.fail("objective", e.what());
+    }
+    if (document.contains("min_height_m")) {
+        if (objective.goal != Goal::distance)
+            read.fail("min_height_m", "a height to reach is for the distance objective (the farthest jump at a height)");
+        objective.min_height_m = read.number_in(document.at("min_height_m"), "min_height_m", 0, 100,
+                                                "from 0 to 100 m");
     }
     objective.variables = parse_variables(document.at("variables"), read);
     if (document.contains("simulation")) {

@@ -520,5 +520,17 @@ if python3 -c "import json,sys; d=json.load(open(sys.argv[1])); sys.exit(0 if d[
    [[ $(ring_apex --shape "$work/ring-best.json") != $(ring_apex --shape "$work/ring-best.json" --ring paper) ]]; then
     passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: an optimum on a 120 mm ring does not carry its ring"; fi
 
+# Issue 17: the farthest jump at a height, an objective like the others.
+python3 - "$work" <<'PY'
+import json, sys
+small = json.load(open(f"{sys.argv[1]}/small-optimize.json"))
+small.update(objective="distance", min_height_m=0.3)
+small["shape"]["sines"] = [0.3, 0, 0]
+small["variables"][0]["names"] += ["sines[0]", "sines[1]"]
+json.dump(small, open(f"{sys.argv[1]}/distance.json", "w"))
+PY
+expect 0 "distance     the best lands .* sideways at its apex .*held to an apex of 300.0 mm" optimize --problem "$work/distance.json" --quiet
+expect 0 '"objective": "distance"' optimize --problem "$work/distance.json" --quiet --json --evals 20
+expect 2 "min_height_m: a height to reach is for the distance objective" optimize --problem "$work/small-optimize.json" --min-height 0.3
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -52,6 +52,42 @@ TEST(Objective, IsTheSimulatorsAnswerForTheSameShape) {
     EXPECT_EQ(evaluate(c.objective, x).score, direct.conversion);
 }
 
+// The farthest jump (issue 17): the score is how far the centre of gravity has gone sideways at
+// the apex, whichever way (a mirrored shape scores the same); below the height asked a jump is
+// infeasible, scored by its relative shortfall; the height is the distance objective's alone.
+TEST(Objective, TheFarthestJumpAtAHeight) {
+    nlohmann::json document = small_problem();
+    document["objective"] = "distance";
+    document["shape"]["sines"] = {0.3, 0.2, 0, 0};  // asymmetric: it jumps sideways
+    const OptimizeProblem p = parse(document);
+    Eigen::VectorXd x(3);
+    x << 0.2, 0.1, -0.05;
+    const Evaluation e = evaluate(p.objective, x);
+    ASSERT_TRUE(e.valid);
+    EXPECT_GT(std::abs(e.outcome.horizontal_displacement_m), 1e-3);
+    EXPECT_EQ(e.score, std::abs(e.outcome.horizontal_displacement_m));
+    // The mirror image: sines change sign, the same distance the other way.
+    nlohmann::json mirrored = document;
+    mirrored["shape"]["sines"] = {-0.3, -0.2, 0, 0};
+    const Evaluation m = evaluate(parse(mirrored).objective, x);
+    EXPECT_NEAR(m.outcome.horizontal_displacement_m, -e.outcome.horizontal_displacement_m, 1e-9);
+    EXPECT_NEAR(m.score, e.score, 1e-9);
+    // Held to twice its height: infeasible, by its shortfall of a half.
+    OptimizeProblem high = p;
+    high.objective.min_height_m = 2 * e.outcome.apex_height_m;
+    const Evaluation h = evaluate(high.objective, x);
+    EXPECT_FALSE(h.valid);
+    EXPECT_NEAR(h.score, -0.5, 1e-12);
+    OptimizeProblem low = p;
+    low.objective.min_height_m = 0.5 * e.outcome.apex_height_m;
+    EXPECT_EQ(evaluate(low.objective, x).score, e.score);
+    nlohmann::json wrong = small_problem();
+    wrong["min_height_m"] = 0.5;
+    EXPECT_THROW(parse(wrong), InputError);  // a height for the height objective: meaningless
+    document["min_height_m"] = -1;
+    EXPECT_THROW(parse(document), InputError);
+}
+
 // Over random points of a box wide enough to hold many invalid shapes: an invalid shape is
 // never simulated and scores below zero by its distance from validity; a valid one is simulated
 // and scores its height.

@@ -79,6 +79,7 @@ void draw_figure(const std::string& script, const std::vector<std::string>& argu
 struct OptimizeOptions {
     std::string problem = "optimize-level3";  // embedded name or file
     std::optional<std::string> objective;     // overrides the problem's
+    std::optional<double> min_height_m;       // the distance objective's height to reach
     std::optional<std::string> global, local;
     std::optional<long> evaluations;
     std::optional<int> starts;

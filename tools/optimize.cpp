@@ -60,6 +60,7 @@ nlohmann::json document_with_overrides(const OptimizeOptions& o) {
     nlohmann::json& search = document["search"];
     if (!search.is_object()) search = nlohmann::json::object();
     if (o.objective) document["objective"] = *o.objective;
+    if (o.min_height_m) document["min_height_m"] = *o.min_height_m;
     if (o.global) search["global"] = *o.global;
     if (o.local) search["local"] = *o.local;
     if (o.evaluations) search["evaluations"] = *o.evaluations;
@@ -101,6 +102,12 @@ void print_summary(const OptimizeProblem& problem, const SearchResult& result, c
     std::printf("\nbest         %.1f %% %s the dish; found by %s in start %d\n",
                 std::abs(over_dish) * 100, over_dish >= 0 ? "above" : "below",
                 result.starts[result.best_start].found_by.c_str(), result.best_start);
+    if (objective.goal == Goal::distance) {
+        std::printf("distance     the best lands %.1f mm sideways at its apex (the dish %.1f mm)", 
+                    best.horizontal_displacement_m * 1e3, dish.horizontal_displacement_m * 1e3);
+        if (objective.min_height_m > 0) std::printf(", held to an apex of %.1f mm or more", objective.min_height_m * 1e3);
+        std::printf("; take-off at %.1f deg from the vertical\n", best.takeoff_angle_deg);
+    }
     if (objective.robust) {
         const RobustGoal& r = *objective.robust;
         const char* unit = objective.goal == Goal::height ? " mm" : "";

@@ -300,8 +300,11 @@ int main(int argc, char** argv) {
     optimize_cmd->add_option("--problem", opt.problem,
                              "problem file, or an embedded one: optimize-level1|2|3")
         ->capture_default_str();
-    optimize_cmd->add_option("--objective", opt.objective, "height or conversion (overrides the problem)")
-        ->check(CLI::IsMember({"height", "conversion"}));
+    optimize_cmd->add_option("--objective", opt.objective,
+                             "height, conversion or distance (sideways, at the apex; overrides the problem)")
+        ->check(CLI::IsMember({"height", "conversion", "distance"}));
+    optimize_cmd->add_option("--min-height", opt.min_height_m,
+                             "distance: the apex a jump must reach [m] (the farthest jump at a height)");
     optimize_cmd->add_option("--algorithm", opt.global,
                              "global stage: cmaes, crs2, direct-l, isres, esch or none");
     optimize_cmd->add_option("--local", opt.local, "local polish: bobyqa, cobyla, sbplx, neldermead or none");
