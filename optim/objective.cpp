@@ -175,6 +175,9 @@ Evaluation evaluate(const ShapeObjective& objective, const Eigen::VectorXd& x) {
     double violation = 0;
     for (double c : e.constraints) violation += std::max(c, 0.0);
     if (!std::isfinite(violation)) violation = 1e6;
+    // With a height to reach, a valid jump below it scores in (-1, 0); every invalid shape is
+    // then put below that, so the order stays: reaches it > valid but low > invalid > unstable.
+    if (objective.min_height_m > 0) violation += 1;
     if (!shape.validity.valid()) {
         e.score = -violation;
         return e;
@@ -196,7 +199,7 @@ Evaluation evaluate(const ShapeObjective& objective, const Eigen::VectorXd& x) {
     // Below the height asked, a jump is infeasible: scored by its shortfall relative to that
     // height (in (-1, 0), below every feasible distance), so the search climbs back to it.
     if (objective.min_height_m > 0 && e.outcome.apex_height_m < objective.min_height_m) {
-        e.score = -violation - (objective.min_height_m - e.outcome.apex_height_m) / objective.min_height_m;
+        e.score = -(objective.min_height_m - e.outcome.apex_height_m) / objective.min_height_m;
         return e;
     }
     if (!objective.robust) {

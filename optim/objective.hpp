@@ -87,6 +87,8 @@ struct Evaluation {
     // Height [m] or conversion of a valid shape (never negative); otherwise minus the summed
     // positive constraint values, minus one more for an unstable run: a smooth penalty that
     // ranks every invalid shape below every valid one and grows with the distance from validity.
+    // With a height to reach (min_height_m), a valid jump below it scores minus its relative
+    // shortfall, in (-1, 0), and every invalid shape one less than otherwise.
     double score = 0;
     Outcome outcome;           // of the run (when valid); of the nominal model when robust
     std::vector<double> draw_goals;  // robust: the goal at each draw, in draw order

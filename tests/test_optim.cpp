@@ -78,6 +78,14 @@ TEST(Objective, TheFarthestJumpAtAHeight) {
     const Evaluation h = evaluate(high.objective, x);
     EXPECT_FALSE(h.valid);
     EXPECT_NEAR(h.score, -0.5, 1e-12);
+    // An invalid shape (here: a strip that yields at once) ranks below every valid one that
+    // falls short, however short.
+    OptimizeProblem brittle = high;
+    brittle.objective.base.yield_strain = 1e-4;
+    const Evaluation b = evaluate(brittle.objective, x);
+    ASSERT_FALSE(b.valid);
+    EXPECT_GT(b.constraints[1], 0.0);  // the strain constraint is what is violated
+    EXPECT_LT(b.score, -1);
     OptimizeProblem low = p;
     low.objective.min_height_m = 0.5 * e.outcome.apex_height_m;
     EXPECT_EQ(evaluate(low.objective, x).score, e.score);
