@@ -101,6 +101,61 @@ double min_self_distance(const Points& x) {
     return nearest;
 }
 
+std::optional<std::pair<int, int>> find_self_crossing(const Points& x) {
+    const int n = static_cast<int>(x.cols());
+    if (n < 4) return std::nullopt;
+    std::vector<double> lengths(n);
+    for (int j = 0; j < n; ++j) lengths[j] = edge(x, j).norm();
+    std::vector<double> sorted = lengths;
+    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+    const double x0 = x.row(0).minCoeff(), y0 = x.row(1).minCoeff();
+    const double extent = std::max(x.row(0).maxCoeff() - x0, x.row(1).maxCoeff() - y0);
+    if (!std::isfinite(extent)) return std::nullopt;
+    // Cells of two median edges (a typical edge spans one or two); coarser while the long edges'
+    // boxes would fill more than 8 n cells. At most about 1e6 cells a side, so keys fit.
+    double cell = std::max({2 * sorted[n / 2], extent * 1e-6, 1e-300});
+    auto cells_of = [&](int j, double size) {
+        const Eigen::Vector2d a = x.col(j), b = x.col(wrap(j + 1, n));
+        const auto lo_x = static_cast<long long>((std::min(a.x(), b.x()) - x0) / size);
+        const auto hi_x = static_cast<long long>((std::max(a.x(), b.x()) - x0) / size);
+        const auto lo_y = static_cast<long long>((std::min(a.y(), b.y()) - y0) / size);
+        const auto hi_y = static_cast<long long>((std::max(a.y(), b.y()) - y0) / size);
+        return std::array<long long, 4>{lo_x, hi_x, lo_y, hi_y};
+    };
+    for (;;) {
+        double count = 0;
+        for (int j = 0; j < n; ++j) {
+            const auto [lx, hx, ly, hy] = cells_of(j, cell);
+            count += static_cast<double>((hx - lx + 1) * (hy - ly + 1));
+        }
+        if (count <= 8.0 * n) break;
+        cell *= 2;
+    }
+    const long long side = static_cast<long long>(extent / cell) + 2;
+    std::vector<std::pair<long long, int>> entries;  // (cell key, edge)
+    entries.reserve(static_cast<std::size_t>(2 * n));
+    for (int j = 0; j < n; ++j) {
+        const auto [lx, hx, ly, hy] = cells_of(j, cell);
+        for (long long cx = lx; cx <= hx; ++cx)
+            for (long long cy = ly; cy <= hy; ++cy) entries.emplace_back(cx * side + cy, j);
+    }
+    std::sort(entries.begin(), entries.end());
+    for (std::size_t first = 0; first < entries.size();) {
+        std::size_t last = first;
+        while (last < entries.size() && entries[last].first == entries[first].first) ++last;
+        for (std::size_t p = first; p < last; ++p)
+            for (std::size_t q = p + 1; q < last; ++q) {
+                const int i = std::min(entries[p].second, entries[q].second);
+                const int j = std::max(entries[p].second, entries[q].second);
+                if (j - i <= 1 || j - i == n - 1) continue;  // neighbours share a particle
+                if (segment_distance(x.col(i), x.col(wrap(i + 1, n)), x.col(j), x.col(wrap(j + 1, n))) == 0)
+                    return std::make_pair(i, j);
+            }
+        first = last;
+    }
+    return std::nullopt;
+}
+
 double min_self_distance(const Points& x, double neighbour_arc_m) {
     const int n = static_cast<int>(x.cols());
     if (n < 4) return std::numeric_limits<double>::infinity();

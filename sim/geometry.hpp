@@ -3,6 +3,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
+#include <utility>
 
 #include "state.hpp"
 
@@ -58,6 +60,10 @@ double min_self_distance(const Points& x);
 // only nearby bins compared, the grid coarsened until the nearest pair is found; the result is
 // exactly the minimum over the pairs considered.
 double min_self_distance(const Points& x, double neighbour_arc_m);
+// Two edges of the closed polygon that cross or touch (sharing no particle), as their indices
+// i < j; nothing when it is simple. For outlines of millions of points: edges are sorted into
+// grid cells about two typical edges wide and only those sharing a cell compared (O(n log n)).
+std::optional<std::pair<int, int>> find_self_crossing(const Points& x);
 // Arc length within which two parts of a strip cannot be judged to touch by a gap of `gap_m`:
 // folding back onto itself at that distance takes at least a half-turn of diameter gap_m.
 inline double self_neighbour_arc(double gap_m) { return 0.5 * 3.14159265358979323846 * gap_m; }
