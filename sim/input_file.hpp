@@ -30,6 +30,15 @@ inline std::string read_text_file(const std::string& path, const std::string& ki
                          std::to_string(kMaxInputFileBytes >> 20) + " MiB for an input file");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError("cannot open file '" + path + "'");
+    // Read in one piece when the size is known (a traced outline of 1e6 points is 40 MB: a
+    // stream copy takes most of a second), else through the stream.
+    if (!error) {
+        std::string text(static_cast<std::size_t>(size), '\0');
+        in.read(text.data(), static_cast<std::streamsize>(size));
+        if (in.bad()) throw InputError("cannot read file '" + path + "'");
+        text.resize(static_cast<std::size_t>(in.gcount()));
+        return text;
+    }
     std::ostringstream text;
     text << in.rdbuf();
     if (in.bad()) throw InputError("cannot read file '" + path + "'");
