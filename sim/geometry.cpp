@@ -62,14 +62,15 @@ double perimeter(const Points& x) {
     return length;
 }
 
-namespace {
-
 double point_segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
                               const Eigen::Vector2d& b) {
     const Eigen::Vector2d ab = b - a;
-    const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    const double length2 = ab.squaredNorm();
+    const double t = length2 > 0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
     return (a + t * ab - p).norm();
 }
+
+namespace {
 
 double cross2(const Eigen::Vector2d& u, const Eigen::Vector2d& v) {
     return u.x() * v.y() - u.y() * v.x();

@@ -51,6 +51,9 @@ double spin_rate(const Points& x, const Points& v);
 double signed_area(const Points& x);  // positive when counterclockwise
 double perimeter(const Points& x);
 
+// Distance from p to the segment from a to b (a point when a = b).
+double point_segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b);
+
 // Smallest distance between two edges that are not neighbours (share no particle, nor are next
 // but one), 0 when two such edges cross. A measure of how far the polygon is from touching itself.
 double min_self_distance(const Points& x);
