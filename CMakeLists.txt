@@ -101,6 +101,7 @@ add_library(ringjump_sim
   sim/explicit_integrator.cpp
   sim/profile.cpp
   sim/polygons.cpp
+  sim/outline.cpp
   sim/shapes.cpp
   sim/simulate.cpp
   sim/problem.cpp
@@ -169,7 +170,7 @@ install(FILES
   sim/model.hpp sim/errors.hpp sim/points.hpp sim/state.hpp sim/ledger.hpp sim/contact_law.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
   sim/problem.hpp sim/threads.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
   sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp sim/version.hpp
-  sim/constants_file.hpp sim/scene.hpp
+  sim/constants_file.hpp sim/scene.hpp sim/outline.hpp
   optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
   optim/sensitivity.hpp optim/posterior.hpp optim/batch.hpp
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump)

@@ -45,16 +45,6 @@ std::string readable_number(double x) {
     return out.str();
 }
 
-void require_clear_of_itself(const Points& x, double self_gap_m, const std::string& what) {
-    const double nearest = min_self_distance(x, self_neighbour_arc(self_gap_m));
-    if (nearest < self_gap_m) {
-        std::ostringstream out;
-        out << what << " comes within " << nearest * 1e3 << " mm of itself (needs at least "
-            << self_gap_m * 1e3 << " mm: the strip's thickness plus a margin)";
-        throw InputError(out.str());
-    }
-}
-
 }  // namespace
 
 Points oval_shape(const Model& model, double stored_energy_J, double self_gap_m) {
@@ -78,38 +68,68 @@ Points oval_shape(const Model& model, double stored_energy_J, double self_gap_m)
     return make_shape(model, spec, what.str());
 }
 
-Points read_shape_csv(const std::string& path) {
+Points read_coordinates_csv(const std::string& path, int max_points, const std::string& limit_name) {
     const std::vector<CsvRow> rows =
-        read_csv_file(path, kMaxParticles + 1, "the limit of " + std::to_string(kMaxParticles) + " particles");
+        read_csv_file(path, static_cast<std::size_t>(max_points) + 1, limit_name);
     std::vector<Eigen::Vector2d> points;
+    points.reserve(rows.size());
     bool header = false;
     for (const CsvRow& row : rows) {
         if (row.comment) continue;
-        const std::string where = path + ":" + std::to_string(row.line);
-        std::string line;
-        for (const std::string& f : row.fields) line += (line.empty() ? "" : ",") + f;
+        auto where = [&] { return path + ":" + std::to_string(row.line); };
+        auto line = [&] {
+            std::string text;
+            for (const std::string& f : row.fields) text += (text.empty() ? "" : ",") + f;
+            return text;
+        };
         if (!header) {
             if (row.fields.size() != 2 || trim_blanks(row.fields[0]) != "x" ||
                 trim_blanks(row.fields[1]) != "y")
-                throw InputError(where + ": expected the header 'x,y', found '" + line + "'");
+                throw InputError(where() + ": expected the header 'x,y', found '" + line() + "'");
             header = true;
             continue;
         }
         if (row.fields.size() != 2)
-            throw InputError(where + ": expected two numbers 'x,y', found '" + line + "'");
+            throw InputError(where() + ": expected two numbers 'x,y', found '" + line() + "'");
         const auto xv = parse_finite_number(row.fields[0]), yv = parse_finite_number(row.fields[1]);
-        if (!xv || !yv) throw InputError(where + ": '" + line + "' is not a pair of finite numbers");
+        if (!xv || !yv) throw InputError(where() + ": '" + line() + "' is not a pair of finite numbers");
         points.emplace_back(*xv, *yv);
     }
     if (!header) throw InputError(path + ": empty file, expected a header 'x,y'");
-    if (points.size() < 8)
-        throw InputError(path + ": " + std::to_string(points.size()) +
-                         " particles; a ring needs at least 8");
-    if (points.size() > static_cast<std::size_t>(kMaxParticles))
-        throw InputError(path + ": " + std::to_string(points.size()) + " particles, above the limit of " +
-                         std::to_string(kMaxParticles));
+    if (points.size() > static_cast<std::size_t>(max_points))
+        throw InputError(path + ": " + std::to_string(points.size()) + " points, above " + limit_name);
     Points x(2, static_cast<Eigen::Index>(points.size()));
     for (std::size_t j = 0; j < points.size(); ++j) x.col(static_cast<Eigen::Index>(j)) = points[j];
+    return x;
+}
+
+Points read_shape_csv(const std::string& path) {
+    const Points x = read_coordinates_csv(
+        path, kMaxParticles,
+        "the limit of " + std::to_string(kMaxParticles) + " particles (an outline of more points: --resample)");
+    if (x.cols() < 8)
+        throw InputError(path + ": " + std::to_string(x.cols()) + " particles; a ring needs at least 8");
+    return x;
+}
+
+void require_clear_of_itself(const Points& x, double self_gap_m, const std::string& what) {
+    const double nearest = min_self_distance(x, self_neighbour_arc(self_gap_m));
+    if (nearest < self_gap_m) {
+        std::ostringstream out;
+        out << what << " comes within " << nearest * 1e3 << " mm of itself (needs at least "
+            << self_gap_m * 1e3 << " mm: the strip's thickness plus a margin)";
+        throw InputError(out.str());
+    }
+}
+
+Points project_onto_edge_lengths(const Model& model, const Points& raw, const std::string& source) {
+    // Least-distance projection onto exact edge lengths: SHAKE from the raw points.
+    Points x = raw;
+    EdgeConstraints constraints;
+    constraints.factorize(model, raw);
+    Eigen::VectorXd multipliers;
+    if (!constraints.project_positions(model, x, multipliers, 1e-14))
+        throw InputError(source + ": cannot be brought to equal edge lengths");
     return x;
 }
 
@@ -118,6 +138,15 @@ Points prepare_traced_shape(const Model& model, const Points& raw, const std::st
     if (raw.cols() != model.particles)
         throw InputError(source + ": has " + std::to_string(raw.cols()) +
                          " particles, the model " + std::to_string(model.particles));
+    // A perimeter about 1000 times the circumference is an outline in millimetres.
+    const double size_ratio = perimeter(raw) / model.circumference_m;
+    if (size_ratio > 100 && size_ratio < 1e4) {
+        std::ostringstream out;
+        out << source << ": its perimeter is " << perimeter(raw) << " m, " << size_ratio
+            << " times the ring's circumference pi d = " << model.circumference_m * 1e3
+            << " mm: are the coordinates in millimetres? (--units mm)";
+        throw InputError(out.str());
+    }
     for (int k = 0; k < raw.cols(); ++k) {
         const double ratio = edge(raw, k).norm() / model.edge_length_m;
         if (std::abs(ratio - 1.0) > edge_tolerance) {
@@ -125,21 +154,16 @@ Points prepare_traced_shape(const Model& model, const Points& raw, const std::st
             out << source << ": edge " << k << " (particles " << k << " to "
                 << wrap(k + 1, model.particles) << ") is " << edge(raw, k).norm() * 1e3
                 << " mm; every edge must be l = " << model.edge_length_m * 1e3
-                << " mm (circumference pi d / N) within " << edge_tolerance * 100 << " %";
+                << " mm (circumference pi d / N) within " << edge_tolerance * 100
+                << " % (an outline of any spacing: --resample)";
             throw InputError(out.str());
         }
     }
     if (signed_area(raw) <= 0)
-        throw InputError(source + ": the particles run clockwise; list them counterclockwise");
+        throw InputError(source + ": the particles run clockwise; list them counterclockwise "
+                                  "(or --resample, which turns an outline round)");
     require_clear_of_itself(raw, self_gap_m, source);
-
-    // Least-distance projection onto exact edge lengths: SHAKE from the raw points.
-    Points x = raw;
-    EdgeConstraints constraints;
-    constraints.factorize(model, raw);
-    Eigen::VectorXd multipliers;
-    if (!constraints.project_positions(model, x, multipliers, 1e-14))
-        throw InputError(source + ": cannot be brought to equal edge lengths");
+    Points x = project_onto_edge_lengths(model, raw, source);
     place_on_ground(x);
     return x;
 }

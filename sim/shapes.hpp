@@ -37,8 +37,11 @@ void place_on_ground(Points& x);
 Points oval_shape(const Model& model, double stored_energy_J,
                   double self_gap_m = kDefaultSelfGap_m);
 
-// Reads particle coordinates (header `x,y`, one particle a line, metres, counterclockwise).
-// Throws InputError naming the file and line for anything malformed. Returns the raw points.
+// Reads coordinates (header `x,y`, one point a line), at most `max_points` of them (InputError
+// naming `limit_name` beyond). Throws InputError naming the file and line for anything malformed.
+Points read_coordinates_csv(const std::string& path, int max_points, const std::string& limit_name);
+// Reads particle coordinates (header `x,y`, one particle a line, metres, counterclockwise), 8
+// to kMaxParticles of them. Returns the raw points.
 Points read_shape_csv(const std::string& path);
 
 // Checks a traced shape against a model with as many particles: equal edges within
@@ -46,6 +49,13 @@ Points read_shape_csv(const std::string& path);
 // least distance onto exact edge lengths and places it on the ground. Throws InputError.
 Points prepare_traced_shape(const Model& model, const Points& raw, const std::string& source,
                             double edge_tolerance = 0.02, double self_gap_m = kDefaultSelfGap_m);
+
+// InputError naming `what` when the ring comes closer to itself than `self_gap_m` (neighbours
+// along the strip skipped: self_neighbour_arc).
+void require_clear_of_itself(const Points& x, double self_gap_m, const std::string& what);
+// The least-distance move of `raw` onto exact edge lengths l (SHAKE), not placed; InputError
+// naming `source` when it cannot be done.
+Points project_onto_edge_lengths(const Model& model, const Points& raw, const std::string& source);
 
 void write_shape_csv(const std::string& path, const Points& x);
 

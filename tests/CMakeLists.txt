@@ -1,6 +1,7 @@
 include(GoogleTest)
 add_executable(ringjump_tests
   test_geometry.cpp
+  test_outline.cpp
   test_cyclic_band.cpp
   test_bending.cpp
   test_ground.cpp
