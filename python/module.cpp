@@ -21,6 +21,7 @@
 #include <ringjump/model.hpp>
 #include <ringjump/objective.hpp>
 #include <ringjump/optimize_problem.hpp>
+#include <ringjump/outline.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/posterior.hpp>
 #include <ringjump/problem.hpp>
@@ -166,9 +167,16 @@ struct Job {
 };
 
 // A scene from Python arguments: a name or file with a level or energy, or an (N, 2) array.
+// How coordinates (a .csv file or an array) are taken: simulate()'s resample, units, smooth.
+struct OutlineKeywords {
+    bool resample = false;
+    std::string units = "m";
+    std::optional<double> smooth_m;
+};
+
 Job make_job(const py::object& shape, std::optional<int> level, std::optional<double> energy,
              std::optional<int> particles, std::optional<double> dt, bool full, bool record,
-             const py::dict& constants) {
+             const OutlineKeywords& outline, const py::dict& constants) {
     Job job;
     const ChosenConstants call = constants_from(constants);
     const PhysicalConstants& c = call.physical;
@@ -177,6 +185,9 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
     request.energy_J = energy;
     request.particles = particles;
     request.shape_widths = call.shape_widths;
+    request.resample = outline.resample;
+    request.units = outline.units;
+    request.smooth_m = outline.smooth_m;
     if (py::isinstance<py::dict>(shape)) {
         // A profile ({'basis': ...}, a problem file's "shape") or a whole shape problem
         // ({'shape': {...}, 'validity': {...}, ...}), read as strictly as a file.
@@ -192,18 +203,29 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
         if (!a || a.ndim() != 2 || a.shape(1) != 2)
             throw InputError("shape: expected a name, a file, a profile dict, or an (N, 2) array of coordinates");
         if (level || energy) throw InputError("an array of coordinates fixes its own stored energy; drop the energy/level");
-        if (a.shape(0) < 8) throw InputError("a ring needs at least 8 particles");
-        if (a.shape(0) > kMaxParticles)
-            throw InputError("the array has " + std::to_string(a.shape(0)) +
-                             " particles, above the limit of " + std::to_string(kMaxParticles));
+        const double metres = metres_per_unit(outline.units, "units");
+        const py::ssize_t limit = outline.resample ? kMaxOutlinePoints : kMaxParticles;
+        if (a.shape(0) > limit)
+            throw InputError("the array has " + std::to_string(a.shape(0)) + " points, above the limit of " +
+                             std::to_string(limit) + (outline.resample ? "" : " particles (an outline: resample=True)"));
         Points raw(2, a.shape(0));
         for (py::ssize_t k = 0; k < a.shape(0); ++k) raw(0, k) = a.at(k, 0), raw(1, k) = a.at(k, 1);
-        for (py::ssize_t k = 0; k < a.shape(0); ++k)
-            if (!std::isfinite(raw(0, k)) || !std::isfinite(raw(1, k)))
-                throw InputError("the array: particle " + std::to_string(k) +
-                                 " has a coordinate that is not a finite number");
-        const Model model = make_model(c, static_cast<int>(raw.cols()));
-        job.scene = {model, prepare_traced_shape(model, raw, "the array")};
+        if (outline.resample) {
+            const Model model = make_model(c, particles.value_or(64));
+            TracedRing ring = ring_from_outline(model, clean_outline(raw, metres, "the array"),
+                                                outline.smooth_m, "the array");
+            job.scene = {model, std::move(ring.position)};
+            job.scene.resample = resample_json(ring.report);
+        } else {
+            if (outline.smooth_m) throw InputError("smooth: applies to a resampled outline (resample=True)");
+            if (a.shape(0) < 8) throw InputError("a ring needs at least 8 particles");
+            for (py::ssize_t k = 0; k < a.shape(0); ++k)
+                if (!std::isfinite(raw(0, k)) || !std::isfinite(raw(1, k)))
+                    throw InputError("the array: particle " + std::to_string(k) +
+                                     " has a coordinate that is not a finite number");
+            const Model model = make_model(c, static_cast<int>(raw.cols()));
+            job.scene = {model, prepare_traced_shape(model, raw * metres, "the array")};
+        }
     }
     job.run.dt_s = dt;
     job.run.full = full || record;
@@ -228,6 +250,7 @@ py::dict result(const Job& job) {
     if (job.outcome.status != RunStatus::ok)
         throw std::runtime_error("unstable: " + job.outcome.message);
     py::dict d = to_python(outcome_json(job.outcome));
+    if (!job.scene.resample.is_null()) d["resample"] = to_python(job.scene.resample);
     if (job.record) {
         const std::size_t n = job.recording.series.size();
         py::dict series;
@@ -274,8 +297,10 @@ PYBIND11_MODULE(ringjump, m) {
     m.def("simulate",
           [](const py::object& shape, std::optional<int> level, std::optional<double> energy,
              std::optional<int> particles, std::optional<double> dt, bool full, bool record,
+             bool resample, const std::string& units, std::optional<double> smooth,
              const py::kwargs& constants) {
-              Job job = make_job(shape, level, energy, particles, dt, full, record, constants);
+              Job job = make_job(shape, level, energy, particles, dt, full, record,
+                                 OutlineKeywords{resample, units, smooth}, constants);
               {
                   py::gil_scoped_release release;
                   run(job);
@@ -284,7 +309,8 @@ PYBIND11_MODULE(ringjump, m) {
           },
           py::arg("shape"), py::kw_only(), py::arg("level") = py::none(), py::arg("energy") = py::none(),
           py::arg("particles") = py::none(), py::arg("dt") = py::none(), py::arg("full") = false,
-          py::arg("record") = false,
+          py::arg("record") = false, py::arg("resample") = false, py::arg("units") = "m",
+          py::arg("smooth") = py::none(),
           R"(Simulates one jump and returns its outcome as a dict (the keys of `ringjump simulate --json`,
 with apex_height_m, takeoff_time_s, conversion, ...). Needs numpy only for arrays in or out.
 
@@ -297,6 +323,11 @@ particles: N for shapes built from a profile; dt: time step [s] (default: 1.5e-5
     nearly undamped ring, as the command line); full: no shortcuts.
 record: also return 'series' (numpy arrays against time), 'frames_m' (frames x N x 2) and
     'initial_coordinates_m'; implies full.
+resample: coordinates (a .csv file or an array) are an outline of any spacing, direction and
+    point count, resampled to `particles` (default 64) at equal arc length (as --resample); the
+    result's 'resample' says how (largest distance from the outline, stored energy, scale, ...).
+units: of the coordinates, 'm' or 'mm'. smooth: with resample, a Gaussian width [m] over arc
+    length for a noisy trace (as --smooth).
 constants: a constants file (calibrate --save, or by hand), as --constants.
 Further keywords override constants: k_bend, b_bend (at N = 64), k_ground, b_ground, mu_static, mu_kinetic.
 Raises InputError (a ValueError) with the command line's message for bad input, RuntimeError if unstable.)");
@@ -327,6 +358,7 @@ Raises InputError (a ValueError) with the command line's message for bad input, 
                       std::optional<double> energy;
                       std::optional<double> dt;
                       bool full = false;
+                      OutlineKeywords outline;
                       py::object shape = py::str("oval");
                       for (const auto& [k, v] : d) {
                           const std::string key = py::str(k);
@@ -336,9 +368,12 @@ Raises InputError (a ValueError) with the command line's message for bad input, 
                           else if (key == "particles") particles = scene_value<int>(v, i, key);
                           else if (key == "dt") dt = scene_value<double>(v, i, key);
                           else if (key == "full") full = scene_value<bool>(v, i, key);
+                          else if (key == "resample") outline.resample = scene_value<bool>(v, i, key);
+                          else if (key == "units") outline.units = scene_value<std::string>(v, i, key);
+                          else if (key == "smooth") outline.smooth_m = scene_value<double>(v, i, key);
                           else constants[k] = v;
                       }
-                      jobs.back() = make_job(shape, level, energy, particles, dt, full, false, constants);
+                      jobs.back() = make_job(shape, level, energy, particles, dt, full, false, outline, constants);
                   } catch (const InputError& e) {
                       const std::string what = e.what();
                       const std::string prefix = "scenes[" + std::to_string(i) + "]";
@@ -588,7 +623,8 @@ arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN 
     m.def("predict",
           [](const py::object& shape, std::optional<int> level, std::optional<double> energy,
              std::optional<int> particles, const std::string& constants, int samples, long seed,
-             std::optional<double> quantile, std::optional<double> dt, int threads) {
+             std::optional<double> quantile, std::optional<double> dt, int threads, bool resample,
+             const std::string& units, std::optional<double> smooth) {
               if (!py::isinstance<py::str>(shape)) throw InputError("shape: expected a name or a shape file");
               if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
               if (seed < 0) throw InputError("seed: must not be negative");
@@ -597,6 +633,9 @@ arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN 
               request.level = level;
               request.energy_J = energy;
               request.particles = particles;
+              request.resample = resample;
+              request.units = units;
+              request.smooth_m = smooth;
               const ConstantsFile file = read_constants_file(constants);
               optim::PredictSettings settings;
               settings.samples = samples;
@@ -630,8 +669,10 @@ arrays: X (runs x parameters, the design's values) and Y (the apex heights, NaN 
           py::arg("shape"), py::kw_only(), py::arg("level") = py::none(), py::arg("energy") = py::none(),
           py::arg("particles") = py::none(), py::arg("constants"), py::arg("samples") = 200,
           py::arg("seed") = 1, py::arg("quantile") = py::none(), py::arg("dt") = py::none(),
-          py::arg("threads") = 0,
-          R"(Runs `ringjump predict`: the apex of a shape (a preset or a shape file, at a level or energy)
+          py::arg("threads") = 0, py::arg("resample") = false, py::arg("units") = "m",
+          py::arg("smooth") = py::none(),
+          R"(Runs `ringjump predict`: the apex of a shape (a preset or a shape file, at a level or energy;
+a .csv with resample, units, smooth as simulate())
 over `samples` draws of the posterior in the constants file `constants` (calibrate --save), seeded:
 the same numbers on any thread count. Returns nominal_m (at the fitted values), mean_m, std_m,
 q05_m, q50_m, q95_m, quantile_m (with quantile=Q), failed, first_failure, apex_m (each draw's,

@@ -7,6 +7,7 @@
 
 #include "errors.hpp"
 #include "limits.hpp"
+#include "outline.hpp"
 
 namespace ringjump {
 
@@ -31,6 +32,13 @@ double requested_energy(const SceneRequest& request) {
     return request.energy_J ? *request.energy_J : level_energy(request.level.value_or(3));
 }
 
+// The options of a file of coordinates, refused for any other shape (they would do nothing).
+void require_no_outline_options(const SceneRequest& request) {
+    if (request.resample || request.smooth_m || request.units != "m")
+        throw InputError("shape '" + request.shape + "': resample, units and smooth apply to a file "
+                         "of coordinates (.csv) only");
+}
+
 }  // namespace
 
 void apply_fitted_width(ShapeSpec& spec, double width, const std::string& shape) {
@@ -44,6 +52,7 @@ void apply_fitted_width(ShapeSpec& spec, double width, const std::string& shape)
 Scene make_scene(const ShapeProblem& problem, const SceneRequest& request,
                  const PhysicalConstants& constants) {
     const double energy = requested_energy(request);
+    require_no_outline_options(request);
     const Model model = make_model(constants, request.particles.value_or(problem.particles));
     ShapeSpec spec = problem.spec;
     if (const auto width = request.shape_widths.find(request.shape); width != request.shape_widths.end())
@@ -64,6 +73,7 @@ Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants
     const double energy = requested_energy(request);  // checked before any work, whatever the shape
     const std::string& shape = request.shape;
     if (shape == "oval") {
+        require_no_outline_options(request);
         const Model model = make_model(constants, request.particles.value_or(64));
         return {model, oval_shape(model, energy)};
     }
@@ -84,10 +94,22 @@ Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants
     }
     if (request.energy_J || request.level)
         throw InputError("a file of coordinates fixes its own stored energy; drop the energy/level");
-    const Points raw = read_shape_csv(shape);
+    const double metres = metres_per_unit(request.units, "units");
+    if (request.resample) {
+        const Model model = make_model(constants, request.particles.value_or(64));
+        TracedRing ring = ring_from_outline(model, read_outline_csv(shape, request.units),
+                                            request.smooth_m, shape);
+        Scene scene{model, std::move(ring.position), {}};
+        scene.resample = resample_json(ring.report);
+        return scene;
+    }
+    if (request.smooth_m)
+        throw InputError("'" + shape + "': smoothing applies to a resampled outline (add --resample)");
+    const Points raw = read_shape_csv(shape) * metres;
     if (request.particles && *request.particles != raw.cols())
         throw InputError("particles " + std::to_string(*request.particles) + " but '" + shape +
-                         "' has " + std::to_string(raw.cols()));
+                         "' has " + std::to_string(raw.cols()) +
+                         " (an outline resampled to any count: --resample)");
     const Model model = make_model(constants, static_cast<int>(raw.cols()));
     return {model, prepare_traced_shape(model, raw, shape)};
 }

@@ -23,6 +23,13 @@ struct SceneRequest {
     // Dent widths by shape name (a constants file's fitted widths): applied when `shape` is
     // that name, as the calibration fitted them (the yield rule lifted, as in the fit).
     std::map<std::string, double> shape_widths;
+    // A file of coordinates (.csv) only: taken as an outline of any spacing, direction and
+    // point count, resampled to `particles` (default 64) at equal arc length (outline.hpp);
+    // else the strict file of particles. `units` of its coordinates, m or mm; `smooth_m`, a
+    // Gaussian width over arc length for a noisy trace (with `resample` only).
+    bool resample = false;
+    std::string units = "m";
+    std::optional<double> smooth_m;
 };
 
 // A fitted dent width (a constants file's) applied to a shape: every dent at that width, and the
@@ -30,7 +37,8 @@ struct SceneRequest {
 // existed), so the fit's heights are what the shape gives. InputError when it has no dents.
 void apply_fitted_width(ShapeSpec& spec, double width, const std::string& shape);
 
-// Builds the scene, or throws InputError saying what is wrong with the request or the shape.
+// Builds the scene, or throws InputError saying what is wrong with the request or the shape. A
+// resampled outline's report (resample_json) is the scene's `resample`.
 Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants);
 // The scene of a shape problem already read (a file's, a preset's, a Python dict's), at the
 // request's energy or level, else the problem's own energy, else level 3; request.shape names it

@@ -22,6 +22,8 @@ struct Scene {
     Points initial_position;  // at rest, on the ground
     // A thread-held shape's threads and knot at release (threads.hpp, hold_json); else null.
     nlohmann::ordered_json hold = nullptr;
+    // A resampled outline's report (outline.hpp, resample_json); else null.
+    nlohmann::ordered_json resample = nullptr;
 };
 
 enum class IntegratorKind {

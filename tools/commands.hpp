@@ -1,6 +1,7 @@
 // The subcommands of the ringjump program beyond `simulate`, each a function of its options.
 #pragma once
 
+#include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -13,6 +14,13 @@
 #include <ringjump/simulate.hpp>
 
 namespace ringjump::commands {
+
+// A resampled outline's notes (turned round, scaled: the scene's `resample`), said on stderr.
+inline void say_resample_notes(const Scene& scene) {
+    if (scene.resample.is_null()) return;
+    for (const auto& note : scene.resample["notes"])
+        std::cerr << "ringjump: note: " << note.get<std::string>() << "\n";
+}
 
 // The constants a command runs on: the paper's, under a constants file's (--constants FILE, from
 // `calibrate --save` or written by hand), under explicit flags (by constant name).

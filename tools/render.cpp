@@ -29,6 +29,7 @@ int render(const RenderOptions& o) {
     const ChosenConstants constants = o.constants.choose();
     request.shape_widths = constants.shape_widths;
     const Scene scene = make_scene(request, constants.physical);
+    say_resample_notes(scene);
     RunOptions run;
     run.dt_s = o.dt_s;
     run.full = true;  // the flight is what a picture shows
@@ -43,6 +44,7 @@ int render(const RenderOptions& o) {
     write_shape_csv(o.out_dir + "/initial_shape.csv", scene.initial_position);
     auto document = outcome_json(outcome);
     if (!scene.hold.is_null()) document["hold"] = scene.hold;  // render.py draws the threads
+    if (!scene.resample.is_null()) document["resample"] = scene.resample;
     write_file_atomically(o.out_dir + "/outcome.json", document.dump(2) + "\n");
     draw_figure("render.py", {o.out_dir, "--title", o.title.empty() ? o.scene.shape : o.title});
     if (!o.quiet)

@@ -116,6 +116,32 @@ void print_summary(const std::string& label, const ringjump::Outcome& r) {
               << " ms (" << r.stop_reason << ")\n";
 }
 
+// A resampled outline's report, in the summary's layout.
+void print_resample(const Json& r) {
+    std::cout << std::setprecision(4) << "resampled        " << r["points_in"].get<int>() << " points ("
+              << r["points_used"].get<int>() << " distinct, " << r["direction"].get<std::string>()
+              << ") to " << r["particles"].get<int>() << " particles";
+    if (r["smooth_m"].get<double>() > 0) std::cout << ", smoothed over " << r["smooth_m"].get<double>() * 1e3 << " mm";
+    std::cout << "\n                 perimeter " << r["perimeter_m"].get<double>() * 1e3 << " mm scaled by "
+              << std::setprecision(6) << r["scale"].get<double>() << std::setprecision(4)
+              << "; particles at most " << r["max_distance_m"].get<double>() * 1e3
+              << " mm from the outline; stored energy " << r["stored_energy_J"].get<double>() << " J\n";
+}
+
+// --resample, --units, --smooth: how a file of coordinates is taken (every command that takes one).
+void add_outline_options(CLI::App& command, ringjump::SceneRequest& scene) {
+    command.add_flag("--resample", scene.resample,
+                     "take a .csv shape as an outline: any closed trace of 8 or more points, any "
+                     "spacing, either direction; N particles (--particles, default 64) at equal arc "
+                     "length, scaled to the circumference pi d if within 2 %");
+    command.add_option("--units", scene.units, "units of a .csv shape's coordinates")
+        ->check(CLI::IsMember({"m", "mm"}))
+        ->capture_default_str();
+    command.add_option("--smooth", scene.smooth_m,
+                       "with --resample: smooth a noisy trace over arc length with a Gaussian of this "
+                       "width (standard deviation) [m], before scaling and resampling");
+}
+
 // The options as typed, checked before anything is built (the library's checks name no option).
 void check_scene_options(const ringjump::SceneRequest& scene) {
     if (scene.particles && (*scene.particles < 8 || *scene.particles > ringjump::kMaxParticles))
@@ -139,6 +165,7 @@ int run_simulate(const SimulateOptions& o) {
     ringjump::SceneRequest request = o.scene;
     request.shape_widths = constants.shape_widths;
     const ringjump::Scene scene = ringjump::make_scene(request, constants.physical);
+    ringjump::commands::say_resample_notes(scene);
     ringjump::RunOptions run;
     if (o.integrator == "explicit") run.integrator = ringjump::IntegratorKind::explicit_;
     if (o.dt_s) run.dt_s = *o.dt_s;
@@ -158,6 +185,7 @@ int run_simulate(const SimulateOptions& o) {
     auto outcome_document = [&] {
         auto document = outcome_json(outcome);
         if (!scene.hold.is_null()) document["hold"] = scene.hold;  // a thread-held shape
+        if (!scene.resample.is_null()) document["resample"] = scene.resample;
         return document;
     };
     if (record) {
@@ -167,8 +195,10 @@ int run_simulate(const SimulateOptions& o) {
     }
     if (o.json)
         std::cout << outcome_document().dump(2) << "\n";
-    else
+    else {
         print_summary(o.scene.shape, outcome);
+        if (!scene.resample.is_null()) print_resample(scene.resample);
+    }
     return 0;
 }
 
@@ -196,6 +226,7 @@ int main(int argc, char** argv) {
     simulate->add_option("--level", sim.scene.level,
                          "the paper's energy level 1, 2 or 3 (default 3: 11.63e-2 J)");
     simulate->add_option("--particles", sim.scene.particles, "particle count N (default 64)");
+    add_outline_options(*simulate, sim.scene);
     simulate->add_option("--dt", sim.dt_s,
                          "time step [s] (default 1.5e-5, less for a nearly undamped ring; explicit: "
                          "half its stable step)");
@@ -325,6 +356,7 @@ int main(int argc, char** argv) {
     render_cmd->add_option("--energy", ren.scene.energy_J, "stored energy above the circle [J]");
     render_cmd->add_option("--level", ren.scene.level, "the paper's energy level 1, 2 or 3");
     render_cmd->add_option("--particles", ren.scene.particles, "particle count N");
+    add_outline_options(*render_cmd, ren.scene);
     render_cmd->add_option("--out", ren.out_dir, "folder for the figures and the recording")
         ->capture_default_str();
     render_cmd->add_option("--title", ren.title, "title of the figures (default: the shape)");
@@ -340,6 +372,7 @@ int main(int argc, char** argv) {
     fit_threads_cmd->add_option("--energy", fth.scene.energy_J, "stored energy above the circle [J]");
     fit_threads_cmd->add_option("--level", fth.scene.level, "the paper's energy level 1, 2 or 3");
     fit_threads_cmd->add_option("--particles", fth.scene.particles, "particle count N");
+    add_outline_options(*fit_threads_cmd, fth.scene);
     fit_threads_cmd->add_option("--count", fth.count, "threads, 2 to 6")
         ->check(CLI::Range(2, 6))->capture_default_str();
     fit_threads_cmd->add_option("--start", fth.start, "start layout u:ratio,u:ratio,...");
@@ -374,6 +407,7 @@ int main(int argc, char** argv) {
     predict_cmd->add_option("--energy", pre.scene.energy_J, "stored energy above the circle [J]");
     predict_cmd->add_option("--level", pre.scene.level, "the paper's energy level 1, 2 or 3");
     predict_cmd->add_option("--particles", pre.scene.particles, "particle count N");
+    add_outline_options(*predict_cmd, pre.scene);
     predict_cmd->add_option("--constants", pre.constants, "the fit's constants file (calibrate --save)")
         ->required();
     predict_cmd->add_option("--samples", pre.samples, "posterior samples")->capture_default_str();
@@ -397,7 +431,8 @@ int main(int argc, char** argv) {
     };
     examples(simulate, {"simulate --shape dish --level 3",
                         "simulate --shape my-profile.json --energy 0.05 --json",
-                        "simulate --shape my-traced-ring.csv --record out/"});
+                        "simulate --shape my-traced-ring.csv --record out/",
+                        "simulate --shape traced-outline.csv --resample --units mm --smooth 5e-4"});
     examples(reproduce_cmd, {"reproduce", "reproduce --json --results ''",
                              "reproduce --constants fit.json --bands fit.json"});
     examples(fit_cmd, {"fit-presets --problems problems", "fit-presets --problems my-problems --threads 2"});

@@ -17,7 +17,9 @@ def run(script, *args):
 def test_traced_shape():
     out = run("traced_shape.py")
     rest, apex = (float(x) for x in re.search(r"([\d.]+) mm at rest, apex ([\d.]+) mm", out).groups())
-    assert "200 points -> 64 particles" in out and apex > rest + 1  # it jumps
+    assert "200 points (clockwise, turned round) -> 64 particles" in out and apex > rest + 1  # it jumps
+    distance_mm = float(re.search(r"at most ([\d.]+) mm from the outline", out).group(1))
+    assert 0 < distance_mm < 1
 
 
 def test_fit_my_heights():

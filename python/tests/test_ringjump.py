@@ -114,3 +114,25 @@ def test_bad_profiles_are_input_errors():
         ringjump.shape({"basis": "bumps", "bumps": [{"at": 2, "width": 0.05, "height": -1}]})
     with pytest.raises(ringjump.InputError, match="unknown key"):
         ringjump.shape({"basis": "fourier", "cosines": [-1], "sines": [0], "cosine": [1]})
+
+
+def test_traced_outlines_resample_as_the_command_line(tmp_path):
+    # The trace: an ellipse, 200 points at even angles, in mm, clockwise.
+    t = -np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    trace_mm = np.column_stack([57.5 * np.cos(t), 42.6 * np.sin(t)])
+    path = tmp_path / "trace.csv"
+    np.savetxt(path, trace_mm, delimiter=",", header="x,y", comments="")
+    ours = ringjump.simulate(str(path), resample=True, units="mm", smooth=5e-4)
+    theirs = cli("simulate", "--shape", str(path), "--resample", "--units", "mm", "--smooth", "5e-4", "--json")
+    assert ours["apex_height_m"] == theirs["apex_height_m"]
+    assert ours["resample"] == theirs["resample"]
+    assert ours["resample"]["direction"] == "clockwise, turned round"
+    # The same outline as an array in metres, counterclockwise: the same particles to rounding.
+    ccw = np.vstack([trace_mm[:1], trace_mm[:0:-1]]) * 1e-3  # the first point kept first
+    array = ringjump.simulate(ccw, resample=True, smooth=5e-4)
+    assert array["resample"]["direction"] == "counterclockwise"
+    assert abs(array["apex_height_m"] - ours["apex_height_m"]) < 1e-6 * ours["apex_height_m"]
+    with pytest.raises(ValueError, match="--resample"):
+        ringjump.simulate(str(path), units="mm")
+    with pytest.raises(ValueError, match="unknown unit 'cm'"):
+        ringjump.simulate(str(path), resample=True, units="cm")
