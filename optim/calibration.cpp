@@ -5,6 +5,7 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -34,6 +35,16 @@ bool is_width(const std::string& name) {
 std::optional<double> simulate_row(const ModelSetup& setup, const Measurement& m) {
     try {
         const Model model = make_model(setup.constants, setup.particles);
+        if (is_traced(m)) {
+            const TracedShape& traced = setup.traced.at(m.shape);
+            const Outcome o = simulate(
+                {model, traced.edge_length_m == model.edge_length_m
+                            ? traced.position
+                            : ring_from_outline(model, traced.outline, std::nullopt, m.shape).position},
+                setup.run);
+            if (o.status != RunStatus::ok) return std::nullopt;
+            return o.apex_height_m;
+        }
         ShapeSpec spec = setup.shapes.at(m.shape).spec;
         spec.stored_energy_J = m.stored_energy_J;
         const ShapeResult shape = build_shape(model, spec);
@@ -226,8 +237,18 @@ std::vector<int> all_rows(std::size_t n) {
 
 }  // namespace
 
+bool is_traced(const Measurement& m) {
+    return m.shape.size() > 4 && m.shape.compare(m.shape.size() - 4, 4, ".csv") == 0;
+}
+
 std::vector<Measurement> read_measurements(const std::string& path) {
-    return parse_measurements(read_text_file(path, "CSV"), path);
+    std::vector<Measurement> data = parse_measurements(read_text_file(path, "CSV"), path);
+    // An outline named by a relative path sits beside the data file.
+    const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+    for (Measurement& m : data)
+        if (is_traced(m) && std::filesystem::path(m.shape).is_relative())
+            m.shape = (folder / m.shape).lexically_normal().string();
+    return data;
 }
 
 std::vector<Measurement> parse_measurements(const std::string& text, const std::string& path) {
@@ -255,10 +276,10 @@ std::vector<Measurement> parse_measurements(const std::string& text, const std::
             for (std::size_t c = 0; c < header.size(); ++c) {
                 const std::string& h = header[c];
                 if (h != "shape" && h != "level" && h != "stored_energy_J" && h != "height_mm" &&
-                    h != "height_m" && h != "sigma_mm" && h != "sigma_m")
+                    h != "height_m" && h != "sigma_mm" && h != "sigma_m" && h != "units")
                     throw InputError(where(number) + ": unknown column '" + h +
                                      "' (shape, level, stored_energy_J, height_mm, height_m, "
-                                     "sigma_mm, sigma_m)");
+                                     "sigma_mm, sigma_m, units)");
                 for (std::size_t d = 0; d < c; ++d)
                     if (header[d] == h) throw InputError(where(number) + ": column '" + h + "' twice");
             }
@@ -274,11 +295,16 @@ std::vector<Measurement> parse_measurements(const std::string& text, const std::
         Measurement m;
         m.where = where(number);
         std::optional<double> level, energy, height, sigma;
+        std::string units;
         for (std::size_t c = 0; c < header.size(); ++c) {
             const std::string& column = header[c];
             const std::string& value = fields[c];
             if (column == "shape") {
                 m.shape = value;
+                continue;
+            }
+            if (column == "units") {
+                units = value;
                 continue;
             }
             if (value.empty()) continue;
@@ -293,12 +319,23 @@ std::vector<Measurement> parse_measurements(const std::string& text, const std::
             else if (column == "sigma_m") sigma = *number_value;
         }
         if (m.shape.empty()) throw InputError(m.where + ": no shape");
-        if (!is_preset(m.shape) && !(m.shape.size() > 5 && m.shape.substr(m.shape.size() - 5) == ".json"))
+        if (!is_preset(m.shape) && !is_traced(m) &&
+            !(m.shape.size() > 5 && m.shape.substr(m.shape.size() - 5) == ".json"))
             throw InputError(m.where + ": unknown shape '" + m.shape +
-                             "' (cap, cup, peanut, dish, or a shape problem file .json)");
-        if (level.has_value() == energy.has_value())
+                             "' (cap, cup, peanut, dish, a shape problem file .json or an outline .csv)");
+        if (!units.empty() && !is_traced(m))
+            throw InputError(m.where + ": column units: '" + units +
+                             "' is for an outline's coordinates (.csv); leave it empty for " + m.shape);
+        if (is_traced(m)) {
+            if (level || energy)
+                throw InputError(m.where + ": an outline (" + m.shape +
+                                 ") fixes its own stored energy; leave level and stored_energy_J empty");
+            m.units = units.empty() ? "m" : units;
+            (void)metres_per_unit(m.units, m.where + ": column units");
+        } else if (level.has_value() == energy.has_value())
             throw InputError(m.where + ": give a level or a stored_energy_J (one of them)");
-        if (level) {
+        if (is_traced(m)) {
+        } else if (level) {
             if (*level != 1 && *level != 2 && *level != 3)
                 throw InputError(m.where + ": column level: level " + fields[std::distance(
                                      header.begin(), std::find(header.begin(), header.end(), "level"))] +
@@ -351,9 +388,29 @@ std::vector<Measurement> paper_measurements() {
 
 ModelSetup make_setup(const std::vector<Measurement>& data, int particles, double dt_s) {
     ModelSetup setup;
+    std::map<std::string, std::string> units_of;  // each outline's units, as first given
     setup.particles = particles;
     setup.run.dt_s = dt_s;
-    for (const Measurement& m : data)
+    for (const Measurement& m : data) {
+        if (is_traced(m)) {
+            const auto known = setup.traced.find(m.shape);
+            if (known == setup.traced.end()) {
+                try {
+                    TracedShape& traced = setup.traced[m.shape];
+                    traced.outline = read_outline_csv(m.shape, m.units);
+                    const Model model = make_model(setup.constants, particles);
+                    traced.position = ring_from_outline(model, traced.outline, std::nullopt, m.shape).position;
+                    traced.edge_length_m = model.edge_length_m;
+                } catch (const InputError& e) {
+                    throw InputError(m.where + ": " + e.what());
+                }
+                units_of[m.shape] = m.units;
+            } else if (units_of[m.shape] != m.units) {
+                throw InputError(m.where + ": " + m.shape + " in " + m.units + ", but in " +
+                                 units_of[m.shape] + " on an earlier row");
+            }
+            continue;
+        }
         if (!setup.shapes.count(m.shape)) {
             try {
                 setup.shapes[m.shape] = is_preset(m.shape) ? preset_problem(m.shape) : load_shape_problem(m.shape);
@@ -365,6 +422,7 @@ ModelSetup make_setup(const std::vector<Measurement>& data, int particles, doubl
             // and cup presets sit on that limit, so with it no fit could move them.)
             setup.shapes[m.shape].spec.yield_strain = std::numeric_limits<double>::infinity();
         }
+    }
     return setup;
 }
 
@@ -444,7 +502,8 @@ ConstantsFile fit_constants_file(const ModelSetup& start, const Fit& fit,
     for (std::size_t r = 0; r < data.size(); ++r)
         rows.push_back({{"shape", data[r].shape},
                         {"level", data[r].level > 0 ? nlohmann::json(data[r].level) : nlohmann::json(nullptr)},
-                        {"stored_energy_J", data[r].stored_energy_J},
+                        {"stored_energy_J", is_traced(data[r]) ? nlohmann::json(nullptr)
+                                                               : nlohmann::json(data[r].stored_energy_J)},
                         {"measured_m", data[r].height_m},
                         {"sigma_m", data[r].sigma_m},
                         {"fitted_m", fit.simulated_m[r]}});

@@ -10,6 +10,7 @@
 
 #include <ringjump/constants_file.hpp>
 #include <ringjump/model.hpp>
+#include <ringjump/outline.hpp>
 #include <ringjump/problem.hpp>
 #include <ringjump/simulate.hpp>
 
@@ -17,8 +18,12 @@ namespace ringjump::optim {
 
 // One measured jump.
 struct Measurement {
-    std::string shape;       // a preset (cap, cup, peanut, dish) or a shape problem file (.json)
-    double stored_energy_J = 0;
+    // A preset (cap, cup, peanut, dish), a shape problem file (.json), or a file of outline
+    // coordinates (.csv: resampled to the fit's particles, its own stored energy; a relative
+    // path is taken from the data file's folder).
+    std::string shape;
+    std::string units = "m";  // of a .csv shape's coordinates: m or mm (the column `units`)
+    double stored_energy_J = 0;  // 0 for a .csv shape: its outline fixes it
     int level = 0;           // the paper's level when given as one (0 otherwise)
     double height_m = 0;     // apex of the centre of gravity
     double sigma_m = 0;      // its standard uncertainty
@@ -33,12 +38,17 @@ constexpr double kMinSigma_m = 1e-6;
 // Most measurements a data file may hold: each is simulated 2 p + 1 times per iteration.
 constexpr std::size_t kMaxMeasurements = 10000;
 
+// Whether a measurement's shape is a file of outline coordinates (.csv).
+bool is_traced(const Measurement& m);
+
 // Reads a data file: CSV with a header naming the columns shape, level or stored_energy_J (one
-// of them filled in each row), height_mm or height_m, and optionally sigma_mm or sigma_m; '#'
-// starts a comment line. InputError naming the file, line and column for anything wrong (a
+// of them filled in each row, neither for an outline .csv), height_mm or height_m, optionally
+// sigma_mm or sigma_m, and optionally units (m or mm, default m: an outline's coordinates, empty
+// for other shapes); '#' starts a comment line. InputError naming the file, line and column for anything wrong (a
 // missing column, an unknown shape, a height that is not a positive number).
 std::vector<Measurement> read_measurements(const std::string& path);
-// The same from the text of such a file; `where` names it in messages (with the line).
+// The same from the text of such a file; `where` names it in messages (with the line). Outline
+// paths are taken as given (from the working folder).
 std::vector<Measurement> parse_measurements(const std::string& text, const std::string& where);
 // The paper's 12 measured heights (Table I, experiment), sigma by the default rule.
 std::vector<Measurement> paper_measurements();
@@ -48,9 +58,18 @@ std::vector<Measurement> paper_measurements();
 
 // The model being fitted: the constants and the shapes, each adjustable by name. The shapes
 // keep every validity rule but the yield strain: a measured ring existed as measured.
+// An outline the data name, and its ring as resampled for the setup's model (once: the fitted
+// constants do not move particles; a model of another edge length resamples again).
+struct TracedShape {
+    Outline outline;
+    Points position;
+    double edge_length_m = 0;  // of the model `position` was made for
+};
+
 struct ModelSetup {
     PhysicalConstants constants;
-    std::map<std::string, ShapeProblem> shapes;  // every shape the data names
+    std::map<std::string, ShapeProblem> shapes;  // every preset and shape problem the data name
+    std::map<std::string, TracedShape> traced;   // every outline (.csv) the data name
     int particles = 64;
     RunOptions run;
 };

@@ -14,6 +14,7 @@
 
 #include <ringjump/calibration.hpp>
 #include <ringjump/errors.hpp>
+#include <ringjump/scene.hpp>
 
 namespace ringjump::optim {
 namespace {
@@ -371,6 +372,49 @@ TEST(Calibration, ReadsAUsersDataFile) {
     EXPECT_DOUBLE_EQ(data[1].stored_energy_J, 0.05);
     EXPECT_DOUBLE_EQ(data[1].sigma_m, kDefaultRelativeSigma * 0.300);
     std::filesystem::remove(path);
+}
+
+// A data row may name an outline file, beside the data file, in mm: it is resampled to the fit's
+// particles once, and simulated as `simulate --resample` would.
+TEST(Calibration, ARowMayNameATracedOutline) {
+    const auto folder = std::filesystem::temp_directory_path() / "ringjump-test-traced";
+    std::filesystem::create_directories(folder);
+    {
+        std::ofstream out(folder / "ellipse.csv");
+        out << "x,y\n";
+        for (int k = 0; k < 300; ++k) {  // clockwise, 1.35 : 1, perimeter 316 mm
+            const double t = -2 * kPi * k / 300;
+            out << 57.5 * std::cos(t) << ',' << 42.6 * std::sin(t) << '\n';
+        }
+    }
+    std::ofstream(folder / "data.csv") << "shape,level,height_mm,units\nellipse.csv,,300,mm\ndish,1,560,\n";
+    const std::vector<Measurement> data = read_measurements((folder / "data.csv").string());
+    ASSERT_EQ(data.size(), 2u);
+    EXPECT_EQ(data[0].shape, (folder / "ellipse.csv").string());
+    EXPECT_EQ(data[0].units, "mm");
+    EXPECT_TRUE(is_traced(data[0]));
+    EXPECT_FALSE(is_traced(data[1]));
+    const ModelSetup setup = make_setup(data, 32, 4e-5);
+    ASSERT_EQ(setup.traced.count(data[0].shape), 1u);
+    SceneRequest request;
+    request.shape = data[0].shape;
+    request.resample = true;
+    request.units = "mm";
+    request.particles = 32;
+    const Scene scene = make_scene(request, PhysicalConstants{});
+    EXPECT_EQ(setup.traced.at(data[0].shape).position, scene.initial_position);
+    const auto heights = simulate_heights(setup, data);
+    ASSERT_TRUE(heights[0].has_value());
+    EXPECT_EQ(*heights[0], simulate(scene, setup.run).apex_height_m);
+    // A tiny fit runs with it.
+    CalibrationSettings settings;
+    settings.parameters = {"b_bend"};
+    settings.max_iterations = 1;
+    const Fit fit = calibrate(setup, data, settings);
+    EXPECT_EQ(fit.simulated_m.size(), 2u);
+    std::ofstream(folder / "bad.csv") << "shape,level,height_mm,units\nellipse.csv,3,300,mm\n";
+    EXPECT_THROW(read_measurements((folder / "bad.csv").string()), InputError);
+    std::filesystem::remove_all(folder);
 }
 
 TEST(Calibration, UnknownParametersAreRefused) {

@@ -188,7 +188,7 @@ Json fit_json(const std::vector<Measurement>& data, const Fit& fit,
         const Measurement& m = data[r];
         Json row = {{"shape", m.shape},
                     {"level", m.level > 0 ? Json(m.level) : Json(nullptr)},
-                    {"stored_energy_J", m.stored_energy_J},
+                    {"stored_energy_J", is_traced(m) ? Json(nullptr) : Json(m.stored_energy_J)},
                     {"measured_m", m.height_m},
                     {"sigma_m", m.sigma_m},
                     {"start_m", before[r] ? Json(*before[r]) : Json(nullptr)},
