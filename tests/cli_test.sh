@@ -481,5 +481,67 @@ if grep -q "Predicted heights with the fit's uncertainty" "$work/bands/reproduct
 expect 2 "has no posterior" reproduce --bands "$work/width.json" --results ""
 expect 0 "quantile 0.1 " predict --shape dish --level 1 --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 4 --quantile 0.1
 
+# Issue 17: traced outlines. The issue's trace (an ellipse, 200 points at even angles, mm,
+# clockwise) is refused as a file of particles with what to do, and taken with --resample; the
+# same outline in metres and counterclockwise gives the same jump; bad outlines say what is wrong.
+mkdir -p "$work/traces"
+python3 - "$work/traces" <<'PY'
+import math, sys
+work = sys.argv[1]
+def write(name, points, header="x,y"):
+    with open(f"{work}/{name}", "w") as f:
+        f.write(header + "\n")
+        f.writelines(f"{x!r},{y!r}\n" for x, y in points)
+n, a, b = 200, 57.5, 42.6  # perimeter 316.2 mm: within 2 % of pi 100 mm
+cw = [(a * math.cos(-2 * math.pi * k / n), b * math.sin(-2 * math.pi * k / n)) for k in range(n)]
+write("issue.csv", cw)
+write("issue-m-ccw.csv", [(x / 1000, y / 1000) for x, y in [cw[0]] + cw[:0:-1]])
+circle = lambda r, m: [(r * math.cos(2 * math.pi * k / m), r * math.sin(2 * math.pi * k / m)) for k in range(m)]
+write("open.csv", circle(50, 400)[:300])
+write("eight.csv", [(50 * math.sin(t), 30 * math.sin(2 * t)) for t in (2 * math.pi * (k + 0.5) / 400 for k in range(400))])
+write("seven.csv", circle(50, 7))
+write("big.csv", circle(60, 1000))
+with open(f"{work}/nan.csv", "w") as f:
+    f.write("x,y\n" + "".join(f"{x},{y}\n" for x, y in circle(50, 20)) + "nan,1\n")
+with open(f"{work}/data.csv", "w") as f:  # the outline's path is relative to the data file
+    f.write("shape,level,height_mm,units\nissue.csv,,300,mm\ndish,1,560,\n")
+PY
+t=$work/traces
+expect 2 "perimeter is .* millimetres\? \(--units mm\)" simulate --shape "$t/issue.csv"
+expect 2 "must be l .*--resample" simulate --shape "$t/issue.csv" --units mm
+expect 2 "has 200 .*--resample" simulate --shape "$t/issue.csv" --units mm --particles 64
+expect 0 "note: the outline ran clockwise: turned round" simulate --shape "$t/issue.csv" --resample --units mm --json
+expect 0 '"max_distance_m"' simulate --shape "$t/issue.csv" --resample --units mm --json
+expect 0 "resampled +200 points \(200 distinct, clockwise, turned round\) to 64 particles" simulate --shape "$t/issue.csv" --resample --units mm
+expect 0 "stored energy [0-9.e-]+ J" simulate --shape "$t/issue.csv" --resample --units mm --smooth 5e-4 --particles 32
+if python3 - "$ringjump" "$t" <<'PY'
+import json, subprocess, sys
+rj, t = sys.argv[1], sys.argv[2]
+def run(*args):
+    return json.loads(subprocess.run([rj, "simulate", "--resample", "--json", *args], check=True,
+                                     capture_output=True, text=True).stdout)
+mm, m = run("--shape", f"{t}/issue.csv", "--units", "mm"), run("--shape", f"{t}/issue-m-ccw.csv")
+assert mm["resample"]["direction"] == "clockwise, turned round" and m["resample"]["direction"] == "counterclockwise"
+# The same points to rounding (1e-3 is not exact in binary): the same jump to 1e-9.
+assert abs(mm["apex_height_m"] - m["apex_height_m"]) <= 1e-9 * m["apex_height_m"], (mm["apex_height_m"], m["apex_height_m"])
+assert mm["apex_height_m"] > mm["start_height_m"] and 0 < mm["resample"]["max_distance_m"] < 1e-3
+assert abs(mm["resample"]["stored_energy_J"] - mm["stored_energy_J"]) < 1e-12
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: the outline in mm clockwise and in m counterclockwise jump differently"; fi
+expect 2 "--units: cm not in" simulate --shape "$t/issue.csv" --resample --units cm
+expect 2 "smoothing applies to a resampled outline \(add --resample\)" simulate --shape "$t/issue.csv" --units mm --smooth 1e-3
+expect 2 "resample, units and smooth apply to a file of coordinates" simulate --shape dish --resample
+expect 2 "open.csv: not a closed outline" simulate --shape "$t/open.csv" --resample --units mm
+expect 2 "eight.csv: the outline crosses itself" simulate --shape "$t/eight.csv" --resample --units mm
+expect 2 "seven.csv: 7 points; an outline needs at least 8" simulate --shape "$t/seven.csv" --resample --units mm
+expect 2 "nan.csv:22: 'nan,1' is not a pair of finite numbers" simulate --shape "$t/nan.csv" --resample --units mm
+expect 2 "big.csv: the outline's perimeter is 376.99.* \(--diameter 0.12\)" simulate --shape "$t/big.csv" --resample --units mm
+expect 0 "issue.csv" calibrate --data "$t/data.csv" --params b_bend --particles 32 --dt 4e-5 --no-cv --max-iterations 1 --quiet
+printf 'shape,level,height_mm,units\nissue.csv,1,300,mm\n' > "$t/energy.csv"
+expect 2 "energy.csv:2: an outline .* fixes its own stored energy" calibrate --data "$t/energy.csv" --no-cv
+printf 'shape,level,height_mm,units\ndish,1,300,mm\n' > "$t/units.csv"
+expect 2 "units.csv:2: column units: 'mm' is for an outline" calibrate --data "$t/units.csv" --no-cv
+expect 0 "nominal" predict --shape "$t/issue.csv" --resample --units mm --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 2
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]
