@@ -300,7 +300,7 @@ TracedRing ring_from_outline(const Model& model, const Outline& outline,
     scaled_note << "perimeter " << mm(report.perimeter_m) << " scaled by " << std::setprecision(6)
                 << report.scale << " to the circumference " << mm(model.circumference_m);
     if (report.turned_round) report.notes.push_back("the outline ran clockwise: turned round");
-    report.notes.push_back(scaled_note.str());
+    if (std::abs(report.scale - 1) > 1e-6) report.notes.push_back(scaled_note.str());  // else rounding
     ring.position = std::move(x);
     return ring;
 }

@@ -76,7 +76,7 @@ struct ResampleReport {
     // by `scale` (largest_distance), in the outline's frame.
     double max_distance_m = 0;
     double stored_energy_J = 0;  // bending energy of the particles above the circle
-    std::vector<std::string> notes;  // what a user should be told (turned round, scaled)
+    std::vector<std::string> notes;  // what a user should be told (turned round, scaled by more than 1e-6)
 };
 nlohmann::ordered_json resample_json(const ResampleReport& report);
 
