@@ -101,26 +101,31 @@ double min_self_distance(const Points& x) {
     return nearest;
 }
 
+SelfNeighbours::SelfNeighbours(const Points& x, double neighbour_arc_m)
+    : n_(static_cast<int>(x.cols())), neighbour_arc_m_(neighbour_arc_m), arc_(n_ + 1, 0.0) {
+    for (int j = 0; j < n_; ++j) {
+        const double e = edge(x, j).norm();
+        arc_[j + 1] = arc_[j] + e;
+        longest_ = std::max(longest_, e);
+    }
+}
+
+bool SelfNeighbours::edges_apart(int i, int j) const {
+    if (i > j) std::swap(i, j);
+    const int apart = j - i;
+    if (apart <= 2 || n_ - apart <= 2) return false;
+    // The arc between the two edges, either way round.
+    const double between = std::min(arc_[j] - arc_[i + 1], length() - (arc_[j + 1] - arc_[i]));
+    return between >= neighbour_arc_m_;
+}
+
 double min_self_distance(const Points& x, double neighbour_arc_m) {
     const int n = static_cast<int>(x.cols());
     if (n < 4) return std::numeric_limits<double>::infinity();
-    // Arc length at each particle, and of the whole ring.
-    std::vector<double> arc(n + 1, 0.0);
-    double longest = 0;
-    for (int j = 0; j < n; ++j) {
-        const double e = edge(x, j).norm();
-        arc[j + 1] = arc[j] + e;
-        longest = std::max(longest, e);
-    }
-    const double length = arc[n];
-    if (!std::isfinite(length)) return 0.0;  // no distance to speak of
-    auto skipped = [&](int i, int j) {  // i < j
-        const int apart = j - i;
-        if (apart <= 2 || n - apart <= 2) return true;
-        // The arc between the two edges, either way round.
-        const double between = std::min(arc[j] - arc[i + 1], length - (arc[j + 1] - arc[i]));
-        return between < neighbour_arc_m;
-    };
+    const SelfNeighbours neighbours(x, neighbour_arc_m);
+    const double longest = neighbours.longest_edge();
+    if (!std::isfinite(neighbours.length())) return 0.0;  // no distance to speak of
+    auto skipped = [&](int i, int j) { return !neighbours.edges_apart(i, j); };
     const double x0 = x.row(0).minCoeff(), y0 = x.row(1).minCoeff();
     const double extent = std::max(x.row(0).maxCoeff() - x0, x.row(1).maxCoeff() - y0);
     // A cell no smaller than an edge: every pair nearer than one cell sits in the same or

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "state.hpp"
 
@@ -58,6 +59,28 @@ double min_self_distance(const Points& x);
 // only nearby bins compared, the grid coarsened until the nearest pair is found; the result is
 // exactly the minimum over the pairs considered.
 double min_self_distance(const Points& x, double neighbour_arc_m);
+// Which parts of a ring are far enough apart along it to touch each other: edges that share no
+// particle, are not next but one, and are at least `neighbour_arc_m` apart along the ring (the
+// shorter way). min_self_distance and the dynamics' self-contact (self_contact.hpp) both ask it.
+class SelfNeighbours {
+public:
+    SelfNeighbours(const Points& x, double neighbour_arc_m);
+    [[nodiscard]] bool edges_apart(int i, int j) const;
+    // Particle p against edge k: apart when either edge ending at p is apart from k, so that
+    // the pairs of a particle and an edge meet the same pairs of edges as min_self_distance.
+    [[nodiscard]] bool particle_apart(int p, int k) const {
+        return edges_apart(wrap(p - 1, n_), k) || edges_apart(p, k);
+    }
+    [[nodiscard]] double length() const { return arc_[n_]; }
+    [[nodiscard]] double longest_edge() const { return longest_; }
+
+private:
+    int n_;
+    double neighbour_arc_m_;
+    std::vector<double> arc_;  // arc length at each particle, and of the whole ring
+    double longest_ = 0;
+};
+
 // Arc length within which two parts of a strip cannot be judged to touch by a gap of `gap_m`:
 // folding back onto itself at that distance takes at least a half-turn of diameter gap_m.
 inline double self_neighbour_arc(double gap_m) { return 0.5 * 3.14159265358979323846 * gap_m; }
