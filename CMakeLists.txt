@@ -97,6 +97,7 @@ add_library(ringjump_sim
   sim/integrator.cpp
   sim/contact_law.cpp
   sim/velocity_stage.cpp
+  sim/self_contact.cpp
   sim/ledger.cpp
   sim/explicit_integrator.cpp
   sim/profile.cpp
@@ -168,7 +169,7 @@ install(TARGETS ringjump_sim ringjump_optim ringjump_warnings EXPORT ringjumpTar
 install(FILES
   sim/model.hpp sim/errors.hpp sim/points.hpp sim/state.hpp sim/ledger.hpp sim/contact_law.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
   sim/problem.hpp sim/threads.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
-  sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp sim/version.hpp
+  sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp sim/self_contact.hpp sim/version.hpp
   sim/constants_file.hpp sim/scene.hpp
   optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
   optim/sensitivity.hpp optim/posterior.hpp optim/batch.hpp

@@ -6,6 +6,8 @@
 // is the reference against which the default's speed is measured, and a check of it.
 #pragma once
 
+#include <optional>
+
 #include "bending.hpp"
 #include "constraints.hpp"
 #include "integrator.hpp"
@@ -24,6 +26,9 @@ public:
     // Above its stable step the clamped ground damper can return a finite, wrong height with
     // no energy gain to show for it, and that step is known exactly: such a step is refused.
     static double refused_above(const Model& model) { return estimate_explicit_stable_step(model); }
+    // No self-contact in the baseline: the switch is ignored and no distance is checked.
+    void set_self_contact(bool, bool = true) {}
+    [[nodiscard]] std::optional<double> checked_self_distance() const { return std::nullopt; }
     [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const {
         return conservative_.energy(model, state.velocity);
     }

@@ -1,6 +1,7 @@
 #include "integrator.hpp"
 
 #include "geometry.hpp"
+#include "self_contact.hpp"
 
 namespace ringjump {
 
@@ -10,6 +11,7 @@ StateEnergy state_energy(const Model& model, const RingState& state) {
     energy.bending_J = bending_energy(model, state.position);
     energy.gravitational_J = model.weight_N() * centre_of_gravity(state.position).y();
     energy.ground_spring_J = ground_spring_energy(model, state.position);
+    energy.self_contact_spring_J = self_contact_energy(model, state.position);
     return energy;
 }
 
@@ -46,11 +48,14 @@ bool drift(const Model& model, const StepContext& step, EdgeConstraints& constra
 }
 
 void book_step(const Model& model, const StepContext& step, const ConservativeState& conservative,
-               const Points& damper_impulse, const Points& contact_impulse, RingState& state) {
+               const Points& damper_impulse, const Points& contact_impulse, RingState& state,
+               const Points* self_contact_impulse, double self_spring_J) {
     book(model,
-         {step.dt, state.time_s, conservative.potential.potential(), state.drift_velocity,
-          state.velocity, conservative.force, damper_impulse, contact_impulse,
-          conservative.with_ground_spring ? 0.0 : conservative.potential.ground_spring_J},
+         {step.dt, state.time_s, conservative.potential.potential() + self_spring_J,
+          state.drift_velocity, state.velocity, conservative.force, damper_impulse,
+          contact_impulse,
+          conservative.with_ground_spring ? 0.0 : conservative.potential.ground_spring_J,
+          self_contact_impulse, self_spring_J},
          state.ledger);
     state.drift_velocity = state.velocity;
 }
@@ -68,25 +73,69 @@ void reset_memory(const StepContext& step, const ConservativeState& conservative
 void Integrator::prepare(const Model& model, const RingState& state) {
     conservative_.evaluate(model, state.position);
     constraints_.factorize(model, state.position);
+    if (watch_on_) self_watch_.observe(model, state.position, state.velocity, last_dt_);
+    self_spring_J_ = self_contact_on_ ? self_contact_energy(self_contact_law(model, 0.0), self_watch_.pairs()) : 0.0;
 }
 
 void Integrator::start(const Model& model, double dt, RingState& state) {
+    last_dt_ = dt;
     prepare(model, state);
     constraints_.project_velocities(model, state.velocity);
     reset_memory(step_context(model, dt), conservative_, state);
+    state.ledger.self_spring_J = self_spring_J_;
 }
 
 StepReport Integrator::step(const Model& model, double dt, RingState& state) {
     const StepContext step = step_context(model, dt);
+    last_dt_ = dt;
     StepReport report;
     kick(step, conservative_.force, state.velocity);
-    const StageReport stage = stage_.apply(model, step.ground, conservative_.geometry, state,
-                                           impulse_damper_, impulse_contact_);
+    const std::vector<SelfContactPair>& pairs = self_watch_.pairs();
+    bool self_acted = false;
+    StageReport stage;
+    if (self_contact_on_ && !pairs.empty()) {
+        // The stage without self-contact, the pairs' answer to it, then the stage again with
+        // their impulses, from the same start (self_contact.hpp).
+        const std::vector<ContactMode> modes = state.contact;
+        const Eigen::VectorXd slide = state.slide_impulse;
+        const Points v_minus = state.velocity;
+        stage = stage_.apply(model, step.ground, conservative_.geometry, state, impulse_damper_,
+                             impulse_contact_);
+        const Eigen::VectorXd free_rate = separation_rates(pairs, state.velocity);
+        const Eigen::Index count = free_rate.size();
+        Eigen::MatrixXd compliance(count, count);
+        Points unit(2, state.particles()), answer;
+        for (Eigen::Index j = 0; j < count; ++j) {
+            unit.setZero();
+            add_pair_impulses({pairs[static_cast<std::size_t>(j)]}, Eigen::VectorXd::Ones(1), unit);
+            stage_.response(unit, answer);
+            compliance.col(j) = separation_rates(pairs, answer);
+        }
+        const Eigen::VectorXd impulses =
+            solve_self_contact(self_contact_law(model, dt), pairs, compliance, free_rate);
+        report.self_contact = summarise(impulses);
+        if (report.self_contact.pairs > 0) {
+            self_acted = true;
+            impulse_self_.setZero(2, state.particles());
+            add_pair_impulses(pairs, impulses, impulse_self_);
+            report.solver.add(stage.solver);
+            state.contact = modes;
+            state.slide_impulse = slide;
+            state.velocity = v_minus + impulse_self_ / model.particle_mass_kg;
+            stage = stage_.apply(model, step.ground, conservative_.geometry, state,
+                                 impulse_damper_, impulse_contact_);
+        }
+    } else {
+        stage = stage_.apply(model, step.ground, conservative_.geometry, state, impulse_damper_,
+                             impulse_contact_);
+    }
     report.contact = stage.contact;
-    report.solver = stage.solver;
+    report.solver.add(stage.solver);
     report.constraints_held = drift(model, step, constraints_, state);
-    book_step(model, step, conservative_, impulse_damper_, impulse_contact_, state);
+    book_step(model, step, conservative_, impulse_damper_, impulse_contact_, state,
+              self_acted ? &impulse_self_ : nullptr, self_spring_J_);
     prepare(model, state);
+    report.self_distance_m = self_watch_.checked_distance();
     kick(step, conservative_.force, state.velocity);
     constraints_.project_velocities(model, state.velocity);
     state.time_s += dt;

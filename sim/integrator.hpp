@@ -7,6 +7,8 @@
 //   1. half kick        v += dt/2m F(x_n)                 (bending springs + gravity)
 //   2. velocity stage   bending dampers, the ground's Voigt elements and Coulomb friction, and
 //                       the edge constraints, solved together (velocity_stage.hpp)
+//   1b. self-contact   non-adjacent parts closer than the strip's thickness pushed apart, each
+//                       pair implicitly, just before the stage (self_contact.hpp)
 //   3. drift + SHAKE    x_n+1 = x_n + dt v, projected to exact edge lengths (v follows)
 //   4. book             the ledger's entry for t_n (ledger.hpp)
 //   5. forces           F(x_n+1), the constraints factorised at x_n+1
@@ -31,6 +33,7 @@
 #pragma once
 
 #include <limits>
+#include <optional>
 
 #include "bending.hpp"
 #include "constraints.hpp"
@@ -38,6 +41,7 @@
 #include "ground.hpp"
 #include "ledger.hpp"
 #include "model.hpp"
+#include "self_contact.hpp"
 #include "state.hpp"
 #include "velocity_stage.hpp"
 
@@ -79,9 +83,11 @@ void kick(const StepContext& step, const Points& force, Points& v);
 bool drift(const Model& model, const StepContext& step, EdgeConstraints& constraints,
            RingState& state);
 // The ledger's entry for t_n once the drift velocity out of x_n is in state.velocity; then that
-// velocity becomes the state's drift velocity.
+// velocity becomes the state's drift velocity. The self-contact's impulses (null when none
+// acted) and its springs' energy at x_n, when it acts.
 void book_step(const Model& model, const StepContext& step, const ConservativeState& conservative,
-               const Points& damper_impulse, const Points& contact_impulse, RingState& state);
+               const Points& damper_impulse, const Points& contact_impulse, RingState& state,
+               const Points* self_contact_impulse = nullptr, double self_spring_J = 0);
 // Sets the state's integrator memory for a run from here: no contacts, no guess, the ledger
 // at zero, and leapfrog's drift velocity half a step before (v - dt/2m F).
 void reset_memory(const StepContext& step, const ConservativeState& conservative, RingState& state);
@@ -90,6 +96,11 @@ struct StepReport {
     ContactStep contact;
     SolverCounters solver;
     bool constraints_held = true;  // false: SHAKE did not converge (step far too large)
+    SelfContactStep self_contact;
+    // The ring's distance to itself at the new positions when the watch checked it (else it
+    // is at least twice the thickness); never set by the explicit baseline, which has no
+    // self-contact.
+    std::optional<double> self_distance_m;
 };
 
 // The default integrator: the workspace of one integrating thread (one per thread; nothing is
@@ -102,13 +113,26 @@ public:
     // Derives what a step needs from a state that was stepped elsewhere (a copy, a saved run).
     void prepare(const Model& model, const RingState& state);
     StepReport step(const Model& model, double dt, RingState& state);
+    // Self-contact forces on (the default) or off; the watch reports distances either way
+    // unless it is off too (forces need it).
+    void set_self_contact(bool forces, bool watch = true) {
+        self_contact_on_ = forces && watch;
+        watch_on_ = watch;
+        if (!watch) self_watch_ = SelfContactWatch{};
+    }
+    // The distance checked at the state last prepared (start(): the initial one), if checked.
+    [[nodiscard]] std::optional<double> checked_self_distance() const {
+        return self_watch_.checked_distance();
+    }
     // No step is refused in advance: the implicit stage is stable far beyond the bending
     // spring's limit when damped, and a run that does go unstable is caught as it happens.
     static double refused_above(const Model&) { return std::numeric_limits<double>::infinity(); }
     // Energies of `state`, which must be the state last stepped or prepared: the potentials are
     // those already computed for the forces.
     [[nodiscard]] StateEnergy energy(const Model& model, const RingState& state) const {
-        return conservative_.energy(model, state.velocity);
+        StateEnergy energy = conservative_.energy(model, state.velocity);
+        energy.self_contact_spring_J = self_spring_J_;
+        return energy;
     }
     // The last step's ground impulses on each particle: friction in row 0, normal in row 1.
     [[nodiscard]] const Points& contact_impulse() const { return impulse_contact_; }
@@ -118,6 +142,11 @@ private:
     EdgeConstraints constraints_;            // factorised at the state's positions
     VelocityStage stage_;
     Points impulse_damper_, impulse_contact_;  // m dv of the stages at this step
+    bool self_contact_on_ = true, watch_on_ = true;
+    SelfContactWatch self_watch_;  // at the state's positions
+    double self_spring_J_ = 0;     // the self-contact springs' energy there (0 when off)
+    double last_dt_ = 0;           // the step last taken or started with: the watch's reach
+    Points impulse_self_;          // m dv of the self-contact at this step
 };
 
 }  // namespace ringjump

@@ -12,7 +12,10 @@ struct Dissipation {
     double bending_damper_J = 0;
     double ground_damper_J = 0;
     double friction_J = 0;
-    [[nodiscard]] double total() const { return bending_damper_J + ground_damper_J + friction_J; }
+    double self_contact_J = 0;  // the self-contact's Voigt elements (self_contact.hpp)
+    [[nodiscard]] double total() const {
+        return bending_damper_J + ground_damper_J + friction_J + self_contact_J;
+    }
 };
 
 // The energies held by a state (J). Gravitational energy is M g y_cog, zero at the ground.
@@ -21,7 +24,10 @@ struct StateEnergy {
     double bending_J = 0;
     double gravitational_J = 0;
     double ground_spring_J = 0;
-    [[nodiscard]] double potential() const { return bending_J + gravitational_J + ground_spring_J; }
+    double self_contact_spring_J = 0;  // of the strip pressed into itself (self_contact.hpp)
+    [[nodiscard]] double potential() const {
+        return bending_J + gravitational_J + ground_spring_J + self_contact_spring_J;
+    }
     [[nodiscard]] double total() const { return kinetic_J + potential(); }
 };
 
@@ -54,6 +60,8 @@ struct Ledger {
     // Ground spring energy at t_n when the spring acts in the velocity stage: the Voigt element
     // dissipated the stage's work minus what its spring stores.
     double stage_spring_J = 0;
+    // The same for the self-contact's springs, which act beside the stage.
+    double self_spring_J = 0;
 };
 
 // What one step hands to the ledger: the drift velocities into and out of x_n, the
@@ -70,6 +78,9 @@ struct StepBooking {
     const Points& contact_impulse;
     // The ground spring's energy at x_n when it acts in the velocity stage (0 otherwise).
     double stage_spring_J;
+    // The self-contact's impulses (null when none acted) and its springs' energy at x_n.
+    const Points* self_contact_impulse = nullptr;
+    double self_spring_J = 0;
 };
 
 // Adds the ledger entry for t_n: E_n, and the work of each impulse at the mean drift velocity.

@@ -1,5 +1,6 @@
 #include "model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -118,9 +119,12 @@ double estimate_stable_step(const Model& model) {
     // dt^2 k / m < 4 + 2 dt b / m, i.e. dt < (b + sqrt(b^2 + 4 k m)) / k.
     const double k = model.k_ground, b = model.b_ground;
     const double ground = (b + std::sqrt(b * b + 4.0 * k * m)) / k;
+    // Self-contact has the ground's element between a particle and a segment
+    // (self_contact.hpp), whose effective mass is as small as m / 2: the same bound at m / 2.
+    const double self_contact = (b + std::sqrt(b * b + 2.0 * k * m)) / k;
     // The bending dampers damp the zig-zag mode too, so a damped ring stays stable well beyond
     // the bending limit; the estimate is for the undamped one.
-    return std::min(bending, ground);
+    return std::min({bending, ground, self_contact});
 }
 
 }  // namespace ringjump

@@ -73,8 +73,8 @@ struct Model {
 Model make_model(const PhysicalConstants& constants, int particles);
 
 // Largest step at which the explicit parts of the default integrator stay stable: the bending
-// spring without damping (the ring's stiffest mode) and the ground spring with its damper
-// (model.cpp).
+// spring without damping (the ring's stiffest mode), the ground spring with its damper, and the
+// same element in self-contact (model.cpp).
 double estimate_stable_step(const Model& model);
 
 }  // namespace ringjump

@@ -105,6 +105,13 @@ void VelocityStage::solve(Points& v) {
     }
 }
 
+void VelocityStage::response(const Points& impulse, Points& dv) {
+    // The solve's answer is affine in v^, and v^ moves by W dP for an impulse dP on v-.
+    v_hat_ = inverse_mass_.cwiseProduct(impulse);
+    dv.resize(2, impulse.cols());
+    solve(dv);
+}
+
 StageReport VelocityStage::apply(const Model& model, const GroundLaw& law,
                                  const BendingGeometry& geometry, RingState& state,
                                  Points& damper_impulse, Points& contact_impulse) {

@@ -71,6 +71,11 @@ public:
     StageReport apply(const Model& model, const GroundLaw& law, const BendingGeometry& geometry,
                       RingState& state, Points& damper_impulse, Points& contact_impulse);
 
+    // How the last apply()'s v+ would change for an added impulse on v- (2 x N, N s), with its
+    // contact modes as they ended: the stage is linear in v- for fixed modes (the
+    // self-contact's compliance, integrator.cpp).
+    void response(const Points& impulse, Points& dv);
+
 private:
     void set_rows(const Model& model, const Points& x, const BendingGeometry& geometry);
     // The matrix for the current effective masses, factorised.
