@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
+#include <optional>
 #include <sstream>
 
 #include "bending.hpp"
@@ -38,6 +40,8 @@ void validate(const Scene& scene, const RunOptions& options) {
                          readable(options.max_time_s / *options.dt_s) + " steps, above the limit of " +
                          readable(kMaxSteps) + " steps; give a larger dt or a shorter max_time");
     if (options.record_every < 1) throw InputError("record_every must be at least 1");
+    if (options.self_contact && !options.watch_self_clearance)
+        throw InputError("self-contact forces need the watch of the strip's clearance");
     const Points& x = scene.initial_position;
     if (x.cols() != model.particles)
         throw InputError("the initial shape has " + std::to_string(x.cols()) +
@@ -128,18 +132,34 @@ bool worth_a_look_ahead(const RunContext& run, bool in_contact, const RingState&
 // comes before the apex, the run would stop at that apex (clear_for_good), and the parabola from
 // `state` gives it exactly. A copy whose centre of gravity stops rising below that height is
 // refused: after a low flight the ring lands, and the run goes on.
+// What the self-contact watch saw over some steps.
+struct SelfClearance {
+    double min_distance_m = std::numeric_limits<double>::infinity();
+    bool contact = false;  // a self-contact force acted
+    void note(std::optional<double> distance, const SelfContactStep& step) {
+        if (distance) min_distance_m = std::min(min_distance_m, *distance);
+        contact |= step.pairs > 0;
+    }
+    void add(const SelfClearance& other) {
+        min_distance_m = std::min(min_distance_m, other.min_distance_m);
+        contact |= other.contact;
+    }
+};
+
 template <class Stepper>
 bool no_landing_before_the_apex(const RunContext& run, const RingState& state, Stepper& copy,
-                                RingState& copy_state, long& steps) {
+                                RingState& copy_state, long& steps, SelfClearance& clearance) {
     const Model& model = run.model;
     const double dt = kLookAheadStepFactor * *run.options.dt_s;
     copy_state = state;
+    copy.set_self_contact(run.options.self_contact, run.options.watch_self_clearance);
     copy.prepare(model, copy_state);
     const double energy_limit =
         copy.energy(model, copy_state).total() + run.options.energy_growth_tolerance * run.energy_scale;
     while (true) {
         const StepReport report = copy.step(model, dt, copy_state);
         ++steps;
+        clearance.note(report.self_distance_m, report.self_contact);
         if (!step_failure(report, copy_state).empty() || report.contact.contacts > 0) return false;
         if (copy_state.position.row(1).minCoeff() < kLookAheadMargin_m) return false;
         if (copy.energy(model, copy_state).total() > energy_limit) return false;
@@ -157,7 +177,10 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
 
     RingState state{scene.initial_position, Points::Zero(2, model.particles), 0.0};
     Stepper integrator;
+    integrator.set_self_contact(options.self_contact, options.watch_self_clearance);
     integrator.start(model, dt, state);
+    SelfClearance clearance;
+    clearance.note(integrator.checked_self_distance(), SelfContactStep{});
     double ledger_start = 0;  // E_0 in the ledger's terms, known after the first step
 
     const StateEnergy initial = state_energy(model, state);
@@ -242,6 +265,7 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         const StepReport report = integrator.step(model, dt, state);
         ++outcome.steps;
         outcome.solver.add(report.solver);
+        clearance.note(report.self_distance_m, report.self_contact);
         if (const std::string why = step_failure(report, state); !why.empty()) {
             fail(why);
             break;
@@ -312,8 +336,10 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         if (in_contact) looked_ahead = false;  // a new flight gets a new look
         if (may_look_ahead && !looked_ahead && worth_a_look_ahead(context, in_contact, state)) {
             looked_ahead = true;
+            SelfClearance ahead;
             if (no_landing_before_the_apex(context, state, look_ahead_stepper, look_ahead_state,
-                                           outcome.look_ahead_steps)) {
+                                           outcome.look_ahead_steps, ahead)) {
+                clearance.add(ahead);  // the run ends here: the copy flew the rest
                 take_ballistic_apex(height, rising);
                 outcome.stop_reason = "apex from the ballistic flight, a look-ahead having found "
                                       "no landing";
@@ -335,6 +361,9 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         outcome.takeoff_angle_deg = 0;
         outcome.takeoff_spin_rad_per_s = 0;
     }
+    const double thickness = model.constants.strip_thickness_m;
+    outcome.min_self_clearance_m = clearance.min_distance_m - thickness;
+    outcome.self_contact = clearance.contact || outcome.min_self_clearance_m < 0;
     outcome.final_energy = state_energy(model, state);
     const Ledger& ledger = state.ledger;
     outcome.dissipated = ledger.dissipated;
@@ -397,14 +426,16 @@ void write_recording(const std::string& directory, const Recording& recording) {
     series << std::setprecision(12)
            << "time_s,cog_height_m,cog_velocity_m_per_s,normal_force_N,impulse_Ns,contacts,"
               "kinetic_J,bending_J,gravitational_J,ground_spring_J,bending_damper_J,"
-              "ground_damper_J,friction_J,energy_residual\n";
+              "ground_damper_J,friction_J,energy_residual,self_contact_spring_J,"
+              "self_contact_damper_J\n";
     for (const SeriesRow& r : recording.series)
         series << r.time_s << ',' << r.cog_height_m << ',' << r.cog_velocity_m_per_s << ','
                << r.normal_force_N << ',' << r.impulse_Ns << ',' << r.contacts << ','
                << r.energy.kinetic_J << ',' << r.energy.bending_J << ','
                << r.energy.gravitational_J << ',' << r.energy.ground_spring_J << ','
                << r.dissipated.bending_damper_J << ',' << r.dissipated.ground_damper_J << ','
-               << r.dissipated.friction_J << ',' << r.energy_residual << '\n';
+               << r.dissipated.friction_J << ',' << r.energy_residual << ','
+               << r.energy.self_contact_spring_J << ',' << r.dissipated.self_contact_J << '\n';
     write_file_atomically(directory + "/series.csv", series.str());
     series.str({});
     std::ostringstream frames;
@@ -433,6 +464,9 @@ nlohmann::ordered_json outcome_json(const Outcome& r) {
     j["stored_energy_J"] = r.stored_energy_J;
     j["ground_impulse_Ns"] = r.ground_impulse_Ns;
     j["peak_ground_force_N"] = r.peak_ground_force_N;
+    j["min_self_clearance_m"] =
+        std::isfinite(r.min_self_clearance_m) ? Json(r.min_self_clearance_m) : Json(nullptr);
+    j["self_contact"] = r.self_contact;
     j["steps"] = r.steps;
     j["look_ahead_steps"] = r.look_ahead_steps;
     j["dt_s"] = r.dt_s;
@@ -453,11 +487,13 @@ nlohmann::ordered_json outcome_json(const Outcome& r) {
                    {"steps_at_round_limit", r.solver.round_limit}};
     j["dissipated_J"] = {{"bending_damper", r.dissipated.bending_damper_J},
                          {"ground_damper", r.dissipated.ground_damper_J},
-                         {"friction", r.dissipated.friction_J}};
+                         {"friction", r.dissipated.friction_J},
+                         {"self_contact", r.dissipated.self_contact_J}};
     j["final_energy_J"] = {{"kinetic", r.final_energy.kinetic_J},
                            {"bending", r.final_energy.bending_J},
                            {"gravitational", r.final_energy.gravitational_J},
-                           {"ground_spring", r.final_energy.ground_spring_J}};
+                           {"ground_spring", r.final_energy.ground_spring_J},
+                           {"self_contact_spring", r.final_energy.self_contact_spring_J}};
     return j;
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -65,6 +66,13 @@ struct RunOptions {
     // Otherwise (a landing, or a low flight whose apex need not be the run's: the ring may land
     // and jump again) the run goes on step by step, as without it.
     bool look_ahead = true;
+    // Self-contact forces (self_contact.hpp): non-adjacent parts of the strip closer than its
+    // thickness push apart. Off, the ring may pass through itself; the outcome's clearance is
+    // watched either way. The explicit baseline has none.
+    bool self_contact = true;
+    // The watch of the strip's clearance (min_self_clearance_m), which the forces need: off
+    // (with self_contact off) only to time the feature against nothing (bench).
+    bool watch_self_clearance = true;
 };
 
 inline constexpr double kLookAheadStepFactor = 4;
@@ -111,6 +119,16 @@ struct Outcome {
     double conversion_paper = 0;  // h_apex W / dU with W = 63.8 mN (NOTES item 3)
     double ground_impulse_Ns = 0;   // total normal impulse up to take-off
     double peak_ground_force_N = 0; // largest total normal force (does not converge in dt)
+    // The strip's nearest approach to itself over the run: the smallest distance between
+    // non-adjacent parts minus the strip's thickness (negative: they overlapped; minus the
+    // thickness: they crossed), exact when below the thickness and within 10 % above it
+    // (SelfContactWatch); +infinity (null in JSON) when not watched (the explicit baseline).
+    // Over the steps simulated: up to where the apex is taken from the ballistic flight, the
+    // look-ahead's copy included; --full watches the flight to the apex.
+    double min_self_clearance_m = std::numeric_limits<double>::infinity();
+    // Whether the strip met itself: a self-contact force acted, or (with them off) its parts
+    // came closer than the thickness.
+    bool self_contact = false;
 
     long steps = 0;
     long look_ahead_steps = 0;    // steps of the flight look-ahead (RunOptions::look_ahead)

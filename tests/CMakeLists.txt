@@ -6,6 +6,7 @@ add_executable(ringjump_tests
   test_ground.cpp
   test_contact_law.cpp
   test_velocity_stage.cpp
+  test_self_contact.cpp
   test_integrator.cpp
   test_simulate.cpp
   test_shapes.cpp
@@ -24,7 +25,8 @@ target_link_libraries(ringjump_tests PRIVATE ringjump_sim ringjump_optim GTest::
   ringjump_warnings)
 # The paper's data as shared with the project (a copy sits beside every clone, CI's too).
 target_compile_definitions(ringjump_tests PRIVATE
-  RINGJUMP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  RINGJUMP_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  RINGJUMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(ringjump_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:ringjump>)

@@ -729,7 +729,44 @@ int stress_suite(const BenchOptions& options) {
 
 }  // namespace
 
+// What the self-contact costs where it never acts: each scene with the feature (the watch and
+// the forces) and without it, alternately, the fastest of `repeats` each; the ratio of the sums.
+int self_contact_cost(const BenchOptions& options) {
+    const std::vector<SceneId> scenes = parse_scenes(options.scenes);
+    const SceneConstants constants = options.constants.choose();
+    const int repeats = options.quick ? 3 : 9;
+    RunOptions with, without;
+    without.self_contact = false;
+    without.watch_self_clearance = false;
+    std::printf("scene      with [ms]  without [ms]  ratio  same apex  self-contact\n");
+    double total_with = 0, total_without = 0;
+    bool all_same = true;
+    for (const SceneId& id : scenes) {
+        const Scene scene = make(id, 64, constants);
+        double best_with = 1e300, best_without = 1e300;
+        Outcome on, off;
+        for (int r = 0; r < repeats; ++r) {
+            on = simulate(scene, with);
+            off = simulate(scene, without);
+            best_with = std::min(best_with, on.wall_time_s);
+            best_without = std::min(best_without, off.wall_time_s);
+        }
+        const bool same = on.apex_height_m == off.apex_height_m && on.steps == off.steps;
+        all_same &= same;
+        total_with += best_with;
+        total_without += best_without;
+        std::printf("%-9s  %9.2f  %12.2f  %5.3f  %9s  %s\n", id.label().c_str(), 1e3 * best_with,
+                    1e3 * best_without, best_with / best_without, same ? "yes" : "NO",
+                    on.self_contact ? "yes" : "no");
+    }
+    std::printf("all        %9.2f  %12.2f  %5.3f  %9s   (%s, fastest of %d each, alternating)\n",
+                1e3 * total_with, 1e3 * total_without, total_with / total_without,
+                all_same ? "yes" : "NO", provenance().c_str(), repeats);
+    return all_same ? 0 : 1;
+}
+
 int bench(const BenchOptions& options) {
+    if (options.self_contact_cost) return self_contact_cost(options);
     prepare_output_folder(options.results_dir, "--results");
     if (options.stress) return stress_suite(options);
     return work_precision(options);

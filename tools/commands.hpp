@@ -55,6 +55,7 @@ struct BenchOptions {
     std::string results_dir = "results";
     bool quick = false;                   // a few settings only (a smoke test of the study)
     bool stress = false;                  // the stability stress suite instead
+    bool self_contact_cost = false;       // the scenes with and without self-contact, timed
     int stress_runs = 300;
     unsigned seed = 1;
     bool json = false;
@@ -123,6 +124,7 @@ struct RenderOptions {
     double dt_s = kDefaultTimeStep_s;
     int record_every = 20;
     bool quiet = false;
+    bool no_self_contact = false;  // the strip may pass through itself
     ConstantsChoice constants;
 };
 int render(const RenderOptions& options);

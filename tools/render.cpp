@@ -33,6 +33,7 @@ int render(const RenderOptions& o) {
     run.dt_s = o.dt_s;
     run.full = true;  // the flight is what a picture shows
     run.record_every = o.record_every;
+    run.self_contact = !o.no_self_contact;
     Recording recording;
     const Outcome outcome = simulate(scene, run, &recording);
     if (outcome.status != RunStatus::ok) {

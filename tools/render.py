@@ -39,7 +39,7 @@ from PIL import Image  # noqa: E402
 SERIES_COLUMNS = (
     "time_s,cog_height_m,cog_velocity_m_per_s,normal_force_N,impulse_Ns,contacts,kinetic_J,"
     "bending_J,gravitational_J,ground_spring_J,bending_damper_J,ground_damper_J,friction_J,"
-    "energy_residual"
+    "energy_residual,self_contact_spring_J,self_contact_damper_J"
 ).split(",")
 FRAME_COLUMNS = ["frame", "time_s", "particle", "x_m", "y_m"]
 SHAPE_COLUMNS = ["x", "y"]
@@ -352,7 +352,8 @@ def energy_budget(rec):
     # stored_energy_J is the bending energy above the circle at release, so the difference is
     # whatever bending_J counts for the circle itself (nothing, in ringjump's recordings)
     bending = s["bending_J"] - (s["bending_J"][0] - stored)
-    dissipated = s["bending_damper_J"] + s["ground_damper_J"] + s["friction_J"]
+    dissipated = (s["bending_damper_J"] + s["ground_damper_J"] + s["friction_J"] +
+                  s["self_contact_damper_J"])
     gravitational = s["gravitational_J"] - s["gravitational_J"][0]
     parts = {
         "kinetic": s["kinetic_J"],
@@ -363,7 +364,10 @@ def energy_budget(rec):
         "  in the ground damper": s["ground_damper_J"],
         "  by friction": s["friction_J"],
     }
-    total = s["kinetic_J"] + bending + gravitational + s["ground_spring_J"] + dissipated
+    if s["self_contact_damper_J"].any():  # the strip met itself
+        parts["  in self-contact"] = s["self_contact_damper_J"]
+    total = (s["kinetic_J"] + bending + gravitational + s["ground_spring_J"] +
+             s["self_contact_spring_J"] + dissipated)
     return {k: v * MM for k, v in parts.items()}, total * MM, stored * MM
 
 
@@ -375,6 +379,7 @@ ENERGY_STYLES = {
     "  in the bending damper": dict(color="#9467bd", lw=0.9, ls="--"),
     "  in the ground damper": dict(color="#9467bd", lw=0.9, ls=":"),
     "  by friction": dict(color="#9467bd", lw=0.9, ls="-."),
+    "  in self-contact": dict(color="#8c564b", lw=0.9, ls="--"),
 }
 
 
@@ -387,7 +392,7 @@ def render_energies(rec, path, title):
     for (energy, closure), end in zip(axes.T, (near_end, t[-1])):
         for name, values in parts.items():
             energy.plot(t, values, label=name, **ENERGY_STYLES[name])
-        energy.plot(t, total, color="black", lw=1.2, label="total (with the ground spring)")
+        energy.plot(t, total, color="black", lw=1.2, label="total (with the contact springs)")
         closure.plot(t, (total - stored) * MM, color="black", lw=1,
                      label="total minus the stored energy")
         closure.plot(t, rec.series["energy_residual"] * stored * MM, color="#e377c2", lw=0.8,

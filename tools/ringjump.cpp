@@ -91,6 +91,7 @@ struct SimulateOptions {
     int record_every = 10;
     bool json = false;
     bool full = false;
+    bool no_self_contact = false;
     ConstantOptions constants;
 };
 
@@ -106,7 +107,11 @@ void print_summary(const std::string& label, const ringjump::Outcome& r) {
         std::cout << "take-off         never left the ground\n";
     std::cout << "conversion       " << r.conversion * 100 << " % (M g dh / dU); paper's "
               << "convention " << r.conversion_paper * 100 << " %\n"
-              << "ground impulse   " << r.ground_impulse_Ns * 1e3 << " mN s\n"
+              << "ground impulse   " << r.ground_impulse_Ns * 1e3 << " mN s\n";
+    if (std::isfinite(r.min_self_clearance_m))
+        std::cout << "self-clearance   " << r.min_self_clearance_m * 1e3 << " mm at the nearest ("
+                  << (r.self_contact ? "the strip met itself" : "no self-contact") << ")\n";
+    std::cout
               << "energy residual  " << std::setprecision(2) << r.energy_residual
               << " of dU unexplained (largest over the run " << r.max_energy_residual
               << "); the constraints' numerical work " << r.constraint_work_J * 1e6
@@ -147,6 +152,7 @@ int run_simulate(const SimulateOptions& o) {
     run.max_time_s = o.max_time_s;
     run.record_every = o.record_every;
     run.full = o.full;
+    run.self_contact = !o.no_self_contact;
     ringjump::Recording recording;
     const bool record = !o.record_dir.empty();
     const ringjump::Outcome outcome =
@@ -213,6 +219,9 @@ int main(int argc, char** argv) {
     simulate->add_flag("--json", sim.json, "print one JSON object instead of the summary");
     simulate->add_flag("--full", sim.full,
                        "no shortcuts: simulate the flight step by step to the apex");
+    simulate->add_flag("--no-self-contact", sim.no_self_contact,
+                       "no self-contact forces: the strip may pass through itself (its clearance "
+                       "is still reported)");
     sim.constants.add_to(*simulate);
 
     ringjump::commands::ReproduceOptions reproduce;
@@ -248,6 +257,8 @@ int main(int argc, char** argv) {
     bench_cmd->add_option("--results", bench.results_dir, "output folder")->capture_default_str();
     bench_cmd->add_flag("--quick", bench.quick, "a few settings only (a smoke test)");
     bench_cmd->add_flag("--stress", bench.stress, "the stability stress suite");
+    bench_cmd->add_flag("--self-contact-cost", bench.self_contact_cost,
+                        "time the scenes with and without self-contact (prints; writes nothing)");
     bench_cmd->add_option("--runs", bench.stress_runs, "random cases of the stress suite")
         ->capture_default_str();
     bench_cmd->add_option("--seed", bench.seed, "seed of the stress suite")->capture_default_str();
@@ -331,6 +342,8 @@ int main(int argc, char** argv) {
     render_cmd->add_option("--dt", ren.dt_s, "time step [s]")->capture_default_str();
     render_cmd->add_option("--record-every", ren.record_every, "steps between recorded frames")
         ->capture_default_str();
+    render_cmd->add_flag("--no-self-contact", ren.no_self_contact,
+                         "no self-contact forces: the strip may pass through itself");
     render_cmd->add_flag("--quiet", ren.quiet, "no summary line");
 
     ringjump::commands::FitThreadsOptions fth;
