@@ -104,11 +104,13 @@ SelfContactStep summarise(const Eigen::VectorXd& P);
 // check at distance D, the ring is at least D - 2 delta from itself while delta is the largest
 // displacement since: it is checked again when that could be within reach or could have
 // brought its clearance (distance - t) below (1 - kClearanceResolution) of the checked one. So
-// the smallest clearance over the checks is the run's, exactly when it is below t, and within
-// kClearanceResolution of it otherwise.
+// the smallest clearance over the checks is the run's, exactly when it is below t, and above
+// it the run's lies between half of it and it. (At 0.1 the paper's 12 scenes checked 148 times
+// a run, 1076 steps, and ran 17 % slower; at 0.5, 32 times: ring shapes bring edges three apart
+// within 10 mm, and the push-off moves them by millimetres.)
 class SelfContactWatch {
 public:
-    static constexpr double kClearanceResolution = 0.1;
+    static constexpr double kClearanceResolution = 0.5;
     // Shows the watch a configuration with velocities v, before a step dt (0: unknown); the
     // pairs within reach are then pairs(). The reach is 2 t, or more where the particles move
     // fast: t plus twice what any pair could close in a step (2 dt max |v_j - v_cog|), so that

@@ -121,8 +121,9 @@ struct Outcome {
     double peak_ground_force_N = 0; // largest total normal force (does not converge in dt)
     // The strip's nearest approach to itself over the run: the smallest distance between
     // non-adjacent parts minus the strip's thickness (negative: they overlapped; minus the
-    // thickness: they crossed), exact when below the thickness and within 10 % above it
-    // (SelfContactWatch); +infinity (null in JSON) when not watched (the explicit baseline).
+    // thickness: they crossed), exact when below the thickness; above it the run's nearest
+    // lies between half of this and this (SelfContactWatch); +infinity (null in JSON) when not
+    // watched (the explicit baseline).
     // Over the steps simulated: up to where the apex is taken from the ballistic flight, the
     // look-ahead's copy included; --full watches the flight to the apex.
     double min_self_clearance_m = std::numeric_limits<double>::infinity();
