@@ -47,6 +47,26 @@ def nearest_pair(x, y):
     return d[i, j], (x[i], y[i]), (qx[i, j], qy[i, j])
 
 
+def crossing(x, y):
+    """Where two edges that are not neighbours cross (the first such point), or None."""
+    n = len(x)
+    for i in range(n):
+        a, b = np.array([x[i], y[i]]), np.array([x[(i + 1) % n], y[(i + 1) % n]])
+        for j in range(i + 3, n):
+            if (j + 3) % n == i or (j + 2) % n == i or (j + 1) % n == i:
+                continue
+            c, d = np.array([x[j], y[j]]), np.array([x[(j + 1) % n], y[(j + 1) % n]])
+            r, q = b - a, d - c
+            den = r[0] * q[1] - r[1] * q[0]
+            if den == 0:
+                continue
+            u = ((c - a)[0] * q[1] - (c - a)[1] * q[0]) / den
+            v = ((c - a)[0] * r[1] - (c - a)[1] * r[0]) / den
+            if 0 < u < 1 and 0 < v < 1:
+                return a + u * r
+    return None
+
+
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("before")
@@ -72,17 +92,22 @@ def main(argv):
             ax.set_aspect("equal")
             ax.grid(True, lw=0.3)
         centre = 0.5 * (np.array(particle) + np.array(point)) * MM
+        crossed = crossing(x[f], y[f])
         zoom = axes[1, column]
+        if crossed is not None:  # centre on where the strip passes through itself
+            centre = crossed * MM
+            zoom.plot(*centre, "o", mfc="none", color="#d62728", ms=14)
         zoom.set_xlim(centre[0] - 4, centre[0] + 4)
         zoom.set_ylim(centre[1] - 3, centre[1] + 3)
-        zoom.plot(*(np.array([particle, point]).T * MM), color="#d62728", lw=1.2)
+        if crossed is None:
+            zoom.plot(*(np.array([particle, point]).T * MM), color="#d62728", lw=1.2)
         axes[0, column].add_patch(plt.Rectangle((centre[0] - 4, centre[1] - 3), 8, 6, fill=False,
                                                 color="#d62728", lw=0.8))
         axes[0, column].set_title(
-            f"{label}: t = {times[f] * MM:.2f} ms\nnearest approach of the run "
-            f"{clearance * MM:+.3f} mm from the thickness; apex {outcome['apex_height_m'] * MM:.0f} mm",
-            fontsize=9)
-        zoom.set_title(f"close-up: particle to strip {d * MM:.3f} mm here (thickness 0.15 mm)",
+            f"{label}, t = {times[f] * MM:.2f} ms\nmin_self_clearance_m {clearance * MM:+.4f} mm, "
+            f"apex {outcome['apex_height_m'] * MM:.0f} mm", fontsize=9)
+        zoom.set_title("close-up: the strip passes through itself (circle)" if crossed is not None
+                       else f"close-up: {d * MM:.3f} mm between the strands (thickness 0.15 mm)",
                        fontsize=9)
         zoom.set_xlabel("x [mm]")
     axes[0, 0].set_ylabel("y [mm]")
