@@ -11,7 +11,8 @@ trap 'rm -rf "$work"' EXIT
 # A copy of the tree (as a user's download would be), so pip's build leaves the checkout alone.
 mkdir -p "$work/src"
 (cd "$source" && git ls-files -z | xargs -0 cp --parents -t "$work/src")
-[[ -d $source/.git ]] && cp -r "$source/.git" "$work/src/.git"  # for the commit in --version
+# For the commit in --version; a git worktree's .git is a file naming its git directory.
+[[ -e $source/.git ]] && cp -r "$source/.git" "$work/src/.git"
 (cd "$work/src" && "$work/env/bin/pip" install --no-build-isolation --no-index -q .) \
     >"$work/pip.log" 2>&1 || { tail -40 "$work/pip.log"; exit 1; }
 rm -rf "$work/src"  # the install must not need its source tree
