@@ -114,7 +114,7 @@ add_dependencies(ringjump_sim ringjump_version_info)
 target_include_directories(ringjump_sim PUBLIC $<BUILD_INTERFACE:${RINGJUMP_INCLUDE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/sim)
 target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE Ceres::ceres ringjump_warnings)
+  PRIVATE Ceres::ceres OpenMP::OpenMP_CXX ringjump_warnings)
 
 # The optimiser: shape objective, NLopt and CMA-ES search, problem files.
 add_library(ringjump_optim

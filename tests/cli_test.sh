@@ -425,6 +425,10 @@ echo '{"shape": {"basis": "threads", "threads": [{"at": 0.25, "length_ratio": 1}
 expect 2 'would have to push' simulate --shape "$work/push.json" --level 2
 echo '{"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1}, {"at": 0.5, "lenght": 1}]}}' > "$work/typo.json"
 expect 2 'shape.threads\[1\].lenght: unknown key' simulate --shape "$work/typo.json"
+# fit-threads: a start it cannot use is refused before any fit, saying which and why.
+expect 2 "start '0.1,0.5' has 2 threads, --count is 3" fit-threads --shape dish --level 1 --start 0.1,0.5
+expect 2 "'x' is not u or u:ratio" fit-threads --shape dish --level 1 --start 0.1,x,0.5
+expect 2 "at = 1.5 must be in \[0, 1\)" fit-threads --shape dish --level 1 --start 0.1,1.5,0.5
 
 # Issue 20: ringjump alone prints its help (and does not start the main job); --version gives
 # CMake's version and the commit; every command's help ends with examples.

@@ -205,5 +205,128 @@ TEST(Threads, ShapeFilesAreReadStrictly) {
     }
 }
 
+// --- The fit: the layout nearest a shape (fit_threads, fit_threads_from_starts).
+
+// A shape made by a known layout, placed on the ground as the fit places its target.
+ThreadHold known_hold(const Model& model, const std::vector<ThreadTie>& ties) {
+    ThreadHold hold = hold_at_energy(model, ties, kLevel2_J);
+    place_hold_on_ground(hold);
+    return hold;
+}
+
+// Arc positions compared around the ring (0.999 is next to 0.001).
+double arc_gap(double a, double b) {
+    const double d = std::abs(a - b);
+    return std::min(d, 1 - d);
+}
+
+// The layout's ties at the known ones, in any order (threads are alike): arc positions within
+// 1e-4 of the circumference (0.6 % of an edge of 64), lengths within 1 um of some 20 mm, and the
+// shape within 1 um RMS. The equilibria are solved to 1e-12 m, so an exact fit is as close as
+// Levenberg-Marquardt's tolerances (1e-10 of the cost, 1e-8 of the parameters) stop it.
+void expect_recovered(const ThreadFit& fit, const ThreadHold& known) {
+    EXPECT_LT(fit.rms_m, 1e-6);
+    ASSERT_EQ(fit.ties.size(), known.threads.size());
+    std::vector<bool> used(known.threads.size(), false);
+    for (std::size_t k = 0; k < fit.ties.size(); ++k) {
+        std::size_t nearest = 0;
+        for (std::size_t j = 1; j < known.threads.size(); ++j)
+            if (arc_gap(fit.ties[k].at, known.threads[j].at) < arc_gap(fit.ties[k].at, known.threads[nearest].at))
+                nearest = j;
+        EXPECT_FALSE(used[nearest]) << "two threads at the known tie " << nearest;
+        used[nearest] = true;
+        EXPECT_LT(arc_gap(fit.ties[k].at, known.threads[nearest].at), 1e-4) << "thread " << k;
+        EXPECT_NEAR(fit.hold.threads[k].length_m, known.threads[nearest].length_m, 1e-6) << "thread " << k;
+    }
+    double violation = 0;
+    EXPECT_EQ(hold_problems(fit.hold, violation), "");
+}
+
+const std::vector<ThreadTie> kKnownLayout = {{0.0, 1.0}, {0.42, 0.8}, {0.6, 0.9}};
+
+TEST(ThreadFit, RecoversTheLayoutThatMadeTheShape) {
+    const Model model = make_model(PhysicalConstants{}, 64);
+    const ThreadHold known = known_hold(model, kKnownLayout);
+    // Every tie off by a third to a whole edge, the ratios all one.
+    const ThreadFit fit =
+        fit_threads(model, known.position, kLevel2_J, {{0.01, 1.0}, {0.40, 1.0}, {0.62, 1.0}});
+    expect_recovered(fit, known);
+    EXPECT_GT(fit.iterations, 1);
+    EXPECT_GE(fit.evaluations, fit.iterations);
+}
+
+TEST(ThreadFit, AStartThatCannotBeHeldDoesNotEndTheFit) {
+    const Model model = make_model(PhysicalConstants{}, 64);
+    const ThreadHold known = known_hold(model, kKnownLayout);
+    // All three ties on one edge: shortening them cannot bend the ring.
+    const std::vector<ThreadTie> unholdable = {{0.300, 1.0}, {0.302, 1.0}, {0.304, 1.0}};
+    try {
+        (void)fit_threads(model, known.position, kLevel2_J, unholdable, 5);
+        FAIL() << "a start that cannot be held gave a fit";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("start layout cannot be held"), std::string::npos) << e.what();
+    }
+    const ThreadMultiFit fits = fit_threads_from_starts(
+        model, known.position, kLevel2_J, {unholdable, {{0.01, 1.0}, {0.40, 1.0}, {0.62, 1.0}}}, 30);
+    ASSERT_EQ(fits.starts.size(), 2u);
+    EXPECT_FALSE(fits.starts[0].ok);
+    EXPECT_NE(fits.starts[0].error.find("cannot hold the ring"), std::string::npos) << fits.starts[0].error;
+    ASSERT_EQ(fits.best, 1);
+    expect_recovered(fits.starts[1].fit, known);
+}
+
+TEST(ThreadFit, ARejectedStepDoesNotEndTheFit) {
+    // From the top and two points low on the sides, Gauss-Newton's steps overshoot into
+    // layouts that cannot be held; each is a rejected step, and the fit goes on to the known
+    // layout (the threads' roles swapped: the one from the top goes to 0.42).
+    const Model model = make_model(PhysicalConstants{}, 64);
+    const ThreadHold known = known_hold(model, kKnownLayout);
+    const ThreadFit fit = fit_threads(model, known.position, kLevel2_J, {{0.5, 1.0}, {0.2, 1.0}, {0.8, 1.0}}, 60);
+    EXPECT_GT(fit.failed_evaluations, 0);
+    expect_recovered(fit, known);
+}
+
+TEST(ThreadFit, TheStartsAreGivenSymmetricThenSeededRandom) {
+    const std::vector<ThreadTie> given = {{0.5, 1.0}, {0.1, 1.0}, {0.9, 1.0}};
+    const auto starts = thread_fit_starts(3, 12, 7, {given});
+    ASSERT_EQ(starts.size(), 12u);
+    EXPECT_EQ(starts[0][1].at, 0.1);
+    for (int i = 1; i <= 6; ++i) {  // symmetric about the axis u = 0, 1/2: u and 1 - u both in
+        for (const ThreadTie& t : starts[i]) {
+            bool mirrored = false;
+            for (const ThreadTie& m : starts[i]) mirrored |= arc_gap(t.at, 1 - m.at) < 1e-12;
+            EXPECT_TRUE(mirrored) << "start " << i << " at " << t.at;
+        }
+    }
+    EXPECT_NEAR(arc_gap(starts[1][1].at, starts[1][0].at), 1.0 / 3, 1e-12);  // spread evenly
+    for (const auto& s : starts) EXPECT_EQ(validate_threads(s), "");
+    const auto again = thread_fit_starts(3, 12, 7, {given});
+    const auto other = thread_fit_starts(3, 12, 8, {given});
+    bool differs = false;
+    for (int i = 0; i < 12; ++i)
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_EQ(starts[i][k].at, again[i][k].at);
+            EXPECT_EQ(starts[i][k].length_ratio, again[i][k].length_ratio);
+            differs |= starts[i][k].at != other[i][k].at;
+        }
+    EXPECT_TRUE(differs);  // the seed is used
+    EXPECT_THROW(thread_fit_starts(3, 0, 1), InputError);
+    EXPECT_THROW(thread_fit_starts(3, 4, 1, {{{0.1, 1.0}, {0.5, 1.0}}}), InputError);  // 2 threads
+}
+
+TEST(ThreadFit, TheBestStartIsTheSameOnAnyThreadCount) {
+    const Model model = make_model(PhysicalConstants{}, 64);
+    const ThreadHold known = known_hold(model, kKnownLayout);
+    const auto starts = thread_fit_starts(3, 3, 1, {{{0.01, 1.0}, {0.40, 1.0}, {0.62, 1.0}}});
+    const ThreadMultiFit one = fit_threads_from_starts(model, known.position, kLevel2_J, starts, 4, 1);
+    const ThreadMultiFit two = fit_threads_from_starts(model, known.position, kLevel2_J, starts, 4, 2);
+    ASSERT_GE(one.best, 0);
+    EXPECT_EQ(one.best, two.best);
+    for (std::size_t i = 0; i < starts.size(); ++i) {
+        EXPECT_EQ(one.starts[i].ok, two.starts[i].ok);
+        EXPECT_EQ(one.starts[i].fit.rms_m, two.starts[i].fit.rms_m);  // bit for bit
+    }
+}
+
 }  // namespace
 }  // namespace ringjump

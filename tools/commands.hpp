@@ -1,6 +1,7 @@
 // The subcommands of the ringjump program beyond `simulate`, each a function of its options.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -158,7 +159,10 @@ namespace ringjump::commands {
 struct FitThreadsOptions {
     SceneRequest scene;
     int count = 3;            // threads
-    std::string start;        // "u:ratio,u:ratio,..."; empty: a few standard starts
+    std::vector<std::string> start;  // layouts "u:ratio,u:ratio,...", tried first
+    int starts = 8;           // starts in all: the given, then symmetric, then random ones
+    std::uint64_t seed = 1;   // of the random starts
+    int threads = 0;          // OpenMP threads over the starts (0: the default)
     int iterations = 30;      // Levenberg-Marquardt iterations per start
     double dt_s = kDefaultTimeStep_s;
     bool full = false;

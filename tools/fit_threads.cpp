@@ -66,30 +66,42 @@ Json ties_json(const std::vector<ThreadTie>& ties) {
 
 int fit_threads(const FitThreadsOptions& o) {
     prepare_output_file(o.out, "--out");  // checked before the fit, not after it
+    if (o.threads < 0) throw InputError("--threads must not be negative, is " + std::to_string(o.threads));
+    if (o.iterations < 0) throw InputError("--iterations must not be negative, is " + std::to_string(o.iterations));
     const Scene target = make_scene(o.scene, PhysicalConstants{});
     const Model& model = target.model;
     const double energy = bending_energy(model, target.initial_position);
-    std::vector<std::vector<ThreadTie>> starts =
-        o.start.empty() ? default_starts(o.count) : std::vector<std::vector<ThreadTie>>{parse_start(o.start)};
-    ThreadFit best;
-    best.rms_m = std::numeric_limits<double>::infinity();
-    std::string last_error;
-    for (const auto& start : starts) {
-        try {
-            ThreadFit fit = fit_threads(model, target.initial_position, energy, start, o.iterations);
-            ShapeSpec spec;
-            spec.profile.basis = CurvatureProfile::Basis::threads;
-            spec.profile.threads = fit.ties;
-            spec.stored_energy_J = energy;
-            if (!build_shape(model, spec).validity.valid()) continue;  // e.g. a slack thread
-            if (fit.rms_m < best.rms_m) best = std::move(fit);
-        } catch (const InputError& e) {
-            last_error = e.what();
-        }
+    std::vector<std::vector<ThreadTie>> given;
+    for (const std::string& text : o.start) {
+        given.push_back(parse_start(text));
+        if (const std::string problem = validate_threads(given.back()); !problem.empty())
+            throw InputError("--start '" + text + "': " + problem);
+        if (static_cast<int>(given.back().size()) != o.count)
+            throw InputError("--start '" + text + "' has " + std::to_string(given.back().size()) +
+                             " threads, --count is " + std::to_string(o.count));
     }
-    if (!std::isfinite(best.rms_m))
-        throw InputError("fit-threads: no start gave a thread layout that can be held" +
-                         (last_error.empty() ? std::string() : " (" + last_error + ")"));
+    if (given.empty()) given = default_starts(o.count);
+    const std::vector<std::vector<ThreadTie>> starts =
+        thread_fit_starts(o.count, std::max(o.starts, static_cast<int>(o.start.size())), o.seed, given);
+    // A fit counts only when its layout builds a valid shape (no slack thread, no overlap,
+    // within the strain), as a shape file of it would.
+    auto buildable = [&](const ThreadFit& fit) {
+        ShapeSpec spec;
+        spec.profile.basis = CurvatureProfile::Basis::threads;
+        spec.profile.threads = fit.ties;
+        spec.stored_energy_J = energy;
+        const ShapeValidity v = build_shape(model, spec).validity;
+        return v.valid() ? std::string() : "its layout builds no valid shape: " + v.problems();
+    };
+    const ThreadMultiFit fits = fit_threads_from_starts(model, target.initial_position, energy, starts,
+                                                        o.iterations, o.threads, buildable);
+    if (fits.best < 0) {
+        std::string why;
+        for (std::size_t i = 0; i < fits.starts.size(); ++i)
+            why += "\n  start " + std::to_string(i) + ": " + fits.starts[i].error;
+        throw InputError("fit-threads: no start gave a thread layout that can be held" + why);
+    }
+    const ThreadFit& best = fits.starts[fits.best].fit;
 
     RunOptions run;
     run.dt_s = o.dt_s;
@@ -107,6 +119,27 @@ int fit_threads(const FitThreadsOptions& o) {
     result["threads"] = ties_json(best.ties);
     result["rms_distance_m"] = best.rms_m;
     result["evaluations"] = best.evaluations;
+    result["iterations"] = best.iterations;
+    result["termination"] = best.termination;
+    result["seed"] = o.seed;
+    result["best_start"] = fits.best;
+    Json tried = Json::array();
+    for (const ThreadFitStart& s : fits.starts) {
+        Json one;
+        one["start"] = ties_json(s.start);
+        one["ok"] = s.ok;
+        if (!s.error.empty()) one["error"] = s.error;
+        if (s.fit.hold.position.size() > 0) {
+            one["threads"] = ties_json(s.fit.ties);
+            one["rms_distance_m"] = s.fit.rms_m;
+            one["iterations"] = s.fit.iterations;
+            one["evaluations"] = s.fit.evaluations;
+            one["failed_evaluations"] = s.fit.failed_evaluations;
+            one["termination"] = s.fit.termination;
+        }
+        tried.push_back(one);
+    }
+    result["starts"] = tried;
     result["hold"] = hold_json(best.hold);
     result["shape_apex_m"] = shape_outcome.apex_height_m;
     result["threads_apex_m"] = thread_outcome.apex_height_m;
@@ -127,7 +160,8 @@ int fit_threads(const FitThreadsOptions& o) {
         std::cout << "fit-threads: " << o.scene.shape << " at " << energy << " J with "
                   << best.ties.size() << " threads: RMS distance " << best.rms_m * 1e3
                   << " mm; jumps " << thread_outcome.apex_height_m * 1e3 << " mm (the shape "
-                  << shape_outcome.apex_height_m * 1e3 << " mm)\n";
+                  << shape_outcome.apex_height_m * 1e3 << " mm); best of " << fits.starts.size()
+                  << " starts (start " << fits.best << ", " << best.iterations << " iterations)\n";
         for (const HeldThread& t : best.hold.threads)
             std::cout << "  thread at u = " << t.at << " (particle " << t.attachment.particle
                       << "): " << t.length_m * 1e3 << " mm, " << t.tension_N << " N\n";

@@ -342,7 +342,14 @@ int main(int argc, char** argv) {
     fit_threads_cmd->add_option("--particles", fth.scene.particles, "particle count N");
     fit_threads_cmd->add_option("--count", fth.count, "threads, 2 to 6")
         ->check(CLI::Range(2, 6))->capture_default_str();
-    fit_threads_cmd->add_option("--start", fth.start, "start layout u:ratio,u:ratio,...");
+    fit_threads_cmd->add_option("--start", fth.start,
+                                "a start layout u:ratio,u:ratio,... (may be repeated; tried first)");
+    fit_threads_cmd->add_option("--starts", fth.starts,
+                                "starts in all: the given, then symmetric layouts, then random ones")
+        ->check(CLI::Range(1, 1000))->capture_default_str();
+    fit_threads_cmd->add_option("--seed", fth.seed, "seed of the random starts")->capture_default_str();
+    fit_threads_cmd->add_option("--threads", fth.threads, "threads over the starts (0: all cores)")
+        ->capture_default_str();
     fit_threads_cmd->add_option("--iterations", fth.iterations, "Ceres iterations per start")
         ->capture_default_str();
     fit_threads_cmd->add_option("--dt", fth.dt_s, "time step of the two jumps [s]")->capture_default_str();

@@ -18,32 +18,68 @@ def load(name):
 commit = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True,
                         text=True).stdout.strip()
 mm = lambda m: f"{m * 1e3:.0f}"
+
+# Which binary made each phase's files: tools/threads-study stamps each phase it runs with
+# `ringjump --version` (the commit, "-dirty" when built from uncommitted code).
+PHASES = ("fit", "optimize", "fit-optimum", "confirm", "gallery")
+stamps = {}
+for phase in PHASES:
+    path = os.path.join(raw, f"phase-{phase}.version")
+    stamps[phase] = open(path).read().strip() if os.path.exists(path) else "not stamped"
+by_stamp = {}
+for phase in PHASES:
+    by_stamp.setdefault(stamps[phase], []).append(phase)
+made_by = "; ".join(f"{', '.join(p)}: {s}" for s, p in by_stamp.items())
+
+# Where 3 threads make the preset: its nearest layout within 0.5 mm RMS, half a percent of the
+# ring's 100 mm, the same shape by eye (the presets differ from the circle and from one another
+# by ten mm and more); further off, the table says 3 threads cannot make it.
+MADE_RMS_MM = 0.5
+
 print("# Thread-held shapes\n")
-print(f"Made by `tools/threads-study` at commit {commit}. A thread-held shape is the static "
+print(f"Made by `tools/threads-study`; the report written at commit {commit}; the phases' files by "
+      f"({made_by}). A thread-held shape is the static "
       "equilibrium of the ring with K threads tied to it and crossing at one free knot, resting on "
       "the ground (sim/threads.hpp); the threads are shortened together until it stores the level's "
       "energy; release cuts them all at once. Heights are apexes of the centre of gravity at the "
       "default step (1.5e-5 s) unless said.\n")
 
 print("## The paper's shapes made with threads (3 threads)\n")
-print("The 3-thread layout whose held shape is nearest the preset (least squares on the particle "
-      "positions, `ringjump fit-threads`), and both shapes' heights. The fits are short (4 "
-      "Levenberg-Marquardt iterations at level 3 from one start that pulls the preset's dents, 3 at "
-      "levels 1 and 2 from the level-3 layout) and Ceres stops where a perturbed layout cannot be "
-      "held, so several stop at or near their start: an RMS distance of several mm is a visibly "
-      "different shape, and the heights are those of the thread-made shapes as found, not of the "
-      "nearest possible ones. \"no layout held\": no start gave a layout that can be built.\n")
-print("| preset | level | RMS distance [mm] | preset [mm] | thread-made [mm] | ratio | threads (at: tension) |")
-print("| --- | --- | --- | --- | --- | --- | --- |")
-for shape in ("cap", "cup", "peanut", "dish"):
-    for level in (1, 2, 3):
-        f = load(f"fit-{shape}-level{level}.json")
-        if not f:
-            print(f"| {shape} | {level} | (no layout held) | | | | |")
-            continue
-        ties = ", ".join(f"{t['at']:.3f}: {t['tension_N']:.2f} N" for t in f["hold"]["threads"])
-        print(f"| {shape} | {level} | {f['rms_distance_m'] * 1e3:.2f} | {mm(f['shape_apex_m'])} | "
-              f"{mm(f['threads_apex_m'])} | {f['threads_apex_m'] / f['shape_apex_m']:.2f} | {ties} |")
+fits = {(shape, level): load(f"fit-{shape}-level{level}.json")
+        for shape in ("cap", "cup", "peanut", "dish") for level in (1, 2, 3)}
+done = [f for f in fits.values() if f]
+if done:
+    starts = max(len(f.get("starts", [])) for f in done)
+    iterations = max(f.get("iterations", 0) for f in done)
+    print("The 3-thread layout whose held shape is nearest the preset (least squares on the particle "
+          "positions, `ringjump fit-threads`), and both shapes' heights. Levenberg-Marquardt from "
+          f"up to {starts} starts each (the hand-given one that pulls the preset's dents; at levels 2 "
+          "and 1 the level above's layout first; then symmetric spreads and random ones, seed 1), "
+          "the best kept; a trial layout that cannot be held is a rejected step, a slack thread "
+          f"costs its slack. The most iterations a best fit took: {iterations}. \"starts\": held / "
+          f"tried. Where the RMS distance is above {MADE_RMS_MM} mm, 3 threads cannot make the "
+          "preset at that level: the row says so and gives the nearest layout found.\n")
+print("| preset | level | RMS distance [mm] | made with 3 threads | preset [mm] | thread-made [mm] | ratio | starts | iterations | threads (at: tension) |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+cannot = []
+for (shape, level), f in fits.items():
+    if not f:
+        print(f"| {shape} | {level} | (no layout held) | no | | | | | | |")
+        cannot.append(f"{shape} at level {level} (no start gave a layout that can be held)")
+        continue
+    rms = f["rms_distance_m"] * 1e3
+    made = rms <= MADE_RMS_MM
+    if not made:
+        cannot.append(f"{shape} at level {level} ({rms:.2f} mm)")
+    held = sum(1 for s in f.get("starts", []) if s.get("ok"))
+    ties = ", ".join(f"{t['at']:.3f}: {t['tension_N']:.2f} N" for t in f["hold"]["threads"])
+    print(f"| {shape} | {level} | {rms:.2f} | {'yes' if made else 'no'} | {mm(f['shape_apex_m'])} | "
+          f"{mm(f['threads_apex_m'])} | {f['threads_apex_m'] / f['shape_apex_m']:.2f} | "
+          f"{held} / {len(f.get('starts', []))} | {f.get('iterations', '')} | {ties} |")
+if cannot:
+    print(f"\n3 threads cannot make: {'; '.join(cannot)}.")
+else:
+    print(f"\n3 threads make every preset at every level to within {MADE_RMS_MM} mm RMS.")
 
 free = json.load(open(os.path.join(out, "optimal-level3.json")))
 free_apex = free.get("optimum", {}).get("outcome", {}).get("apex_height_m")
@@ -78,16 +114,20 @@ if free_apex:
           "at the same step. \"Gain kept\" is (best - dish) / (free optimum - dish).\n")
 
 print("## The layout nearest the free optimum\n")
-print("From the best layout of as many threads, 3 iterations (`fit-threads`); where the table's "
-      "height equals the best layout's, the fit did not move from it.\n")
-print("| threads | RMS distance [mm] | free optimum [mm] | thread-made [mm] | threads (at: tension) |")
-print("| --- | --- | --- | --- | --- |")
+print("`fit-threads` as above, the best layout of as many threads (the optimisation's) tried first, "
+      "then the symmetric and random starts.\n")
+print("| threads | RMS distance [mm] | free optimum [mm] | thread-made [mm] | starts | iterations | threads (at: tension) |")
+print("| --- | --- | --- | --- | --- | --- | --- |")
 for k in (3, 4):
     f = load(f"fit-optimum-k{k}.json")
     if f:
+        held = sum(1 for s in f.get("starts", []) if s.get("ok"))
         ties = ", ".join(f"{t['at']:.3f}: {t['tension_N']:.2f} N" for t in f["hold"]["threads"])
         print(f"| {k} | {f['rms_distance_m'] * 1e3:.2f} | {mm(f['shape_apex_m'])} | "
-              f"{mm(f['threads_apex_m'])} | {ties} |")
+              f"{mm(f['threads_apex_m'])} | {held} / {len(f.get('starts', []))} | "
+              f"{f.get('iterations', '')} | {ties} |")
+    else:
+        print(f"| {k} | (no layout held) | | | | | |")
 
 best_full, dish_full = load("best-full.json"), load("dish-full.json")
 if best_full and dish_full:
