@@ -622,6 +622,12 @@ std::vector<ThreadTie> layout_of(const double* p, int count) {
 // the mean squared distance): 10 makes 0.1 mm of slack cost as much as 1 mm of RMS distance,
 // so the fit pulls a slack thread taut long before it trades shape for it.
 constexpr double kSlackWeight = 10;
+// A particle's surface strain above 0.99 of the yield strain costs kStrainWeight times the
+// excess (over sqrt N, as the offsets): 100 m makes an excess of 1e-4 (1.5 % of the yield) at one
+// particle cost as much as 1.25 mm of RMS distance, so the fit stays within the elastic limit a
+// valid shape needs, with a 1 % margin for the soft penalty's last small excess.
+constexpr double kStrainWeight = 100;
+constexpr double kStrainFraction = 0.99;
 // The finite-difference step in the arc positions and ln ratios (both of order one): the
 // equilibria are solved to 1e-12 m and 1e-10 of the energy, so the differences' noise is some
 // 1e-7 of the Jacobian's entries; their truncation error, of the step's order, only slows
@@ -630,14 +636,14 @@ constexpr double kDifferenceStep = 1e-5;
 
 // The fit's residuals at a trial layout: each particle's offset from the target, scaled by
 // 1 / sqrt(N) (their squares sum to the mean squared distance), then each thread's slack times
-// kSlackWeight. A layout that cannot be built (no equilibrium at the energy, a thread across the
+// kSlackWeight, then each particle's surface strain beyond the limit (kStrainWeight). A layout that cannot be built (no equilibrium at the energy, a thread across the
 // strip, the knot outside) gives no residuals: Ceres then rejects the step and shrinks its trust
 // region, and a finite difference that lands there is taken from the other side.
 class FitCost final : public ceres::CostFunction {
 public:
     FitCost(const Model& model, const Points& target, double energy_J, int count, ThreadFit& fit)
         : model_(model), target_(target), energy_J_(energy_J), count_(count), fit_(fit) {
-        set_num_residuals(2 * model.particles + count);
+        set_num_residuals(3 * model.particles + count);
         mutable_parameter_block_sizes()->push_back(2 * count - 1);
     }
 
@@ -705,6 +711,14 @@ private:
         for (int k = 0; k < count_; ++k) {
             const HeldThread& t = hold.threads[k];
             r[2 * n + k] = t.slack ? kSlackWeight * std::max(0.0, t.length_m - t.distance_m) : 0.0;
+        }
+        // The surface strain as a valid shape reckons it (shapes.cpp): |turning| / l * t / 2.
+        const Eigen::VectorXd turning = turning_angles(hold.position);
+        const double limit = kStrainFraction * model_.constants.yield_strain;
+        for (int j = 0; j < n; ++j) {
+            const double strain =
+                std::abs(turning(j)) / model_.edge_length_m * 0.5 * model_.constants.strip_thickness_m;
+            r[2 * n + count_ + j] = scale * kStrainWeight * std::max(0.0, strain - limit);
         }
         return {};
     }

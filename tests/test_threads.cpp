@@ -9,6 +9,7 @@
 #include <ringjump/geometry.hpp>
 #include <ringjump/ground.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/threads.hpp>
 
@@ -326,6 +327,26 @@ TEST(ThreadFit, TheBestStartIsTheSameOnAnyThreadCount) {
         EXPECT_EQ(one.starts[i].ok, two.starts[i].ok);
         EXPECT_EQ(one.starts[i].fit.rms_m, two.starts[i].fit.rms_m);  // bit for bit
     }
+}
+
+TEST(ThreadFit, TheFitStaysWithinTheElasticLimit) {
+    // The cup at level 3: the held shapes nearest it bend sharper than the strip can (from the
+    // hand-given start, 10 iterations without the strain's penalty end at a surface strain of
+    // 0.0087 against the yield's 0.0068). With it, the fit ends within the limit, a valid shape.
+    SceneRequest request;
+    request.shape = "cup";
+    request.level = 3;
+    const Scene cup = make_scene(request, PhysicalConstants{});
+    const double energy = bending_energy(cup.model, cup.initial_position);
+    const ThreadFit fit = fit_threads(cup.model, cup.initial_position, energy,
+                                      {{0.5, 1.0}, {0.15, 1.0}, {0.85, 1.0}}, 10);
+    ShapeSpec spec;
+    spec.profile.basis = CurvatureProfile::Basis::threads;
+    spec.profile.threads = fit.ties;
+    spec.stored_energy_J = energy;
+    const ShapeResult shape = build_shape(cup.model, spec);
+    EXPECT_GT(shape.validity.strain_margin, 0) << shape.validity.max_strain;
+    EXPECT_TRUE(shape.validity.valid()) << shape.validity.problems();
 }
 
 }  // namespace
