@@ -45,6 +45,22 @@ print(f"Made by `tools/threads-study`; the report written at commit {commit}; th
       "default step (1.5e-5 s) unless said.\n")
 
 print("## The paper's shapes made with threads (3 threads)\n")
+def no_fit_reason(name):
+    """Why fit-threads gave no layout, from the study's NAME.err: its starts' reasons, once each."""
+    path = os.path.join(raw, name + ".err")
+    if not os.path.exists(path):
+        return "not run"
+    reasons = []
+    for line in open(path):
+        line = line.strip()
+        if line.startswith("start ") and ": " in line:
+            reason = line.split(": ", 1)[1]
+            reason = reason.split(" (surface strain")[0]  # the numbers differ start to start
+            if reason not in reasons:
+                reasons.append(reason)
+    return "; ".join(reasons) or open(path).read().strip()
+
+
 fits = {(shape, level): load(f"fit-{shape}-level{level}.json")
         for shape in ("cap", "cup", "peanut", "dish") for level in (1, 2, 3)}
 done = [f for f in fits.values() if f]
@@ -55,30 +71,39 @@ if done:
           "positions, `ringjump fit-threads`), and both shapes' heights. Levenberg-Marquardt from "
           f"up to {starts} starts each (the hand-given one that pulls the preset's dents; at levels 2 "
           "and 1 the level above's layout first; then symmetric spreads and random ones, seed 1), "
-          "the best kept; a trial layout that cannot be held is a rejected step, a slack thread "
-          f"costs its slack. The most iterations a best fit took: {iterations}. \"starts\": held / "
-          f"tried. Where the RMS distance is above {MADE_RMS_MM} mm, 3 threads cannot make the "
-          "preset at that level: the row says so and gives the nearest layout found.\n")
+          "the best valid one kept; a trial layout that cannot be held is a rejected step, a slack "
+          "thread costs its slack, a strain past 0.99 of the yield its excess. The most iterations "
+          f"a best fit took: {iterations}. \"starts\": valid / tried. Where the RMS distance is "
+          f"above {MADE_RMS_MM} mm the preset is not made with 3 threads: \"no\" where the fit "
+          "converged there or no start gave a valid layout, \"not found\" where it stopped at its "
+          "iteration cap still descending; the row gives the nearest layout found.\n")
 print("| preset | level | RMS distance [mm] | made with 3 threads | preset [mm] | thread-made [mm] | ratio | starts | iterations | threads (at: tension) |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-cannot = []
+cannot, stopped = [], []
 for (shape, level), f in fits.items():
     if not f:
-        print(f"| {shape} | {level} | (no layout held) | no | | | | | | |")
-        cannot.append(f"{shape} at level {level} (no start gave a layout that can be held)")
+        why = no_fit_reason(f"fit-{shape}-level{level}")
+        print(f"| {shape} | {level} | (no layout held: {why}) | no | | | | | | |")
+        cannot.append(f"{shape} at level {level} (no start gave a valid layout: {why})")
         continue
     rms = f["rms_distance_m"] * 1e3
     made = rms <= MADE_RMS_MM
+    capped = f.get("termination", "").startswith("Maximum number of iterations")
+    verdict = "yes" if made else "not found (fit stopped at its iteration cap)" if capped else "no"
     if not made:
-        cannot.append(f"{shape} at level {level} ({rms:.2f} mm)")
+        (stopped if capped else cannot).append(f"{shape} at level {level} ({rms:.2f} mm)")
     held = sum(1 for s in f.get("starts", []) if s.get("ok"))
     ties = ", ".join(f"{t['at']:.3f}: {t['tension_N']:.2f} N" for t in f["hold"]["threads"])
-    print(f"| {shape} | {level} | {rms:.2f} | {'yes' if made else 'no'} | {mm(f['shape_apex_m'])} | "
+    print(f"| {shape} | {level} | {rms:.2f} | {verdict} | {mm(f['shape_apex_m'])} | "
           f"{mm(f['threads_apex_m'])} | {f['threads_apex_m'] / f['shape_apex_m']:.2f} | "
           f"{held} / {len(f.get('starts', []))} | {f.get('iterations', '')} | {ties} |")
 if cannot:
-    print(f"\n3 threads cannot make: {'; '.join(cannot)}.")
-else:
+    print(f"\n3 threads cannot make (the fit converged, or no start gave a valid layout): "
+          f"{'; '.join(cannot)}.")
+if stopped:
+    print(f"\nNot within {MADE_RMS_MM} mm when the fit stopped at its iteration cap, still descending "
+          f"(a longer fit may come nearer): {'; '.join(stopped)}.")
+if not cannot and not stopped:
     print(f"\n3 threads make every preset at every level to within {MADE_RMS_MM} mm RMS.")
 
 free = json.load(open(os.path.join(out, "optimal-level3.json")))
