@@ -290,8 +290,8 @@ TracedRing ring_from_outline(const Model& model, const Outline& outline,
     const Points given = ((outline.points.colwise() - centre) * report.scale).colwise() + centre;
 
     Points x = project_onto_edge_lengths(model, resample_at_equal_arc(scaled, model.particles), source);
-    require_clear_of_itself(x, self_gap_m.value_or(self_gap_of_strip(model.constants.strip_thickness_m)), source + " (resampled to " + std::to_string(model.particles) +
-                                               " particles)");
+    require_clear_of_itself(x, self_gap_m.value_or(self_gap_of_strip(model.constants.strip_thickness_m)),
+                            source + " (resampled to " + std::to_string(model.particles) + " particles)");
     report.max_distance_m = largest_distance(x, given);
     place_on_ground(x);
     report.stored_energy_J = bending_energy(model, x);

@@ -636,8 +636,9 @@ constexpr double kDifferenceStep = 1e-5;
 
 // The fit's residuals at a trial layout: each particle's offset from the target, scaled by
 // 1 / sqrt(N) (their squares sum to the mean squared distance), then each thread's slack times
-// kSlackWeight, then each particle's surface strain beyond the limit (kStrainWeight). A layout that cannot be built (no equilibrium at the energy, a thread across the
-// strip, the knot outside) gives no residuals: Ceres then rejects the step and shrinks its trust
+// kSlackWeight, then each particle's surface strain beyond the limit (kStrainWeight). A layout
+// that cannot be built (no equilibrium at the energy, a thread across the strip, the knot
+// outside) gives no residuals: Ceres then rejects the step and shrinks its trust
 // region, and a finite difference that lands there is taken from the other side.
 class FitCost final : public ceres::CostFunction {
 public:

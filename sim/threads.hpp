@@ -95,7 +95,9 @@ void place_hold_on_ground(ThreadHold& hold);
 // with no equilibrium at that energy, or a thread crossing the strip or a knot outside the ring,
 // is a rejected step (the trust region shrinks), and a finite difference that lands there is
 // taken the other way; a slack thread costs its slack (a smooth penalty), and one left barely slack
-// at the end is shortened to just taut. rms_m is the RMS particle distance. Throws InputError
+// at the end is shortened to just taut; a particle's surface strain past 0.99 of the ring's yield
+// strain costs its excess, so the fit ends on a shape that can be built. rms_m is the RMS
+// particle distance. Throws InputError
 // when the start itself cannot be held (saying why).
 struct ThreadFit {
     std::vector<ThreadTie> ties;
