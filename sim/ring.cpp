@@ -1,7 +1,6 @@
 #include "ring.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "errors.hpp"
 #include "json_reader.hpp"
@@ -42,21 +41,14 @@ const Part& part_of(Field field) {
     throw std::logic_error("ring: unknown part");
 }
 
-std::string readable(double x) {
-    std::ostringstream out;
-    out.precision(6);
-    out << x;
-    return out.str();
-}
-
 void check_range(const RingDescription& ring, const std::string& where) {
     for (const Part& part : kParts) {
         const std::optional<double>& value = ring.*part.field;
         if (!value) continue;
         if (!std::isfinite(*value) || !(*value >= part.low && *value <= part.high))
-            throw InputError(where + ": " + named(part) + " = " + readable(*value) + " " + part.unit +
-                             " is out of range: from " + readable(part.low) + " to " +
-                             readable(part.high) + " " + part.unit +
+            throw InputError(where + ": " + named(part) + " = " + JsonReader::readable(*value) + " " + part.unit +
+                             " is out of range: from " + JsonReader::readable(part.low) + " to " +
+                             JsonReader::readable(part.high) + " " + part.unit +
                              " (SI units: metres, kilograms, pascals)");
     }
 }
@@ -168,8 +160,7 @@ RingDescription parse_ring(const nlohmann::json& section, const std::string& whe
         if (section.contains(part.key))
             given.*part.field = read.number(section.at(part.key), std::string("ring.") + part.key);
     ring = ring_over(ring, given);
-    check_range(ring, where + ": ring");
-    (void)apply_ring(ring, PhysicalConstants{}, where + ": ring");  // incomplete or twice: said here
+    (void)apply_ring(ring, PhysicalConstants{}, where + ": ring");  // out of range, incomplete, twice: said here
     return ring;
 }
 
