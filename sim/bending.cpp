@@ -25,14 +25,17 @@ void BendingGeometry::compute(const Model& model, const Points& x) {
     }
 }
 
-double BendingGeometry::energy(const Model& model) const {
-    return 0.5 * model.k_bend * theta.squaredNorm();
+double BendingGeometry::energy(const Model& model) const { return bending_energy_of_angles(model, theta); }
+
+double bending_energy_of_angles(const Model& model, const Eigen::VectorXd& theta) {
+    if (model.uniform) return 0.5 * model.k_bend * theta.squaredNorm();
+    return 0.5 * model.joint_k_bend.dot(theta.cwiseAbs2());
 }
 
 void add_bending_forces(const Model& model, const BendingGeometry& geometry, Points& force) {
     const int n = static_cast<int>(geometry.theta.size());
     for (int j = 0; j < n; ++j) {
-        const double torque = model.k_bend * geometry.theta(j);
+        const double torque = model.joint_k_bend(j) * geometry.theta(j);
         const TurningGradient& g = geometry.gradient[j];
         force.col(wrap(j - 1, n)) -= torque * g.previous;
         force.col(j) -= torque * g.self;
@@ -51,12 +54,13 @@ void bending_rates(const BendingGeometry& geometry, const Points& v, Eigen::Vect
 }
 
 double bending_energy(const Model& model, const Points& x) {
-    double sum = 0;
+    double sum = 0, weighted = 0;
     for (int j = 0; j < x.cols(); ++j) {
         const double theta = turning_angle(x, j) - model.rest_turning_rad;
         sum += theta * theta;
+        if (!model.uniform) weighted += model.joint_k_bend(j) * theta * theta;
     }
-    return 0.5 * model.k_bend * sum;
+    return model.uniform ? 0.5 * model.k_bend * sum : 0.5 * weighted;
 }
 
 void add_bending_forces(const Model& model, const Points& x, Points& force) {

@@ -26,6 +26,10 @@ private:
     Points edges_, edge_gradients_;  // scratch of compute()
 };
 
+// The energy of turning angles theta (above the circle's): sum 1/2 k_j theta_j^2, k_j each
+// turning's (all k_bend on a uniform ring).
+double bending_energy_of_angles(const Model& model, const Eigen::VectorXd& theta);
+
 // Adds the spring forces -dU/dx: torque k theta_j turned into the three forces of eq. (2),
 // which are exactly -k theta_j times the gradient of the turning angle.
 void add_bending_forces(const Model& model, const BendingGeometry& geometry, Points& force);

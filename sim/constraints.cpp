@@ -9,7 +9,7 @@ namespace ringjump {
 
 void EdgeConstraints::factorize(const Model& model, const Points& x) {
     const int n = static_cast<int>(x.cols());
-    const double inverse_mass = 1.0 / model.particle_mass_kg;
+    const Eigen::VectorXd& w = model.inverse_mass;
     reference_edges_.resize(2, n);
     for (int k = 0; k < n; ++k) reference_edges_.col(k) = edge(x, k);
     // grad g_k is -e_k on particle k and +e_k on particle k+1; rows k and k+1 share k+1. Every
@@ -18,8 +18,8 @@ void EdgeConstraints::factorize(const Model& model, const Points& x) {
     double* band = solver_.upper_band();
     for (int k = 0; k < n; ++k) {
         const int next = wrap(k + 1, n);
-        band[2 * k] = 2.0 * reference_edges_.col(k).squaredNorm() * inverse_mass;
-        band[2 * k + 1] = -reference_edges_.col(k).dot(reference_edges_.col(next)) * inverse_mass;
+        band[2 * k] = reference_edges_.col(k).squaredNorm() * (w(k) + w(next));
+        band[2 * k + 1] = -reference_edges_.col(k).dot(reference_edges_.col(next)) * w(next);
     }
     solver_.factorize();
 }
@@ -28,13 +28,13 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new,
                                         Eigen::VectorXd& lambda, double tolerance) {
     const int n = static_cast<int>(x_new.cols());
     const double l2 = model.edge_length_m * model.edge_length_m;
-    const double inverse_mass = 1.0 / model.particle_mass_kg;
+    const Eigen::VectorXd& w = model.inverse_mass;
     work_.resize(n);
     auto shift = [&](const Eigen::VectorXd& correction) {
         for (int k = 0; k < n; ++k) {
-            const Eigen::Vector2d step = inverse_mass * correction(k) * reference_edges_.col(k);
-            x_new.col(k) += step;
-            x_new.col(wrap(k + 1, n)) -= step;
+            const int next = wrap(k + 1, n);
+            x_new.col(k) += w(k) * correction(k) * reference_edges_.col(k);
+            x_new.col(next) -= w(next) * correction(k) * reference_edges_.col(k);
         }
     };
     // Start from the last step's multipliers (sign: x += -M^-1 G^T lambda): the tension changes
@@ -69,25 +69,28 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new,
 void EdgeConstraints::add_projection(const Model& model, const Eigen::VectorXd& lambda,
                                      double scale, Points& v) const {
     const int n = static_cast<int>(v.cols());
+    // -scale / m, per particle when the masses differ (a division, not scale times 1/m: the
+    // same bits as before there were profiles).
     const double factor = -scale / model.particle_mass_kg;
+    auto factor_at = [&](int j) { return model.uniform ? factor : -scale / model.mass_kg(j); };
     for (int k = 0; k < n; ++k) {
-        const Eigen::Vector2d shift = factor * lambda(k) * reference_edges_.col(k);
-        v.col(k) += shift;
-        v.col(wrap(k + 1, n)) -= shift;
+        const int next = wrap(k + 1, n);
+        v.col(k) += factor_at(k) * lambda(k) * reference_edges_.col(k);
+        v.col(next) -= factor_at(next) * lambda(k) * reference_edges_.col(k);
     }
 }
 
 void EdgeConstraints::project_velocities(const Model& model, Points& v) {
     const int n = static_cast<int>(v.cols());
-    const double inverse_mass = 1.0 / model.particle_mass_kg;
+    const Eigen::VectorXd& w = model.inverse_mass;
     work_.resize(n);
     for (int k = 0; k < n; ++k)
         work_(k) = reference_edges_.col(k).dot(v.col(wrap(k + 1, n)) - v.col(k));
     solver_.solve(work_);  // mu
     for (int k = 0; k < n; ++k) {
-        const Eigen::Vector2d shift = inverse_mass * work_(k) * reference_edges_.col(k);
-        v.col(k) += shift;
-        v.col(wrap(k + 1, n)) -= shift;
+        const int next = wrap(k + 1, n);
+        v.col(k) += w(k) * work_(k) * reference_edges_.col(k);
+        v.col(next) -= w(next) * work_(k) * reference_edges_.col(k);
     }
 }
 

@@ -8,12 +8,13 @@
 namespace ringjump {
 
 double estimate_explicit_stable_step(const Model& model) {
-    const double m = model.particle_mass_kg;
+    // The lightest particle and the strongest damper bound a non-uniform ring's step.
+    const double m = model.mass_kg.minCoeff();
+    const double b_bend = model.joint_b_bend.maxCoeff();
     double step = estimate_stable_step(model);  // the bending spring, among others
     if (model.b_ground > 0) step = std::min(step, 2 * m / model.b_ground);
     step = std::min(step, 2 * std::sqrt(m / model.k_ground));
-    if (model.b_bend > 0)
-        step = std::min(step, m * model.edge_length_m * model.edge_length_m / (8 * model.b_bend));
+    if (b_bend > 0) step = std::min(step, m * model.edge_length_m * model.edge_length_m / (8 * b_bend));
     return step;
 }
 
@@ -34,14 +35,13 @@ StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& st
     Points& x = state.position;
     Points& v = state.velocity;
     const int n = static_cast<int>(x.cols());
-    const double m = model.particle_mass_kg;
 
     // Bending dampers at the current rates.
     impulse_damper_.setZero(2, n);
     if (model.b_bend > 0) {
         bending_rates(conservative_.geometry, v, rates_);
         for (int j = 0; j < n; ++j) {
-            const double torque_impulse = dt * model.b_bend * rates_(j);
+            const double torque_impulse = dt * model.joint_b_bend(j) * rates_(j);
             const TurningGradient& g = conservative_.geometry.gradient[j];
             impulse_damper_.col(wrap(j - 1, n)) -= torque_impulse * g.previous;
             impulse_damper_.col(j) -= torque_impulse * g.self;
@@ -52,6 +52,7 @@ StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& st
     // with that normal impulse.
     impulse_contact_.setZero(2, n);
     for (int j = 0; j < n; ++j) {
+        const double m = model.mass_kg(j);
         const double depth = penetration(x(1, j));
         if (depth <= 0) continue;
         const double spring = model.k_ground * depth;
@@ -68,7 +69,12 @@ StepReport ExplicitIntegrator::step(const Model& model, double dt, RingState& st
                 : vx - std::copysign(model.constants.mu_kinetic * normal_impulse / m, vx);
         impulse_contact_(0, j) = m * (vx_after - vx);
     }
-    v += (dt / m) * conservative_.force + (impulse_damper_ + impulse_contact_) / m;
+    if (model.uniform) {
+        const double m = model.particle_mass_kg;
+        v += (dt / m) * conservative_.force + (impulse_damper_ + impulse_contact_) / m;
+    } else {
+        v += (dt * conservative_.force + impulse_damper_ + impulse_contact_) * model.inverse_mass.asDiagonal();
+    }
 
     const StepContext context = step_context(model, dt);
     report.constraints_held = drift(model, context, constraints_, state);

@@ -33,15 +33,19 @@ TurningGradient turning_gradient(const Points& x, int j) {
     return {ga, -ga - gb, gb};
 }
 
-Eigen::Vector2d centre_of_gravity(const Points& x) { return x.rowwise().mean(); }
+Eigen::Vector2d centre_of_gravity(const Points& x, const Eigen::VectorXd* masses) {
+    if (!masses) return x.rowwise().mean();
+    return x * *masses / masses->sum();
+}
 
-double spin_rate(const Points& x, const Points& v) {
-    const Eigen::Vector2d centre = centre_of_gravity(x), drift = v.rowwise().mean();
+double spin_rate(const Points& x, const Points& v, const Eigen::VectorXd* masses) {
+    const Eigen::Vector2d centre = centre_of_gravity(x, masses), drift = centre_of_gravity(v, masses);
     double momentum = 0, inertia = 0;
     for (Eigen::Index j = 0; j < x.cols(); ++j) {
         const Eigen::Vector2d r = x.col(j) - centre, u = v.col(j) - drift;
-        momentum += r.x() * u.y() - r.y() * u.x();
-        inertia += r.squaredNorm();
+        const double m = masses ? (*masses)(j) : 1.0;
+        momentum += m * (r.x() * u.y() - r.y() * u.x());
+        inertia += m * r.squaredNorm();
     }
     return inertia > 0 ? momentum / inertia : 0.0;
 }

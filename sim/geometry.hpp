@@ -44,11 +44,13 @@ struct TurningGradient {
 };
 TurningGradient turning_gradient(const Points& x, int j);
 
-Eigen::Vector2d centre_of_gravity(const Points& x);
+// The centre of gravity of particles of equal masses, or of `masses` (one per particle) when
+// given; of velocities v, the centre's velocity.
+Eigen::Vector2d centre_of_gravity(const Points& x, const Eigen::VectorXd* masses = nullptr);
 // The ring's angular velocity about its centre of gravity [rad/s, counterclockwise positive]:
-// its angular momentum over its moment of inertia there (equal particle masses); 0 for a ring
-// gathered at one point.
-double spin_rate(const Points& x, const Points& v);
+// its angular momentum over its moment of inertia there (equal masses unless given); 0 for a
+// ring gathered at one point.
+double spin_rate(const Points& x, const Points& v, const Eigen::VectorXd* masses = nullptr);
 double signed_area(const Points& x);  // positive when counterclockwise
 double perimeter(const Points& x);
 

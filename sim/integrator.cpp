@@ -9,25 +9,28 @@ StateEnergy state_energy(const Model& model, const RingState& state) {
     StateEnergy energy;
     energy.kinetic_J = kinetic_energy(model, state.velocity);
     energy.bending_J = bending_energy(model, state.position);
-    energy.gravitational_J = model.weight_N() * centre_of_gravity(state.position).y();
+    energy.gravitational_J = model.uniform ? model.weight_N() * centre_of_gravity(state.position).y()
+                                           : gravitational_energy(model, state.position);
     energy.ground_spring_J = ground_spring_energy(model, state.position);
     energy.self_contact_spring_J = self_contact_energy(model, state.position);
     return energy;
 }
 
 StepContext step_context(const Model& model, double dt) {
-    return {dt, 0.5 * dt / model.particle_mass_kg, ground_law(model, dt)};
+    return {dt, 0.5 * dt / model.particle_mass_kg, model.unequal_masses(), ground_law(model, dt)};
 }
 
 void ConservativeState::evaluate(const Model& model, const Points& x) {
     geometry.compute(model, x);
     force.resize(2, x.cols());
     force.row(0).setZero();
-    force.row(1).setConstant(-model.particle_mass_kg * model.constants.gravity_m_per_s2);
+    if (model.uniform) force.row(1).setConstant(-model.particle_mass_kg * model.constants.gravity_m_per_s2);
+    else force.row(1) = -model.constants.gravity_m_per_s2 * model.mass_kg.transpose();
     add_bending_forces(model, geometry, force);
     if (with_ground_spring) add_ground_spring_forces(model, x, force);
     potential.bending_J = geometry.energy(model);
-    potential.gravitational_J = model.weight_N() * x.row(1).mean();
+    potential.gravitational_J =
+        model.uniform ? model.weight_N() * x.row(1).mean() : gravitational_energy(model, x);
     potential.ground_spring_J = ground_spring_energy(model, x);
 }
 
@@ -37,7 +40,13 @@ StateEnergy ConservativeState::energy(const Model& model, const Points& v) const
     return energy;
 }
 
-void kick(const StepContext& step, const Points& force, Points& v) { v += step.half_kick * force; }
+void kick(const StepContext& step, const Points& force, Points& v) {
+    if (!step.masses) {
+        v += step.half_kick * force;
+        return;
+    }
+    for (Eigen::Index j = 0; j < v.cols(); ++j) v.col(j) += (0.5 * step.dt / (*step.masses)(j)) * force.col(j);
+}
 
 bool drift(const Model& model, const StepContext& step, EdgeConstraints& constraints,
            RingState& state) {
@@ -62,7 +71,9 @@ void book_step(const Model& model, const StepContext& step, const ConservativeSt
 
 void reset_memory(const StepContext& step, const ConservativeState& conservative, RingState& state) {
     const int n = state.particles();
-    state.drift_velocity = state.velocity - (step.half_kick * conservative.force);
+    Points half_kick = Points::Zero(2, n);
+    kick(step, conservative.force, half_kick);
+    state.drift_velocity = state.velocity - half_kick;
     state.contact.assign(n, ContactMode::free);
     state.slide_impulse.setZero(n);
     state.edge_multipliers.resize(0);
@@ -121,7 +132,8 @@ StepReport Integrator::step(const Model& model, double dt, RingState& state) {
             report.solver.add(stage.solver);
             state.contact = modes;
             state.slide_impulse = slide;
-            state.velocity = v_minus + impulse_self_ / model.particle_mass_kg;
+            if (model.uniform) state.velocity = v_minus + impulse_self_ / model.particle_mass_kg;
+            else state.velocity = v_minus + impulse_self_ * model.inverse_mass.asDiagonal();
             stage = stage_.apply(model, step.ground, conservative_.geometry, state,
                                  impulse_damper_, impulse_contact_);
         }

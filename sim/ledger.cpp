@@ -3,17 +3,23 @@
 namespace ringjump {
 
 double kinetic_energy(const Model& model, const Points& v) {
-    return 0.5 * model.particle_mass_kg * v.squaredNorm();
+    if (model.uniform) return 0.5 * model.particle_mass_kg * v.squaredNorm();
+    return 0.5 * v.colwise().squaredNorm().dot(model.mass_kg.transpose());
+}
+
+double gravitational_energy(const Model& model, const Points& x) {
+    return model.constants.gravity_m_per_s2 * x.row(1).dot(model.mass_kg.transpose());
 }
 
 void book(const Model& model, const StepBooking& step, Ledger& ledger) {
-    const double m = model.particle_mass_kg, dt = step.dt;
+    const double dt = step.dt;
     const Points &in = step.drift_in, &out = step.drift_out, &force = step.conservative_force;
     const Points &damper_impulse = step.damper_impulse, &contact_impulse = step.contact_impulse;
     // twice_kinetic: sum of m |u+|^2 - dt F . u+, twice E_n's kinetic part.
     double twice_kinetic = 0, damper = 0, friction = 0, ground = 0, constraint = 0, self = 0;
     const Points* self_impulse = step.self_contact_impulse;
     for (int j = 0; j < in.cols(); ++j) {
+        const double m = model.mass_kg(j);
         const Eigen::Vector2d mean_drift = 0.5 * (in.col(j) + out.col(j));
         twice_kinetic += m * out.col(j).squaredNorm() - dt * force.col(j).dot(out.col(j));
         damper += damper_impulse.col(j).dot(mean_drift);

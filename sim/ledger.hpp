@@ -32,6 +32,8 @@ struct StateEnergy {
 };
 
 double kinetic_energy(const Model& model, const Points& v);
+// g sum m_j y_j, for any masses (a uniform ring's callers keep M g times the mean height).
+double gravitational_energy(const Model& model, const Points& x);
 
 // The energy ledger, kept in the integrator's own terms so that it closes.
 //

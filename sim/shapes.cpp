@@ -15,6 +15,7 @@
 #include "limits.hpp"
 #include "output.hpp"
 #include "errors.hpp"
+#include "bending.hpp"
 #include "geometry.hpp"
 
 namespace ringjump {
@@ -57,7 +58,7 @@ Eigen::Vector4d family_residual(const Model& model, const FamilySetup& setup, co
                                 double target_J) {
     const Eigen::VectorXd theta = family_theta(model, setup, z);
     const Eigen::Vector2d gap = closure_gap(model, theta) / model.circumference_m;
-    return {0.5 * model.k_bend * theta.squaredNorm() / target_J - 1.0, theta.sum() / (2 * kPi),
+    return {bending_energy_of_angles(model, theta) / target_J - 1.0, theta.sum() / (2 * kPi),
             gap.x(), gap.y()};
 }
 
@@ -87,7 +88,7 @@ std::vector<int> convex_hull(const Points& x) {
 }
 
 // Horizontal distance of the centre of gravity outside the span of the lowest particles.
-double stand_offset(const Points& x) {
+double stand_offset(const Points& x, const Eigen::VectorXd* masses) {
     const double lowest = x.row(1).minCoeff();
     const double tolerance = 1e-12 * (x.row(1).maxCoeff() - lowest + 1e-3);
     double left = std::numeric_limits<double>::infinity(), right = -left;
@@ -96,7 +97,7 @@ double stand_offset(const Points& x) {
             left = std::min(left, x(0, j));
             right = std::max(right, x(0, j));
         }
-    const double centre = x.row(0).mean();
+    const double centre = masses ? centre_of_gravity(x, masses).x() : x.row(0).mean();
     const double slack = 1e-12;  // rounding of a shape symmetric about its support
     if (centre < left - slack) return left - centre;
     if (centre > right + slack) return centre - right;
@@ -105,9 +106,9 @@ double stand_offset(const Points& x) {
 
 // Turns x so it rests on the hull edge nearest its centre of gravity (the orientation of least
 // potential energy among those it can rest in: the centre projects inside that edge).
-void rotate_to_resting(Points& x) {
+void rotate_to_resting(Points& x, const Eigen::VectorXd* masses) {
     const std::vector<int> hull = convex_hull(x);
-    const Eigen::Vector2d centre = x.rowwise().mean();
+    const Eigen::Vector2d centre = centre_of_gravity(x, masses);
     double best = std::numeric_limits<double>::infinity();
     Eigen::Vector2d best_direction(1, 0);
     for (std::size_t i = 0; i < hull.size(); ++i) {
@@ -201,7 +202,7 @@ ShapeResult build_thread_shape(const Model& model, const ShapeSpec& spec) {
             left = std::min(left, hold.position(0, j));
             right = std::max(right, hold.position(0, j));
         }
-    const double centre = hold.position.row(0).mean();
+    const double centre = centre_of_gravity(hold.position, model.unequal_masses()).x();
     v.stand_offset_m = centre < left ? left - centre : centre > right ? centre - right : 0.0;
     // Placed as every shape: lowest particle on the ground (the weight's 1e-8 m of sinking undone).
     place_hold_on_ground(hold);
@@ -258,7 +259,7 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
     double free_square = 0, fixed_energy = 0;
     for (int j = 0; j < n; ++j) {
         if (setup.fixed[j]) {
-            fixed_energy += 0.5 * model.k_bend * model.rest_turning_rad * model.rest_turning_rad;
+            fixed_energy += 0.5 * model.joint_k_bend(j) * model.rest_turning_rad * model.rest_turning_rad;
         } else {
             ++free_count;
             free_square += setup.f[j] * setup.f[j];
@@ -291,7 +292,7 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
         double free_energy = 0;
         const Eigen::VectorXd theta = family_theta(model, setup, guess);
         for (int j = 0; j < n; ++j)
-            if (!setup.fixed[j]) free_energy += 0.5 * model.k_bend * theta(j) * theta(j);
+            if (!setup.fixed[j]) free_energy += 0.5 * model.joint_k_bend(j) * theta(j) * theta(j);
         const double scale = std::sqrt(std::max(target_J - fixed_energy, 0.0) / free_energy);
         return Unknowns{scale, -mean_f * scale, -fc / cc * scale, -fs / ss * scale};
     };
@@ -366,11 +367,11 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
         min_self_distance(result.position, self_neighbour_arc(limits.self_gap_m)) - limits.self_gap_m;
     v.max_strain = max_surface_strain(model, limits, result.theta);
     v.strain_margin = limits.yield_strain - v.max_strain;
-    v.stand_offset_m = stand_offset(result.position);
+    v.stand_offset_m = stand_offset(result.position, model.unequal_masses());
     if (v.stand_offset_m > 0 && spec.rotate_to_rest) {
-        rotate_to_resting(result.position);
+        rotate_to_resting(result.position, model.unequal_masses());
         v.rotated = true;
-        v.stand_offset_m = stand_offset(result.position);
+        v.stand_offset_m = stand_offset(result.position, model.unequal_masses());
     }
     place_on_ground(result.position);
     return result;

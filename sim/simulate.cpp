@@ -69,6 +69,16 @@ std::string describe_step(const Model& model, double dt, IntegratorKind kind) {
     return out.str();
 }
 
+// The centre of gravity of the positions (or velocities) p, and its velocity's components (a
+// uniform ring's: the mean, as it always was).
+Eigen::Vector2d centre(const Model& model, const Points& p) { return centre_of_gravity(p, model.unequal_masses()); }
+double rate_up(const Model& model, const Points& v) {
+    return model.uniform ? v.row(1).mean() : centre(model, v).y();
+}
+double rate_sideways(const Model& model, const Points& v) {
+    return model.uniform ? v.row(0).mean() : centre(model, v).x();
+}
+
 // The run's fixed numbers: the scale energies are measured on, and the height above which no
 // particle can touch the ground.
 struct RunContext {
@@ -89,8 +99,8 @@ RunContext run_context(const Model& model, const RunOptions& options, double sto
     // gravity is at most L/4 above the lowest point (NOTES item 9 gives L/2, the distance bound
     // in any direction; vertically below the centre it is half that). For the paper's ring,
     // 78.5 mm.
-    return {model, options, energy_scale, 0.25 * model.circumference_m,
-            model.constants.gravity_m_per_s2};
+    // A non-uniform ring's bound is its own (model.cpp), for its masses.
+    return {model, options, energy_scale, model.clear_height_m, model.constants.gravity_m_per_s2};
 }
 
 // The stop rules and checks of the run loop, each a question about the state just stepped.
@@ -119,8 +129,8 @@ bool energy_spent(const RunContext& run, const StateEnergy& energy, double apex_
 // from: worth a look ahead (once a flight). A lower flight's apex need not be the run's: the
 // ring lands and may jump again, higher (a ring let go can hop at release before its jump).
 bool worth_a_look_ahead(const RunContext& run, bool in_contact, const RingState& state) {
-    const double rising = state.velocity.row(1).mean();
-    const double cog_height = centre_of_gravity(state.position).y();
+    const double rising = rate_up(run.model, state.velocity);
+    const double cog_height = centre(run.model, state.position).y();
     return !in_contact && rising > 0 && state.position.row(1).minCoeff() > kLookAheadMargin_m &&
            cog_height + rising * rising / (2 * run.gravity) > run.clear_height;
 }
@@ -163,8 +173,8 @@ bool no_landing_before_the_apex(const RunContext& run, const RingState& state, S
         if (!step_failure(report, copy_state).empty() || report.contact.contacts > 0) return false;
         if (copy_state.position.row(1).minCoeff() < kLookAheadMargin_m) return false;
         if (copy.energy(model, copy_state).total() > energy_limit) return false;
-        if (copy_state.velocity.row(1).mean() <= 0) return false;  // a low flight: it lands
-        if (centre_of_gravity(copy_state.position).y() > run.clear_height) return true;
+        if (rate_up(model, copy_state.velocity) <= 0) return false;  // a low flight: it lands
+        if (centre(model, copy_state.position).y() > run.clear_height) return true;
         if (copy_state.time_s >= run.options.max_time_s) return false;
     }
 }
@@ -190,11 +200,13 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
     outcome.integrator = integrator_name(options.integrator);
     outcome.particles = model.particles;
     outcome.stored_energy_J = initial.bending_J;
-    outcome.start_height_m = centre_of_gravity(state.position).y();
+    outcome.ring_mass_kg = model.total_mass();
+    outcome.uniform_ring = model.uniform;
+    outcome.start_height_m = centre(model, state.position).y();
     outcome.apex_height_m = outcome.start_height_m;
 
     double last_contact_time = -1;  // none yet
-    const double release_x = centre_of_gravity(state.position).x();
+    const double release_x = centre(model, state.position).x();
     // The start of the current flight: the centre of gravity's velocity and the ring's spin at
     // the first step without contact.
     bool was_in_contact = true;
@@ -218,8 +230,8 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         if (!recording) return;
         SeriesRow row;
         row.time_s = state.time_s;
-        row.cog_height_m = centre_of_gravity(state.position).y();
-        row.cog_velocity_m_per_s = state.velocity.row(1).mean();
+        row.cog_height_m = centre(model, state.position).y();
+        row.cog_velocity_m_per_s = rate_up(model, state.velocity);
         row.normal_force_N = state.time_s > 0 ? contact.normal_impulse_Ns / dt : 0.0;
         row.impulse_Ns = impulse;
         row.contacts = contact.contacts;
@@ -244,8 +256,8 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         outcome.takeoff_time_s = last_contact_time;
         outcome.ground_impulse_Ns = impulse;
         // The horizontal motion is uniform in flight: x at the apex from x and vx now.
-        outcome.horizontal_displacement_m = centre_of_gravity(state.position).x() +
-                                            state.velocity.row(0).mean() * rising / context.gravity - release_x;
+        outcome.horizontal_displacement_m = centre(model, state.position).x() +
+                                            rate_sideways(model, state.velocity) * rising / context.gravity - release_x;
         note_flight_start();
     };
 
@@ -280,8 +292,8 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         const bool in_contact = report.contact.contacts > 0;
         if (in_contact) last_contact_time = state.time_s;
         if (!in_contact && was_in_contact) {
-            flight_velocity = state.velocity.rowwise().mean();
-            flight_spin = spin_rate(state.position, state.velocity);
+            flight_velocity = centre(model, state.velocity);
+            flight_spin = spin_rate(state.position, state.velocity, model.unequal_masses());
         }
         was_in_contact = in_contact;
         impulse += report.contact.normal_impulse_Ns;
@@ -307,11 +319,11 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
         }
         if (recording_on && outcome.steps % options.record_every == 0) record(report.contact, energy);
 
-        const double height = centre_of_gravity(state.position).y();
+        const double height = centre(model, state.position).y();
         if (height > outcome.apex_height_m) {
             outcome.apex_height_m = height;
             outcome.apex_time_s = state.time_s;
-            outcome.horizontal_displacement_m = centre_of_gravity(state.position).x() - release_x;
+            outcome.horizontal_displacement_m = centre(model, state.position).x() - release_x;
             apex_in_flight = !in_contact;
             if (apex_in_flight) {
                 outcome.takeoff_time_s = last_contact_time;
@@ -319,7 +331,7 @@ Outcome run(const Scene& scene, const RunOptions& options, Recording* recording)
                 note_flight_start();
             }
         }
-        const double rising = state.velocity.row(1).mean();
+        const double rising = rate_up(model, state.velocity);
         if (clear_for_good(context, in_contact, height)) {
             // The centre of gravity only rises until the apex, on a parabola whatever the ring's
             // vibration does (the internal forces sum to zero): the apex is exact from here.
@@ -397,15 +409,21 @@ double default_time_step(const Model& model) {
     // The fastest bending mode, the zig-zag of normal displacements, has stiffness
     // 16 k_bend / l^2 per particle (model.cpp) and, the damper having the spring's form, damping
     // ratio omega_max b_bend / (2 k_bend).
-    const double omega_max =
-        4.0 * std::sqrt(model.k_bend / model.particle_mass_kg) / model.edge_length_m;
-    const double bending_ratio = 0.5 * omega_max * model.b_bend / model.k_bend;
+    // A non-uniform ring: the stiffest turning on the lightest particle, the least damped ratio.
+    double k_bend = model.k_bend, m = model.particle_mass_kg, b_bend = model.b_bend;
+    if (!model.uniform) {
+        k_bend = model.joint_k_bend.maxCoeff();
+        m = model.mass_kg.minCoeff();
+        b_bend = k_bend * (model.joint_b_bend.array() / model.joint_k_bend.array()).minCoeff();
+    }
+    const double omega_max = 4.0 * std::sqrt(k_bend / m) / model.edge_length_m;
+    const double bending_ratio = 0.5 * omega_max * b_bend / k_bend;
     // A particle on the ground's Voigt element: omega = sqrt(k / m), damping ratio
     // zeta = b / (2 sqrt(k m)). Underdamped, a particle bounces within a contact; backward Euler
     // adds a numerical damping ratio of about omega dt / 2, kept below half the physical one by
     // omega dt <= zeta, and the bounce of a nearly undamped ground resolved at kResolvedPhase.
-    const double omega_ground = std::sqrt(model.k_ground / model.particle_mass_kg);
-    const double ground_ratio = 0.5 * model.b_ground / std::sqrt(model.k_ground * model.particle_mass_kg);
+    const double omega_ground = std::sqrt(model.k_ground / m);
+    const double ground_ratio = 0.5 * model.b_ground / std::sqrt(model.k_ground * m);
     double dt = kDefaultTimeStep_s;
     if (bending_ratio < kUndampedRatio) dt = std::min(dt, kResolvedPhase / omega_max);
     dt = std::min(dt, std::max(ground_ratio, kResolvedPhase) / omega_ground);
@@ -462,6 +480,8 @@ nlohmann::ordered_json outcome_json(const Outcome& r) {
     j["conversion"] = r.conversion;
     j["conversion_paper"] = r.conversion_paper;
     j["stored_energy_J"] = r.stored_energy_J;
+    j["ring_mass_kg"] = r.ring_mass_kg;
+    j["uniform_ring"] = r.uniform_ring;
     j["ground_impulse_Ns"] = r.ground_impulse_Ns;
     j["peak_ground_force_N"] = r.peak_ground_force_N;
     j["min_self_clearance_m"] =

@@ -117,6 +117,8 @@ struct Outcome {
     double takeoff_angle_deg = 0;
     double takeoff_spin_rad_per_s = 0;
     double stored_energy_J = 0;   // dU, bending energy above the circle at release
+    double ring_mass_kg = 0;      // M: the whole ring, with a non-uniform ring's segments and payloads
+    bool uniform_ring = true;     // no segments, no payloads
     double conversion = 0;        // M g (h_apex - h_start) / dU
     double conversion_paper = 0;  // h_apex W / dU with W = 63.8 mN (NOTES item 3)
     double ground_impulse_Ns = 0;   // total normal impulse up to take-off

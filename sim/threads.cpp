@@ -160,7 +160,7 @@ struct KnotResidual {
 // side of the centre of gravity. Gauss-Newton cannot see that rolling lowers the potential
 // (the curvature of a rolling ring's potential can be negative), so it is done here, exactly;
 // the internal equilibrium does not change under a rigid motion.
-void roll_to_rest(std::vector<double>& flat, double* knot) {
+void roll_to_rest(std::vector<double>& flat, double* knot, const Eigen::VectorXd* masses) {
     const int n = static_cast<int>(flat.size() / 2);
     Eigen::Map<Points> x(flat.data(), 2, n);
     for (int turn = 0; turn < n; ++turn) {
@@ -169,7 +169,7 @@ void roll_to_rest(std::vector<double>& flat, double* knot) {
         int low = 0;
         for (int i = 1; i < h; ++i)
             if (x(1, hull[i]) < x(1, hull[low])) low = i;
-        const double centre = x.row(0).mean();
+        const double centre = masses ? centre_of_gravity(x, masses).x() : x.row(0).mean();
         const Eigen::Vector2d pivot = x.col(hull[low]);
         const Eigen::Vector2d right = x.col(hull[(low + 1) % h]), left = x.col(hull[(low + h - 1) % h]);
         const double tolerance = 1e-9;  // metres of centre-of-gravity offset worth a roll
@@ -251,7 +251,7 @@ ThreadHold solve_equilibrium(const Model& model, const std::vector<ThreadTie>& t
     for (int j = 0; j < n; ++j) {
         problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<BendingResidual, 1, 2, 2, 2>(
-                new BendingResidual{std::sqrt(model.k_bend), model.rest_turning_rad}),
+                new BendingResidual{std::sqrt(model.joint_k_bend(j)), model.rest_turning_rad}),
             nullptr, at(j - 1), at(j), at(j + 1));
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeResidual, 1, 2, 2>(
                                      new EdgeResidual{sqrt_rho, l, &edge_shift[j]}),
@@ -259,7 +259,7 @@ ThreadHold solve_equilibrium(const Model& model, const std::vector<ThreadTie>& t
         if (resting)
             problem.AddResidualBlock(
             new ceres::AutoDiffCostFunction<GroundGravityResidual, 2, 2>(new GroundGravityResidual{
-                std::sqrt(model.k_ground), 2 * model.particle_mass_kg * model.constants.gravity_m_per_s2}),
+                std::sqrt(model.k_ground), 2 * model.mass_kg(j) * model.constants.gravity_m_per_s2}),
             nullptr, at(j));
     }
     for (int k = 0; k < count; ++k) {
@@ -317,7 +317,7 @@ ThreadHold solve_equilibrium(const Model& model, const std::vector<ThreadTie>& t
     int stalled = 0;
     double knot_move = 0;
     for (int round = 0; round < 80 && !converged && stalled < (resting ? 4 : 2); ++round) {
-        if (resting) roll_to_rest(x, knot.data());
+        if (resting) roll_to_rest(x, knot.data(), model.unequal_masses());
         knot_anchor[0] = knot[0];
         knot_anchor[1] = knot[1];
         ceres::Solver::Summary summary;
@@ -503,7 +503,7 @@ ThreadHold hold_at_energy(const Model& model, const std::vector<ThreadTie>& ties
         const double lowest = x.row(1).minCoeff();
         x.row(1).array() -= lowest;
         knot[1] -= lowest;
-        roll_to_rest(flat, knot);
+        roll_to_rest(flat, knot, model.unequal_masses());
         const double lowest_after = x.row(1).minCoeff();
         x.row(1).array() -= lowest_after;
         knot[1] -= lowest_after;

@@ -70,10 +70,16 @@ void VelocityStage::assemble(const Model& model, double dt) {
         }
     }
     // Compliance: the dampers' l^2 / (dt b) on turning rows (1 and no coupling when there is no
-    // damper); edges are exact.
-    const double turning_compliance = damped ? l * l / (dt * model.b_bend) : 1.0;
-    for (int r = 1; r < size; r += 2)
-        band[static_cast<std::size_t>(r) * kRowsPerParticle] += turning_compliance;
+    // damper); edges are exact. Turning j is row 2j - 1.
+    if (model.uniform || !damped) {
+        const double turning_compliance = damped ? l * l / (dt * model.b_bend) : 1.0;
+        for (int r = 1; r < size; r += 2)
+            band[static_cast<std::size_t>(r) * kRowsPerParticle] += turning_compliance;
+    } else {
+        for (int j = 0; j < n; ++j)
+            band[static_cast<std::size_t>(wrap(2 * j - 1, size)) * kRowsPerParticle] +=
+                l * l / (dt * model.joint_b_bend(j));
+    }
     solver_.factorize();  // K W K^T + D with W > 0 and independent rows: positive definite
 }
 
@@ -112,12 +118,22 @@ void VelocityStage::response(const Points& impulse, Points& dv) {
     solve(dv);
 }
 
-StageReport VelocityStage::apply(const Model& model, const GroundLaw& law,
+StageReport VelocityStage::apply(const Model& model, const GroundLaw& ground,
                                  const BendingGeometry& geometry, RingState& state,
                                  Points& damper_impulse, Points& contact_impulse) {
     const Points& x = state.position;
     Points& v = state.velocity;
     const int n = static_cast<int>(x.cols());
+    // The law is per particle: a non-uniform ring's particles each have their own mass.
+    laws_.clear();
+    if (!model.uniform) {
+        laws_.assign(n, ground);
+        for (int j = 0; j < n; ++j) {
+            laws_[j].mass = model.mass_kg(j);
+            laws_[j].impulse_floor = ground.impulse_floor * model.mass_kg(j) / model.particle_mass_kg;
+        }
+    }
+    auto law_at = [&](int j) -> const GroundLaw& { return laws_.empty() ? ground : laws_[j]; };
     if (static_cast<int>(state.contact.size()) != n) {  // a state that never stepped
         state.contact.assign(n, ContactMode::free);
         state.slide_impulse.setZero(n);
@@ -125,7 +141,7 @@ StageReport VelocityStage::apply(const Model& model, const GroundLaw& law,
     v_minus_ = v;
     contact_.resize(n);
     for (int j = 0; j < n; ++j)
-        contact_[j] = begin_step(law, state.contact[j], state.slide_impulse(j), x(1, j), v(1, j));
+        contact_[j] = begin_step(law_at(j), state.contact[j], state.slide_impulse(j), x(1, j), v(1, j));
     inverse_mass_.resize(2, n);
     v_hat_.resize(2, n);
     set_rows(model, x, geometry);
@@ -136,12 +152,12 @@ StageReport VelocityStage::apply(const Model& model, const GroundLaw& law,
     bool modes_changed = true, pending = true;
     for (int round = 0; round < kMaxRounds && pending; ++round) {
         for (int j = 0; j < n; ++j) {
-            const ContactResponse r = respond(law, contact_[j], x(1, j), v_minus_.col(j));
+            const ContactResponse r = respond(law_at(j), contact_[j], x(1, j), v_minus_.col(j));
             inverse_mass_.col(j) = r.inverse_mass;
             v_hat_.col(j) = r.target_velocity;
         }
         if (modes_changed) {
-            assemble(model, law.dt);
+            assemble(model, ground.dt);
             ++report.solver.factorisations;
         }
         solve(v);
@@ -150,7 +166,7 @@ StageReport VelocityStage::apply(const Model& model, const GroundLaw& law,
         bool impulses_moved = false;
         for (int j = 0; j < n; ++j) {
             const Judgement verdict =
-                judge(law, contact_[j], x(1, j), v_minus_.col(j), v.col(j), chain_.col(j));
+                judge(law_at(j), contact_[j], x(1, j), v_minus_.col(j), v.col(j), chain_.col(j));
             modes_changed |= verdict == Judgement::switched;
             impulses_moved |= verdict == Judgement::slide_impulse_moved;
         }
@@ -165,8 +181,8 @@ StageReport VelocityStage::apply(const Model& model, const GroundLaw& law,
         state.slide_impulse(j) = contact_[j].slide_impulse;
         report.solver.capped += contact_[j].capped();
         if (contact_[j].mode == ContactMode::free) continue;
-        contact_impulse.col(j) = ground_impulse(law, v_minus_.col(j), v.col(j), chain_.col(j));
-        if (contact_impulse(1, j) < -law.margin()) ++report.solver.left_pulling;
+        contact_impulse.col(j) = ground_impulse(law_at(j), v_minus_.col(j), v.col(j), chain_.col(j));
+        if (contact_impulse(1, j) < -law_at(j).margin()) ++report.solver.left_pulling;
         if (contact_impulse(1, j) <= 0) continue;  // held at zero force by a switch cap
         report.contact.normal_impulse_Ns += contact_impulse(1, j);
         ++report.contact.contacts;

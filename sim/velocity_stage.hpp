@@ -83,6 +83,7 @@ private:
     // One solve for v+ from v^.
     void solve(Points& v);
 
+    std::vector<GroundLaw> laws_;  // each particle's, when their masses differ
     std::vector<ParticleContact> contact_;
     Eigen::Matrix2Xd inverse_mass_;  // effective, per particle and axis
     Points v_minus_;                 // v- on entry
