@@ -161,6 +161,11 @@ ChosenConstants constants_from(const py::dict& kw, const RingDescription& proble
             if (py::isinstance<py::str>(value)) ring = read_ring_argument(value.cast<std::string>());
             else if (py::isinstance<py::dict>(value)) ring = parse_ring(json_from_python(value, "ring"), "ring=");
             else throw InputError("ring: expected a preset name, a ring file (.json) or a dict");
+        } else if (name == "segments" || name == "payloads") {
+            // A non-uniform ring's parts, as in a "ring" section (ring.hpp).
+            const RingDescription given = parse_ring(nlohmann::json{{name, json_from_python(value, name)}}, name + "=");
+            if (given.segments) parts.segments = given.segments;
+            if (given.payloads) parts.payloads = given.payloads;
         } else if (const auto field = ring_keywords().find(name); field != ring_keywords().end()) {
             parts.*(field->second) = number_keyword(name, value);
         } else {
@@ -203,7 +208,7 @@ struct OutlineKeywords {
 
 Job make_job(const py::object& shape, std::optional<int> level, std::optional<double> energy,
              std::optional<int> particles, std::optional<double> dt, bool full, bool record,
-             const OutlineKeywords& outline, const py::dict& constants) {
+             bool self_contact, const OutlineKeywords& outline, const py::dict& constants) {
     Job job;
     SceneRequest request;
     request.level = level;
@@ -259,6 +264,7 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
     }
     job.run.dt_s = dt;
     job.run.full = full || record;
+    job.run.self_contact = self_contact;
     job.record = record;
     return job;
 }
@@ -327,9 +333,9 @@ PYBIND11_MODULE(ringjump, m) {
     m.def("simulate",
           [](const py::object& shape, std::optional<int> level, std::optional<double> energy,
              std::optional<int> particles, std::optional<double> dt, bool full, bool record,
-             bool resample, const std::string& units, std::optional<double> smooth,
+             bool self_contact, bool resample, const std::string& units, std::optional<double> smooth,
              const py::kwargs& constants) {
-              Job job = make_job(shape, level, energy, particles, dt, full, record,
+              Job job = make_job(shape, level, energy, particles, dt, full, record, self_contact,
                                  OutlineKeywords{resample, units, smooth}, constants);
               {
                   py::gil_scoped_release release;
@@ -339,8 +345,8 @@ PYBIND11_MODULE(ringjump, m) {
           },
           py::arg("shape"), py::kw_only(), py::arg("level") = py::none(), py::arg("energy") = py::none(),
           py::arg("particles") = py::none(), py::arg("dt") = py::none(), py::arg("full") = false,
-          py::arg("record") = false, py::arg("resample") = false, py::arg("units") = "m",
-          py::arg("smooth") = py::none(),
+          py::arg("record") = false, py::arg("self_contact") = true, py::arg("resample") = false,
+          py::arg("units") = "m", py::arg("smooth") = py::none(),
           R"(Simulates one jump and returns its outcome as a dict (the keys of `ringjump simulate --json`,
 with apex_height_m, takeoff_time_s, conversion, ...). Needs numpy only for arrays in or out.
 
@@ -350,7 +356,8 @@ shape: 'oval', a preset ('cap', 'cup', 'peanut', 'dish'), a shape file (.json or
     numpy array of particle coordinates in metres, counterclockwise.
 level / energy: the paper's level 1, 2, 3 or a stored energy in J (not for coordinates).
 particles: N for shapes built from a profile; dt: time step [s] (default: 1.5e-5 s, less for a
-    nearly undamped ring, as the command line); full: no shortcuts.
+    nearly undamped ring, as the command line); full: no shortcuts. self_contact: False to let
+    the strip pass through itself (as --no-self-contact).
 record: also return 'series' (numpy arrays against time), 'frames_m' (frames x N x 2) and
     'initial_coordinates_m'; implies full.
 resample: coordinates (a .csv file or an array) are an outline of any spacing, direction and
@@ -362,7 +369,10 @@ constants: a constants file (calibrate --save, or by hand), as --constants.
 ring: the ring, as --ring: a preset ('paper'), a ring file (.json) or a dict of a "ring" section;
     diameter (m), mass (kg), flexural_rigidity (N m^2), or youngs_modulus (Pa) with width and
     thickness (m), thickness, yield_strain or yield_stress (Pa) over it, as the command line's
-    --diameter, ... (a shape file's own "ring" is under them).
+    --diameter, ... (a shape file's own "ring" is under them). segments, payloads: a non-uniform
+    ring's, as in a "ring" section: [{'from': 0.45, 'to': 0.55, 'rigidity_factor': 4,
+    'mass_factor': 2}], [{'at': 0.5, 'mass_kg': 0.002}] (arc positions as fractions of the
+    circumference from particle 0).
 Further keywords override constants: k_bend, b_bend (at N = 64), k_ground, b_ground, mu_static, mu_kinetic.
 Raises InputError (a ValueError) with the command line's message for bad input, RuntimeError if unstable.)");
 
@@ -391,7 +401,7 @@ Raises InputError (a ValueError) with the command line's message for bad input, 
                       std::optional<int> level, particles;
                       std::optional<double> energy;
                       std::optional<double> dt;
-                      bool full = false;
+                      bool full = false, self_contact = true;
                       OutlineKeywords outline;
                       py::object shape = py::str("oval");
                       for (const auto& [k, v] : d) {
@@ -402,12 +412,14 @@ Raises InputError (a ValueError) with the command line's message for bad input, 
                           else if (key == "particles") particles = scene_value<int>(v, i, key);
                           else if (key == "dt") dt = scene_value<double>(v, i, key);
                           else if (key == "full") full = scene_value<bool>(v, i, key);
+                          else if (key == "self_contact") self_contact = scene_value<bool>(v, i, key);
                           else if (key == "resample") outline.resample = scene_value<bool>(v, i, key);
                           else if (key == "units") outline.units = scene_value<std::string>(v, i, key);
                           else if (key == "smooth") outline.smooth_m = scene_value<double>(v, i, key);
                           else constants[k] = v;
                       }
-                      jobs.back() = make_job(shape, level, energy, particles, dt, full, false, outline, constants);
+                      jobs.back() = make_job(shape, level, energy, particles, dt, full, false, self_contact,
+                                             outline, constants);
                   } catch (const InputError& e) {
                       const std::string what = e.what();
                       const std::string prefix = "scenes[" + std::to_string(i) + "]";

@@ -53,12 +53,52 @@ void check_range(const RingDescription& ring, const std::string& where) {
     }
 }
 
+// "segments": [{"from": 0.2, "to": 0.3, "rigidity_factor": 5, ...}, ...], each key but from and
+// to optional (a factor 1).
+std::vector<RingSegment> read_segments(const JsonReader& read, const nlohmann::json& list) {
+    read.array(list, "ring.segments");
+    std::vector<RingSegment> segments;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string path = "ring.segments[" + std::to_string(i) + "]";
+        const nlohmann::json& item = list[i];
+        read.object(item, path);
+        read.only_keys(item, path, {"from", "to", "rigidity_factor", "damping_factor", "mass_factor", "description"});
+        RingSegment s;
+        s.from = read.number(read.member(item, path, "from"), path + ".from");
+        s.to = read.number(read.member(item, path, "to"), path + ".to");
+        s.rigidity_factor = read.number(item, path, "rigidity_factor", 1.0);
+        s.damping_factor = read.number(item, path, "damping_factor", 1.0);
+        s.mass_factor = read.number(item, path, "mass_factor", 1.0);
+        if (item.contains("description")) (void)read.text(item.at("description"), path + ".description");
+        segments.push_back(s);
+    }
+    return segments;
+}
+
+// "payloads": [{"at": 0.5, "mass_kg": 0.002}, ...].
+std::vector<PointPayload> read_payloads(const JsonReader& read, const nlohmann::json& list) {
+    read.array(list, "ring.payloads");
+    std::vector<PointPayload> payloads;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string path = "ring.payloads[" + std::to_string(i) + "]";
+        const nlohmann::json& item = list[i];
+        read.object(item, path);
+        read.only_keys(item, path, {"at", "mass_kg", "description"});
+        PointPayload p;
+        p.at = read.number(read.member(item, path, "at"), path + ".at");
+        p.mass_kg = read.number(read.member(item, path, "mass_kg"), path + ".mass_kg");
+        if (item.contains("description")) (void)read.text(item.at("description"), path + ".description");
+        payloads.push_back(p);
+    }
+    return payloads;
+}
+
 }  // namespace
 
 bool RingDescription::empty() const {
     for (const Part& part : kParts)
         if (this->*part.field) return false;
-    return true;
+    return !segments && !payloads;
 }
 
 RingDescription paper_ring() { return ring_of(PhysicalConstants{}); }
@@ -92,6 +132,8 @@ RingDescription ring_over(const RingDescription& under, const RingDescription& o
     if (over.yield_stress_Pa) ring.yield_strain.reset();
     for (const Part& part : kParts)
         if (over.*part.field) ring.*part.field = over.*part.field;
+    if (over.segments) ring.segments = over.segments;
+    if (over.payloads) ring.payloads = over.payloads;
     return ring;
 }
 
@@ -127,6 +169,8 @@ PhysicalConstants apply_ring(const RingDescription& ring, PhysicalConstants base
     }
     if (ring.yield_strain) base.yield_strain = *ring.yield_strain;
     if (ring.yield_stress_Pa) base.yield_strain = *ring.yield_stress_Pa / *ring.youngs_modulus_Pa;
+    if (ring.segments) base.segments = *ring.segments;
+    if (ring.payloads) base.payloads = *ring.payloads;
     if (const std::string problem = base.validate(); !problem.empty())
         throw InputError(where + ": the ring is not physical: " + problem);
     return base;
@@ -145,11 +189,12 @@ RingDescription parse_ring(const nlohmann::json& section, const std::string& whe
             (void)read.text(value, "ring.description");
             continue;
         }
+        if (key == "segments" || key == "payloads") continue;  // read below
         const Part* part = nullptr;
         for (const Part& p : kParts)
             if (key == p.key) part = &p;
         if (!part) {
-            std::string known = "preset, description";
+            std::string known = "preset, description, segments, payloads";
             for (const Part& p : kParts) known += std::string(", ") + p.key;
             read.fail("ring." + key, "unknown key (known here: " + known + ")");
         }
@@ -159,6 +204,8 @@ RingDescription parse_ring(const nlohmann::json& section, const std::string& whe
     for (const Part& part : kParts)
         if (section.contains(part.key))
             given.*part.field = read.number(section.at(part.key), std::string("ring.") + part.key);
+    if (section.contains("segments")) given.segments = read_segments(read, section.at("segments"));
+    if (section.contains("payloads")) given.payloads = read_payloads(read, section.at("payloads"));
     ring = ring_over(ring, given);
     (void)apply_ring(ring, PhysicalConstants{}, where + ": ring");  // out of range, incomplete, twice: said here
     return ring;
@@ -174,13 +221,27 @@ RingDescription read_ring_argument(const std::string& name_or_path) {
     if (name_or_path.size() < 5 || name_or_path.compare(name_or_path.size() - 5, 5, ".json") != 0)
         throw InputError("--ring " + name_or_path + ": not a ring preset (paper), an embedded ring "
                          "(ring-stainless-150mm) nor a ring file (.json)");
-    return parse_ring(read_json_file(name_or_path), name_or_path);
+    // The file is a ring section, or holds one under "ring" (a problem or shape file's).
+    const nlohmann::json file = read_json_file(name_or_path);
+    if (file.is_object() && file.contains("ring")) return parse_ring(file.at("ring"), name_or_path);
+    return parse_ring(file, name_or_path);
 }
 
 nlohmann::ordered_json ring_json(const RingDescription& ring) {
     nlohmann::ordered_json section = nlohmann::ordered_json::object();
     for (const Part& part : kParts)
         if (ring.*part.field) section[part.key] = *(ring.*part.field);
+    if (ring.segments) {
+        section["segments"] = nlohmann::ordered_json::array();
+        for (const RingSegment& s : *ring.segments)
+            section["segments"].push_back({{"from", s.from}, {"to", s.to}, {"rigidity_factor", s.rigidity_factor},
+                                           {"damping_factor", s.damping_factor}, {"mass_factor", s.mass_factor}});
+    }
+    if (ring.payloads) {
+        section["payloads"] = nlohmann::ordered_json::array();
+        for (const PointPayload& p : *ring.payloads)
+            section["payloads"].push_back({{"at", p.at}, {"mass_kg", p.mass_kg}});
+    }
     return section;
 }
 
@@ -191,6 +252,8 @@ RingDescription ring_of(const PhysicalConstants& constants) {
     ring.flexural_rigidity_Nm2 = constants.flexural_rigidity_Nm2;
     ring.thickness_m = constants.strip_thickness_m;
     ring.yield_strain = constants.yield_strain;
+    if (!constants.segments.empty()) ring.segments = constants.segments;
+    if (!constants.payloads.empty()) ring.payloads = constants.payloads;
     return ring;
 }
 
@@ -203,7 +266,7 @@ bool is_paper_ring(const PhysicalConstants& constants) {
     return constants.diameter_m == paper.diameter_m && constants.mass_kg == paper.mass_kg &&
            constants.flexural_rigidity_Nm2 == paper.flexural_rigidity_Nm2 &&
            constants.strip_thickness_m == paper.strip_thickness_m &&
-           constants.yield_strain == paper.yield_strain;
+           constants.yield_strain == paper.yield_strain && constants.uniform();
 }
 
 }  // namespace ringjump

@@ -25,6 +25,10 @@ struct RingDescription {
     std::optional<double> thickness_m;
     std::optional<double> yield_strain;
     std::optional<double> yield_stress_Pa;
+    // A non-uniform ring (model.hpp): stretches unlike the strip, and point masses. Given, they
+    // replace the ring's below (an empty list makes it uniform again).
+    std::optional<std::vector<RingSegment>> segments;
+    std::optional<std::vector<PointPayload>> payloads;
 
     [[nodiscard]] bool empty() const;
 };
@@ -49,10 +53,14 @@ PhysicalConstants apply_ring(const RingDescription& ring, PhysicalConstants base
 
 // A "ring" section: {"preset": "paper", "diameter_m": 0.15, "mass_kg": 0.0069,
 // "flexural_rigidity_Nm2": ..., "youngs_modulus_Pa": ..., "width_m": ..., "thickness_m": ...,
-// "yield_strain": ..., "yield_stress_Pa": ..., "description": "..."}, read strictly; the preset
+// "yield_strain": ..., "yield_stress_Pa": ..., "description": "...",
+// "segments": [{"from": 0.2, "to": 0.3, "rigidity_factor": 5, "damping_factor": 1,
+// "mass_factor": 3}], "payloads": [{"at": 0.5, "mass_kg": 0.002}]}, read strictly; the preset
 // first, the other keys over it. `where` names the source (the file and the section's path).
+// mass_kg is then the uniform strip's; segments scale it over their arcs, payloads add to it.
 RingDescription parse_ring(const nlohmann::json& section, const std::string& where);
-// --ring NAME|FILE.json: a preset by name, or a file holding one ring section.
+// --ring NAME|FILE.json: a preset by name, or a file that is one ring section or holds one under
+// "ring" (a problem or shape file's).
 RingDescription read_ring_argument(const std::string& name_or_path);
 
 // The given parts as a "ring" section (parse_ring reads it back).

@@ -101,12 +101,64 @@ struct RingOptions {
         app.add_option("--yield-strain", parts.yield_strain, "the strain at which the strip yields (6.8e-3)");
         app.add_option("--yield-stress", parts.yield_stress_Pa,
                        "instead of the strain, with --youngs-modulus: the yield stress [Pa]");
+        app.add_option("--segment", segments,
+                       "a stretch unlike the strip, FROM:TO:RIGIDITY:MASS: arc positions (fractions of "
+                       "the circumference from particle 0, counter-clockwise) and the factors on the "
+                       "strip's rigidity and mass per length there (may be repeated; damping_factor in a ring file)");
+        app.add_option("--payload", payloads,
+                       "a point mass AT:KG at an arc position (a fraction of the circumference; may be repeated)");
     }
     // The command line's ring: InputError for a bad preset name or ring file.
     [[nodiscard]] ringjump::RingDescription description() const {
         const ringjump::RingDescription base = ring.empty() ? ringjump::RingDescription{}
                                                             : ringjump::read_ring_argument(ring);
-        return ringjump::ring_over(base, parts);
+        ringjump::RingDescription given = parts;
+        if (!segments.empty()) {
+            given.segments.emplace();
+            for (const std::string& text : segments) {
+                const std::vector<double> v = fields("--segment", text, 4, "FROM:TO:RIGIDITY:MASS");
+                given.segments->push_back({v[0], v[1], v[2], 1.0, v[3]});
+            }
+        }
+        if (!payloads.empty()) {
+            given.payloads.emplace();
+            for (const std::string& text : payloads) {
+                const std::vector<double> v = fields("--payload", text, 2, "AT:KG");
+                given.payloads->push_back({v[0], v[1]});
+            }
+        }
+        return ringjump::ring_over(base, given);
+    }
+
+private:
+    std::vector<std::string> segments, payloads;
+
+    // "a:b:c" as `count` numbers, or InputError saying the form.
+    static std::vector<double> fields(const char* flag, const std::string& text, std::size_t count,
+                                      const char* form) {
+        std::vector<double> out;
+        std::size_t start = 0;
+        while (true) {
+            const std::size_t end = text.find(':', start);
+            const std::string item = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
+            std::size_t used = 0;
+            double value = 0;
+            try {
+                value = std::stod(item, &used);
+            } catch (const std::exception&) {
+                used = 0;
+            }
+            if (item.empty() || used != item.size() || !std::isfinite(value))
+                throw ringjump::InputError(std::string(flag) + " " + text + ": '" + item +
+                                           "' is not a number (expected " + form + ")");
+            out.push_back(value);
+            if (end == std::string::npos) break;
+            start = end + 1;
+        }
+        if (out.size() != count)
+            throw ringjump::InputError(std::string(flag) + " " + text + ": expected " + form + ", " +
+                                       std::to_string(count) + " numbers separated by ':'");
+        return out;
     }
 };
 
@@ -130,6 +182,9 @@ void print_summary(const std::string& label, const ringjump::Outcome& r) {
               << "stored energy    " << r.stored_energy_J << " J above the circle\n"
               << "apex height      " << r.apex_height_m * 1e3 << " mm (centre of gravity; "
               << "start " << r.start_height_m * 1e3 << " mm)\n";
+    if (!r.uniform_ring)
+        std::cout << "ring             non-uniform (segments, payloads): " << r.ring_mass_kg * 1e3
+                  << " g in all\n";
     if (r.took_off)
         std::cout << "take-off         " << r.takeoff_time_s * 1e3 << " ms\n";
     else
