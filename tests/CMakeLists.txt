@@ -22,7 +22,8 @@ add_executable(ringjump_tests
   test_threads.cpp
   test_posterior.cpp
   test_batch.cpp
-  test_ring.cpp)
+  test_ring.cpp
+  test_nonuniform.cpp)
 target_link_libraries(ringjump_tests PRIVATE ringjump_sim ringjump_optim GTest::gtest_main OpenMP::OpenMP_CXX
   ringjump_warnings)
 # The paper's data as shared with the project (a copy sits beside every clone, CI's too).

@@ -517,6 +517,16 @@ expect 2 "k_bend and the ring's flexural rigidity" simulate --shape dish --k-ben
 expect 2 "needs youngs_modulus_Pa" simulate --shape dish --yield-stress 1e9
 expect 2 "unknown ring preset|not a ring preset" simulate --shape dish --ring steel
 expect 2 "does not exist" simulate --shape dish --ring "$work/no-ring.json"
+# Issue 17: a non-uniform ring, by flags, by a ring file and as the embedded example.
+expect 0 "non-uniform \(segments, payloads\): 6.6 g in all" simulate --shape dish --level 3 --segment 0.45:0.55:4:1 --payload 0.5:0.002 --particles 32 --dt 4e-5
+segment_flags=$(ring_apex --shape "$work/plain-shape.json" --segment 0.45:0.55:4:1 --payload 0.5:0.002)
+segment_named=$(ring_apex --shape "$work/plain-shape.json" --ring ring-paper-servo-battery)
+if [[ -n "$segment_flags" && "$segment_flags" == "$segment_named" && "$segment_flags" != "$default" ]]; then
+    passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: non-uniform ring: flags $segment_flags, named $segment_named, uniform $default"; fi
+expect 2 "--payload 0.5:2g: '2g' is not a number" simulate --shape dish --payload 0.5:2g
+expect 2 "--segment 0.1:0.2: expected FROM:TO:RIGIDITY:MASS" simulate --shape dish --segment 0.1:0.2
+expect 2 "segments must not overlap" simulate --shape dish --segment 0.1:0.3:2:1 --segment 0.2:0.4:2:1
+expect 2 "payloads\[0\].mass_kg = -0.001 must be positive" simulate --shape dish --payload 0.5:-0.001
 echo '{"diameter": 0.15}' > "$work/typo-ring.json"
 expect 2 "typo-ring.json: ring.diameter: unknown key" simulate --shape dish --ring "$work/typo-ring.json"
 expect 0 "above the dish" optimize --problem "$work/ring-optimize.json" --quiet --out "$work/ring-best.json"

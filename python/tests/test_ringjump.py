@@ -59,6 +59,31 @@ def test_a_ring_of_ones_own_by_keywords_as_on_the_command_line(tmp_path):
         ringjump.simulate("dish", mass="5 g")
 
 
+def test_a_non_uniform_ring_and_self_contact_by_keywords():
+    # Issue 17: segments= and payloads= are --segment and --payload; self_contact=False is
+    # --no-self-contact.
+    args = dict(level=1, particles=32, dt=4e-5)
+    ours = ringjump.simulate("dish", segments=[{"from": 0.45, "to": 0.55, "rigidity_factor": 4}],
+                             payloads=[{"at": 0.5, "mass_kg": 0.002}], **args)
+    theirs = cli("simulate", "--shape", "dish", "--level", "1", "--particles", "32", "--dt", "4e-5",
+                 "--segment", "0.45:0.55:4:1", "--payload", "0.5:0.002", "--json")
+    assert ours["apex_height_m"] == theirs["apex_height_m"]
+    assert not ours["uniform_ring"] and abs(ours["ring_mass_kg"] - 0.0066) < 1e-12
+    named = ringjump.simulate("dish", ring="ring-paper-servo-battery", **args)
+    assert named["apex_height_m"] == ours["apex_height_m"]
+    with pytest.raises(ringjump.InputError, match="overlap"):
+        ringjump.simulate("dish", segments=[{"from": 0.1, "to": 0.3}, {"from": 0.2, "to": 0.4}], **args)
+    with pytest.raises(ringjump.InputError, match=r"payloads\[0\]: missing key .mass_kg."):
+        ringjump.simulate("dish", payloads=[{"at": 0.5}], **args)
+    plain = ringjump.simulate("dish", **args)
+    assert ringjump.simulate("dish", self_contact=False, **args)["apex_height_m"] == plain["apex_height_m"]
+    many = ringjump.simulate_many([dict(shape="dish", self_contact=False, **args),
+                                   dict(shape="dish", payloads=[{"at": 0.5, "mass_kg": 0.002}],
+                                        segments=[{"from": 0.45, "to": 0.55, "rigidity_factor": 4}], **args)])
+    assert many[0]["apex_height_m"] == plain["apex_height_m"]
+    assert many[1]["apex_height_m"] == ours["apex_height_m"]
+
+
 def test_recording_gives_time_series_and_frames():
     r = ringjump.simulate("cup", level=1, particles=32, dt=2e-5, record=True)
     series = r["series"]
