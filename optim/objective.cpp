@@ -127,7 +127,17 @@ ShapeSpec ShapeObjective::spec_at(const Eigen::VectorXd& x) const {
 
 ShapeObjective ShapeObjective::exploring() const {
     ShapeObjective coarse = *this;
-    if (explore_dt_s) coarse.run.dt_s = *explore_dt_s;
+    if (!explore_dt_s) return coarse;
+    coarse.run.dt_s = *explore_dt_s;
+    // The exploration step is chosen for a uniform strip; a stiffer or lighter stretch shortens
+    // the stable step (the bending spring is explicit), by as much as it shortens the estimate.
+    if (!model.uniform) {
+        PhysicalConstants strip = model.constants;
+        strip.segments.clear();
+        strip.payloads.clear();
+        const double ratio = estimate_stable_step(model) / estimate_stable_step(make_model(strip, model.particles));
+        coarse.run.dt_s = *explore_dt_s * std::min(1.0, ratio);
+    }
     return coarse;
 }
 

@@ -52,7 +52,8 @@ struct ShapeObjective {
     // The global stage's step, when it explores at a coarser step than the polish (run.dt_s):
     // the landscape is smooth and the coarse step's error systematic, so the coarse optimum
     // is near the fine one, which the local polish then finds at the fine step. A global stage
-    // with no polish after it searches at run.dt_s.
+    // with no polish after it searches at run.dt_s. A non-uniform ring explores at this step
+    // shortened as its stiffest, lightest part shortens the stable step (exploring()).
     std::optional<double> explore_dt_s;
     std::optional<RobustGoal> robust;
     // The farthest jump at a height: a shape whose apex is below this scores as infeasible, by

@@ -10,6 +10,7 @@
 #include <ringjump/errors.hpp>
 #include <ringjump/geometry.hpp>
 #include <ringjump/integrator.hpp>
+#include <ringjump/objective.hpp>
 #include <ringjump/ring.hpp>
 #include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
@@ -200,6 +201,32 @@ TEST(Nonuniform, FastPathsAgreeWithTheFullRunAndTheLedgerCloses) {
     EXPECT_NEAR(fast.ring_mass_kg, 0.0046 * (1 + 0.1 * (3 - 1) + 0.1 * (0.5 - 1)) + 0.002, 1e-15);
     // The heavier ring jumps lower than the paper's at the same stored energy.
     EXPECT_LT(fast.apex_height_m, jump(PhysicalConstants{}, false).apex_height_m);
+}
+
+TEST(Nonuniform, ASymmetricRingJumpsStraightUp) {
+    // The servo and battery opposite particle 0 keep the presets' mirror symmetry.
+    const PhysicalConstants servo = apply_ring(read_ring_argument("ring-paper-servo-battery"), {}, "test");
+    for (const char* preset : {"cap", "dish"}) {
+        SceneRequest request;
+        request.shape = preset;
+        request.level = 3;
+        const Outcome o = simulate(make_scene(request, servo), RunOptions{});
+        ASSERT_EQ(o.status, RunStatus::ok) << o.message;
+        EXPECT_LT(std::abs(o.horizontal_displacement_m), 1e-9) << preset;
+        EXPECT_LT(std::abs(o.takeoff_spin_rad_per_s), 1e-6) << preset;
+    }
+}
+
+TEST(Nonuniform, TheOptimiserExploresWithinAStiffStretchsStableStep) {
+    // The exploration step is the uniform strip's; four times the rigidity halves the bending
+    // spring's stable step, and the exploration's with it (without, a third of the runs of
+    // `optimize --ring ring-paper-servo-battery` went unstable).
+    optim::ShapeObjective objective;
+    objective.explore_dt_s = 1e-4;
+    objective.model = make_model(PhysicalConstants{}, 64);
+    EXPECT_EQ(*objective.exploring().run.dt_s, 1e-4);
+    objective.model = make_model(apply_ring(read_ring_argument("ring-paper-servo-battery"), {}, "test"), 64);
+    EXPECT_NEAR(*objective.exploring().run.dt_s, 0.5e-4, 1e-12);
 }
 
 TEST(Nonuniform, ReadStrictlyAndWrittenBack) {
