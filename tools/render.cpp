@@ -11,6 +11,7 @@
 #include <ringjump/limits.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/ring.hpp>
 #include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/simulate.hpp>
@@ -48,6 +49,11 @@ int render(const RenderOptions& o) {
     auto document = outcome_json(outcome);
     if (!scene.hold.is_null()) document["hold"] = scene.hold;  // render.py draws the threads
     if (!scene.resample.is_null()) document["resample"] = scene.resample;
+    if (!scene.model.uniform) {  // render.py marks the segments and payloads, weighs the centre
+        document["ring"] = ring_section(scene.model.constants);
+        document["particle_masses_kg"] = std::vector<double>(scene.model.mass_kg.data(),
+                                                             scene.model.mass_kg.data() + scene.model.particles);
+    }
     write_file_atomically(o.out_dir + "/outcome.json", document.dump(2) + "\n");
     draw_figure("render.py", {o.out_dir, "--title", o.title.empty() ? o.scene.shape : o.title});
     if (!o.quiet)

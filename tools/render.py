@@ -151,12 +151,32 @@ def load_recording(directory):
         print(f"render.py: {directory}: the frames end at {times[-1] * MM:.1f} ms, before the apex "
               f"at {outcome['apex_time_s'] * MM:.1f} ms (record with --full to reach it)",
               file=sys.stderr)
-    return SimpleNamespace(
+    rec = SimpleNamespace(
         name=os.path.basename(os.path.normpath(directory)),
         series=series, times=times, x=x, y=y, shape=shape, outcome=outcome,
         touching=on_ground(y, series["contacts"]),
         takeoff=outcome["takeoff_time_s"] if took_off else None,
         reaches_apex=reaches_apex)
+    rec.parts = ring_parts(outcome, x.shape[1])
+    return rec
+
+
+def ring_parts(outcome, n):
+    """A non-uniform ring's masses, its segments' particles and its payloads' places (render.cpp
+    writes them into outcome.json), or None for a uniform ring."""
+    masses = outcome.get("particle_masses_kg")
+    if masses is None:
+        return None
+    ring = outcome.get("ring", {})
+    segments = []
+    for seg in ring.get("segments", []):
+        # Its particles, in order along it (it may run past particle 0): j / n in [from, to].
+        length = (seg["to"] - seg["from"]) % 1.0
+        first, last = int(np.ceil(seg["from"] * n)), int(np.floor((seg["from"] + length) * n))
+        segments.append((np.arange(first, last + 1) % n, seg))
+    payloads = [(int(np.floor(p["at"] * n)) % n, p["at"] * n - np.floor(p["at"] * n), p["mass_kg"])
+                for p in ring.get("payloads", [])]
+    return SimpleNamespace(masses=np.asarray(masses), segments=segments, payloads=payloads)
 
 
 # ---------------------------------------------------------------- choosing frames
@@ -191,8 +211,32 @@ def animation_frames(rec, push_off=60, flight=90):
 # ---------------------------------------------------------------- drawing pieces
 
 
+def centre(x, y, parts):
+    if parts is None:
+        return x.mean(), y.mean()
+    return np.average(x, weights=parts.masses), np.average(y, weights=parts.masses)
+
+
 def cog(rec, i):
-    return rec.x[i].mean(), rec.y[i].mean()
+    return centre(rec.x[i], rec.y[i], rec.parts)
+
+
+PART_COLOUR = "tab:purple"
+
+
+def draw_parts(ax, x, y, parts, scale=1.0):
+    """A non-uniform ring's segments (thick, each run of its particles) and payloads (dots) on
+    the outline x, y in mm."""
+    if parts is None:
+        return
+    n = len(x)
+    for index, _ in parts.segments:
+        ax.plot(x[index], y[index], color=PART_COLOUR, lw=3.2 * scale, alpha=0.55,
+                solid_capstyle="round", zorder=2)
+    for j, fraction, _ in parts.payloads:
+        k = (j + 1) % n
+        ax.plot(x[j] + fraction * (x[k] - x[j]), y[j] + fraction * (y[k] - y[j]), "o",
+                color=PART_COLOUR, ms=5.5 * scale, mec="black", mew=0.5, zorder=5)
 
 
 def draw_ground(ax, left, right, depth=12):
@@ -206,11 +250,14 @@ def ring_patch(x, y, lw):
                    zorder=3)
 
 
-def draw_ring(ax, x, y, touching):
-    """A closed polygon in mm, its contact particles marked, its centre of gravity a cross."""
+def draw_ring(ax, x, y, touching, parts=None):
+    """A closed polygon in mm, its contact particles marked, its centre of gravity a cross (a
+    non-uniform ring's segments and payloads in purple)."""
     ax.add_patch(ring_patch(x * MM, y * MM, lw=1.2))
+    draw_parts(ax, x * MM, y * MM, parts, scale=0.6)
     ax.plot(x[touching] * MM, y[touching] * MM, "o", color=CONTACT_COLOUR, ms=2.5, zorder=4)
-    ax.plot(x.mean() * MM, y.mean() * MM, "+", color=TRACK_COLOUR, ms=6, mew=1.2, zorder=4)
+    cx, cy = centre(x, y, parts)
+    ax.plot(cx * MM, cy * MM, "+", color=TRACK_COLOUR, ms=6, mew=1.2, zorder=4)
 
 
 THREAD_COLOUR = "tab:green"
@@ -256,7 +303,8 @@ def draw_strip(ax, rec, indices, slot, squash=1.0, top=None, fontsize=9):
     tops = []
     for k, i in enumerate(indices):
         lift = (squash - 1) * max(rec.y[i].min(), 0)
-        draw_ring(ax, rec.x[i] - cog(rec, i)[0] + k * slot / MM, rec.y[i] + lift, rec.touching[i])
+        draw_ring(ax, rec.x[i] - cog(rec, i)[0] + k * slot / MM, rec.y[i] + lift, rec.touching[i],
+                  rec.parts)
         if i == 0:  # at release: the threads that held it, just cut
             draw_threads(ax, rec.outcome.get("hold"), k * slot / MM - cog(rec, i)[0], lift)
         tops.append((rec.y[i].max() + lift) * MM)
@@ -445,6 +493,7 @@ def render_shape(rec, path, title):
     left.plot(x[touching] * MM, y[touching] * MM, "o", color=CONTACT_COLOUR, ms=3, zorder=4)
     label_arc_length(left, rec.shape, u)
     draw_threads(left, rec.outcome.get("hold"), labels=True)
+    draw_parts(left, x * MM, y * MM, rec.parts)
     margin = 0.12 * np.ptp(x) * MM
     draw_ground(left, x.min() * MM - margin, x.max() * MM + margin)
     left.set_xlim(x.min() * MM - margin, x.max() * MM + margin)
@@ -501,7 +550,9 @@ def animation_figure(rec, title):
     centre = close.plot([], [], "+", color=TRACK_COLOUR, ms=9, mew=1.5, zorder=4)[0]
     caption = fig.text(0.5, 0.93, "", ha="center", fontsize=10, family="monospace")
     fig.suptitle(f"{title}: jump (red: on the ground)", fontsize=10, y=0.995)
-    cog_x, cog_y = rec.x.mean(axis=1) * MM, rec.y.mean(axis=1) * MM
+    weights = None if rec.parts is None else rec.parts.masses
+    cog_x = np.average(rec.x, axis=1, weights=weights) * MM
+    cog_y = np.average(rec.y, axis=1, weights=weights) * MM
 
     def draw(i, slowed):
         x, y = rec.x[i] * MM, rec.y[i] * MM
