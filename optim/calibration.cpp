@@ -18,6 +18,7 @@
 #include <ringjump/csv.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/input_file.hpp>
+#include <ringjump/json_reader.hpp>
 #include <ringjump/limits.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/version.hpp>
@@ -251,6 +252,89 @@ std::vector<Measurement> read_measurements(const std::string& path) {
     return data;
 }
 
+namespace {
+
+// One measurement from its cells (each column's text, as a CSV row has them), `where` naming it
+// in messages.
+Measurement measurement_from(const std::vector<std::string>& header, const std::vector<std::string>& fields,
+                             const std::string& where) {
+    Measurement m;
+    m.where = where;
+    std::optional<double> level, energy, height, sigma;
+    std::string units;
+    for (std::size_t c = 0; c < header.size(); ++c) {
+        const std::string& column = header[c];
+        const std::string& value = fields[c];
+        if (column == "shape") {
+            m.shape = value;
+            continue;
+        }
+        if (column == "units") {
+            units = value;
+            continue;
+        }
+        if (value.empty()) continue;
+        const std::optional<double> number_value = parse_finite_number(value);
+        if (!number_value)
+            throw InputError(m.where + ": column " + column + ": '" + value + "' is not a number (or not finite)");
+        if (column == "level") level = *number_value;
+        else if (column == "stored_energy_J") energy = *number_value;
+        else if (column == "height_mm") height = *number_value * 1e-3;
+        else if (column == "height_m") height = *number_value;
+        else if (column == "sigma_mm") sigma = *number_value * 1e-3;
+        else if (column == "sigma_m") sigma = *number_value;
+    }
+    if (m.shape.empty()) throw InputError(m.where + ": no shape");
+    if (!is_preset(m.shape) && !is_traced(m) &&
+        !(m.shape.size() > 5 && m.shape.substr(m.shape.size() - 5) == ".json"))
+        throw InputError(m.where + ": unknown shape '" + m.shape +
+                         "' (cap, cup, peanut, dish, a shape problem file .json or an outline .csv)");
+    if (!units.empty() && !is_traced(m))
+        throw InputError(m.where + ": column units: '" + units +
+                         "' is for an outline's coordinates (.csv); leave it empty for " + m.shape);
+    if (is_traced(m)) {
+        if (level || energy)
+            throw InputError(m.where + ": an outline (" + m.shape +
+                             ") fixes its own stored energy; leave level and stored_energy_J empty");
+        m.units = units.empty() ? "m" : units;
+        (void)metres_per_unit(m.units, m.where + ": column units");
+    } else if (level.has_value() == energy.has_value())
+        throw InputError(m.where + ": give a level or a stored_energy_J (one of them)");
+    if (is_traced(m)) {
+    } else if (level) {
+        if (*level != 1 && *level != 2 && *level != 3)
+            throw InputError(m.where + ": column level: level " + fields[std::distance(
+                                 header.begin(), std::find(header.begin(), header.end(), "level"))] +
+                             ": the paper's levels are 1, 2, 3");
+        m.level = static_cast<int>(*level);
+        m.stored_energy_J = level_energy(m.level);
+    } else {
+        if (!(*energy >= kMinStoredEnergy_J && *energy <= 100))
+            throw InputError(m.where + ": column stored_energy_J: must be from " +
+                             std::to_string(kMinStoredEnergy_J) + " to 100 J");
+        m.stored_energy_J = *energy;
+    }
+    if (!height) throw InputError(m.where + ": no measured height");
+    // A jump of the ring is millimetres to metres: outside 0.1 mm to 100 m a unit is wrong.
+    if (!(*height > 0)) throw InputError(m.where + ": the measured height must be positive");
+    if (!(*height >= 1e-4 && *height <= 100))
+        throw InputError(m.where + ": the measured height must be from 0.1 mm to 100 m (a unit wrong?)");
+    m.height_m = *height;
+    if (sigma && !(*sigma > 0)) throw InputError(m.where + ": sigma must be positive");
+    // No jump is measured to better than a micrometre, nor to worse than its own height
+    // ten times over: beyond those a sigma makes the cost infinite or meaningless.
+    if (sigma && !(*sigma >= kMinSigma_m && *sigma <= 10 * m.height_m))
+    {
+        std::ostringstream out;
+        out << m.where << ": sigma " << *sigma * 1e3 << " mm must be from 1 um to ten times the height";
+        throw InputError(out.str());
+    }
+    m.sigma_m = sigma.value_or(kDefaultRelativeSigma * m.height_m);
+    return m;
+}
+
+}  // namespace
+
 std::vector<Measurement> parse_measurements(const std::string& text, const std::string& path) {
     const std::vector<CsvRow> rows = parse_csv(text, path, kMaxMeasurements, "the limit of measurements");
     std::vector<std::string> header;
@@ -292,82 +376,54 @@ std::vector<Measurement> parse_measurements(const std::string& text, const std::
         if (fields.size() != header.size())
             throw InputError(where(number) + ": " + std::to_string(fields.size()) +
                              " fields, but the header has " + std::to_string(header.size()));
-        Measurement m;
-        m.where = where(number);
-        std::optional<double> level, energy, height, sigma;
-        std::string units;
-        for (std::size_t c = 0; c < header.size(); ++c) {
-            const std::string& column = header[c];
-            const std::string& value = fields[c];
-            if (column == "shape") {
-                m.shape = value;
-                continue;
-            }
-            if (column == "units") {
-                units = value;
-                continue;
-            }
-            if (value.empty()) continue;
-            const std::optional<double> number_value = parse_finite_number(value);
-            if (!number_value)
-                throw InputError(m.where + ": column " + column + ": '" + value + "' is not a number (or not finite)");
-            if (column == "level") level = *number_value;
-            else if (column == "stored_energy_J") energy = *number_value;
-            else if (column == "height_mm") height = *number_value * 1e-3;
-            else if (column == "height_m") height = *number_value;
-            else if (column == "sigma_mm") sigma = *number_value * 1e-3;
-            else if (column == "sigma_m") sigma = *number_value;
-        }
-        if (m.shape.empty()) throw InputError(m.where + ": no shape");
-        if (!is_preset(m.shape) && !is_traced(m) &&
-            !(m.shape.size() > 5 && m.shape.substr(m.shape.size() - 5) == ".json"))
-            throw InputError(m.where + ": unknown shape '" + m.shape +
-                             "' (cap, cup, peanut, dish, a shape problem file .json or an outline .csv)");
-        if (!units.empty() && !is_traced(m))
-            throw InputError(m.where + ": column units: '" + units +
-                             "' is for an outline's coordinates (.csv); leave it empty for " + m.shape);
-        if (is_traced(m)) {
-            if (level || energy)
-                throw InputError(m.where + ": an outline (" + m.shape +
-                                 ") fixes its own stored energy; leave level and stored_energy_J empty");
-            m.units = units.empty() ? "m" : units;
-            (void)metres_per_unit(m.units, m.where + ": column units");
-        } else if (level.has_value() == energy.has_value())
-            throw InputError(m.where + ": give a level or a stored_energy_J (one of them)");
-        if (is_traced(m)) {
-        } else if (level) {
-            if (*level != 1 && *level != 2 && *level != 3)
-                throw InputError(m.where + ": column level: level " + fields[std::distance(
-                                     header.begin(), std::find(header.begin(), header.end(), "level"))] +
-                                 ": the paper's levels are 1, 2, 3");
-            m.level = static_cast<int>(*level);
-            m.stored_energy_J = level_energy(m.level);
-        } else {
-            if (!(*energy >= kMinStoredEnergy_J && *energy <= 100))
-                throw InputError(m.where + ": column stored_energy_J: must be from " +
-                                 std::to_string(kMinStoredEnergy_J) + " to 100 J");
-            m.stored_energy_J = *energy;
-        }
-        if (!height) throw InputError(m.where + ": no measured height");
-        // A jump of the ring is millimetres to metres: outside 0.1 mm to 100 m a unit is wrong.
-        if (!(*height > 0)) throw InputError(m.where + ": the measured height must be positive");
-        if (!(*height >= 1e-4 && *height <= 100))
-            throw InputError(m.where + ": the measured height must be from 0.1 mm to 100 m (a unit wrong?)");
-        m.height_m = *height;
-        if (sigma && !(*sigma > 0)) throw InputError(m.where + ": sigma must be positive");
-        // No jump is measured to better than a micrometre, nor to worse than its own height
-        // ten times over: beyond those a sigma makes the cost infinite or meaningless.
-        if (sigma && !(*sigma >= kMinSigma_m && *sigma <= 10 * m.height_m))
-        {
-            std::ostringstream out;
-            out << m.where << ": sigma " << *sigma * 1e3 << " mm must be from 1 um to ten times the height";
-            throw InputError(out.str());
-        }
-        m.sigma_m = sigma.value_or(kDefaultRelativeSigma * m.height_m);
-        data.push_back(m);
+        data.push_back(measurement_from(header, fields, where(number)));
     }
     if (header.empty()) throw InputError(path + ": empty, expected a header line");
     if (data.empty()) throw InputError(path + ": no measurements");
+    return data;
+}
+
+MeasuredData read_data_file(const std::string& path) {
+    const bool json = path.size() > 5 && path.compare(path.size() - 5, 5, ".json") == 0;
+    if (!json) return {read_measurements(path), {}};
+    const nlohmann::json document = read_json_file(path);
+    const JsonReader read{path};
+    read.only_keys(document, "(top)", {"description", "ring", "measurements"});
+    MeasuredData data;
+    if (document.contains("ring")) data.ring = parse_ring(document.at("ring"), path);
+    const nlohmann::json& list = read.array(read.member(document, "(top)", "measurements"), "measurements");
+    if (list.empty()) read.fail("measurements", "no measurements");
+    if (list.size() > kMaxMeasurements)
+        read.fail("measurements", std::to_string(list.size()) + " measurements, above the limit of " +
+                                      std::to_string(kMaxMeasurements));
+    // Each measurement an object with the CSV's columns as keys, checked by the same rules.
+    static const std::vector<std::string> columns = {"shape", "level", "stored_energy_J", "height_mm", "height_m",
+                                                     "sigma_mm", "sigma_m", "units"};
+    const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+    for (std::size_t i = 0; i < list.size(); ++i) {
+        const std::string item = "measurements[" + std::to_string(i) + "]";
+        const nlohmann::json& object = list[i];
+        read.only_keys(object, item, {"shape", "level", "stored_energy_J", "height_mm", "height_m", "sigma_mm",
+                                      "sigma_m", "units", "description"});
+        std::vector<std::string> header, fields;
+        for (const std::string& column : columns) {
+            if (!object.contains(column)) continue;
+            header.push_back(column);
+            const nlohmann::json& value = object.at(column);
+            const std::string at = item + "." + column;
+            if (column == "shape" || column == "units") fields.push_back(read.text(value, at));
+            else {
+                (void)read.number(value, at);  // a finite number, or an error naming the key
+                fields.push_back(value.dump());
+            }
+        }
+        if (object.contains("description")) (void)read.text(object.at("description"), item + ".description");
+        Measurement m = measurement_from(header, fields, path + ": " + item);
+        // A shape file named by a relative path sits beside the data file.
+        if (!is_preset(m.shape) && std::filesystem::path(m.shape).is_relative())
+            m.shape = (folder / m.shape).lexically_normal().string();
+        data.measurements.push_back(m);
+    }
     return data;
 }
 

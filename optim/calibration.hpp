@@ -12,6 +12,7 @@
 #include <ringjump/model.hpp>
 #include <ringjump/outline.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/ring.hpp>
 #include <ringjump/simulate.hpp>
 
 namespace ringjump::optim {
@@ -50,6 +51,16 @@ std::vector<Measurement> read_measurements(const std::string& path);
 // The same from the text of such a file; `where` names it in messages (with the line). Outline
 // paths are taken as given (from the working folder).
 std::vector<Measurement> parse_measurements(const std::string& text, const std::string& where);
+// A data file and the ring it was measured on: a CSV file (read_measurements; no ring), or a
+// JSON file {"description": "...", "ring": {...a ring section...}, "measurements": [{"shape":
+// "dish", "level": 3, "height_mm": 1180, "sigma_mm": 25}, ...]}, each measurement's keys the
+// CSV's columns under the same rules; a shape file named by a relative path is taken from the
+// data file's folder.
+struct MeasuredData {
+    std::vector<Measurement> measurements;
+    RingDescription ring;  // empty for a CSV file
+};
+MeasuredData read_data_file(const std::string& path);
 // The paper's 12 measured heights (Table I, experiment), sigma by the default rule.
 std::vector<Measurement> paper_measurements();
 

@@ -122,6 +122,13 @@ py::array_t<double> points_array(const Points& x) {
     return a;
 }
 
+// ring=: a preset, an embedded example ring or a ring file by name, or a dict of a "ring" section.
+RingDescription ring_argument(const py::handle& value) {
+    if (py::isinstance<py::str>(value)) return read_ring_argument(value.cast<std::string>());
+    if (py::isinstance<py::dict>(value)) return parse_ring(json_from_python(value, "ring"), "ring=");
+    throw InputError("ring: expected a preset name, a ring file (.json) or a dict");
+}
+
 // The ring's keywords: the command line's flags without their dashes (ring.hpp).
 const std::map<std::string, std::optional<double> RingDescription::*>& ring_keywords() {
     static const std::map<std::string, std::optional<double> RingDescription::*> keywords = {
@@ -158,9 +165,7 @@ ChosenConstants constants_from(const py::dict& kw, const RingDescription& proble
             if (!py::isinstance<py::str>(value)) throw InputError("constants: expected the path of a constants file");
             path = value.cast<std::string>();
         } else if (name == "ring") {
-            if (py::isinstance<py::str>(value)) ring = read_ring_argument(value.cast<std::string>());
-            else if (py::isinstance<py::dict>(value)) ring = parse_ring(json_from_python(value, "ring"), "ring=");
-            else throw InputError("ring: expected a preset name, a ring file (.json) or a dict");
+            ring = ring_argument(value);
         } else if (name == "segments" || name == "payloads") {
             // A non-uniform ring's parts, as in a "ring" section (ring.hpp).
             const RingDescription given = parse_ring(nlohmann::json{{name, json_from_python(value, name)}}, name + "=");
@@ -728,11 +733,16 @@ failed ones left out), has_posterior.)");
           [](const py::object& data, const std::optional<std::vector<std::string>>& params,
              const std::string& loss, bool cross_validate, double relative_step, int max_iterations,
              int particles, double dt, int threads, const std::map<std::string, double>& priors,
-             const std::optional<std::string>& save) {
+             const std::optional<std::string>& save, const py::object& ring_value) {
               std::vector<optim::Measurement> rows;
+              RingDescription ring;  // a JSON data file's, under ring=
               if (data.is_none()) rows = optim::paper_measurements();
-              else if (py::isinstance<py::str>(data)) rows = optim::read_measurements(data.cast<std::string>());
-              else rows = optim::parse_measurements(columns_as_csv(data), "data (as a CSV: line 1 the header, line 2 row 0)");
+              else if (py::isinstance<py::str>(data)) {
+                  optim::MeasuredData measured = optim::read_data_file(data.cast<std::string>());
+                  rows = std::move(measured.measurements);
+                  ring = measured.ring;
+              } else rows = optim::parse_measurements(columns_as_csv(data), "data (as a CSV: line 1 the header, line 2 row 0)");
+              if (!ring_value.is_none()) ring = ring_over(ring, ring_argument(ring_value));
               optim::CalibrationSettings settings;
               settings.parameters = params ? *params : optim::default_parameters(rows);
               for (const auto& [name, width] : priors) settings.priors[name].width = width;
@@ -744,7 +754,8 @@ failed ones left out), has_posterior.)");
                                    std::to_string(kMaxParticles));
               if (!(dt > 0 && dt <= 1e-3)) throw InputError("dt: must be in (0, 1e-3] s");
               if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
-              const optim::ModelSetup setup = optim::make_setup(rows, particles, dt);
+              optim::ModelSetup setup = optim::make_setup(rows, particles, dt);
+              if (!ring.empty()) setup.constants = apply_ring(ring, setup.constants, "the ring");
               if (save) prepare_output_file(*save, "save");
               py::dict d;
               optim::Fit fit;
@@ -793,6 +804,7 @@ failed ones left out), has_posterior.)");
           py::arg("max_iterations") = 40, py::arg("particles") = 64,
           py::arg("dt") = kDefaultTimeStep_s, py::arg("threads") = 0,
           py::arg("priors") = std::map<std::string, double>{}, py::arg("save") = py::none(),
+          py::arg("ring") = py::none(),
           R"(Runs `ringjump calibrate`: fits params (default b_bend and the widths of the presets the data name; b_ground
 only by name, best with a prior) to
 measured heights. data: None (the paper's Table I), a CSV file, or columns: a dict of equal-length
@@ -804,5 +816,7 @@ relative_step, max_iterations, particles, dt, threads, cross_validate; priors: {
 fitted, std_dev, simulated_m, rms_relative_error, max_relative_error, cv_* (with
 cross_validate=True), at_bound ({name: 'lower', 'upper' or None}), chi2, chi2_prior, dof,
 chi2_per_dof (None when dof <= 0), termination_type (Ceres': CONVERGENCE, NO_CONVERGENCE, ...),
-summary. save: a path, as --save: the fit as a constants file for constants= elsewhere.)");
+summary. save: a path, as --save: the fit as a constants file for constants= elsewhere. A JSON
+data file ({"ring": {...}, "measurements": [{...}, ...]}) carries the ring it was measured on;
+ring= (a preset, a ring file or a dict, as simulate()'s) is over it.)");
 }

@@ -455,6 +455,28 @@ for row in fit["fit"]["rows"]:
     assert out["apex_height_m"] == row["fitted_m"], (row, out["apex_height_m"])
 PY
 then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: the saved fit does not give the fit's heights"; fi
+# Issue 17: a JSON data file carries its ring; the saved fit carries it on, and runs it back.
+cat > "$work/servo-data.json" <<'JSON'
+{"ring": {"preset": "paper", "segments": [{"from": 0.45, "to": 0.55, "rigidity_factor": 4}],
+          "payloads": [{"at": 0.5, "mass_kg": 0.002}]},
+ "measurements": [{"shape": "dish", "level": 1, "height_mm": 250}, {"shape": "cap", "level": 1, "height_mm": 250}]}
+JSON
+expect 0 "saved the fit to" calibrate --data "$work/servo-data.json" --params b_bend --particles 32 --dt 4e-5 \
+    --no-cv --max-iterations 1 --quiet --save "$work/servo-fit.json"
+if python3 - "$ringjump" "$work/servo-fit.json" <<'PY'
+import json, subprocess, sys
+rj, path = sys.argv[1], sys.argv[2]
+fit = json.load(open(path))
+assert fit["ring"]["payloads"][0]["mass_kg"] == 0.002, fit.get("ring")
+for row in fit["fit"]["rows"]:
+    out = json.loads(subprocess.run([rj, "simulate", "--shape", row["shape"], "--level", str(row["level"]),
+                                     "--particles", "32", "--dt", "4e-5", "--constants", path, "--json"],
+                                    check=True, capture_output=True, text=True).stdout)
+    assert out["apex_height_m"] == row["fitted_m"] and not out["uniform_ring"], (row, out["apex_height_m"])
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: a JSON data file's ring does not reach the fit and its saved file"; fi
+echo '{"measurements": [{"shape": "dish", "level": 1, "height": 250}]}' > "$work/servo-bad.json"
+expect 2 "servo-bad.json: measurements\[0\].height: unknown key" calibrate --data "$work/servo-bad.json" --no-cv
 # The default set on data naming two of the presets: their widths and b_bend, not the others'.
 expect 0 "dish.width" calibrate --data "$work/two-rows.csv" --particles 32 --dt 4e-5 --no-cv --max-iterations 1 --quiet
 mkdir -p "$work/keep" && echo '{"constants": {}}' > "$work/keep/fit.json"

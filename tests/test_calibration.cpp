@@ -374,6 +374,56 @@ TEST(Calibration, ReadsAUsersDataFile) {
     std::filesystem::remove(path);
 }
 
+// A JSON data file carries the ring the jumps were measured on (issue 17), its measurements the
+// CSV's columns as keys under the same rules.
+TEST(Calibration, AJsonDataFileCarriesItsRing) {
+    const auto folder = std::filesystem::temp_directory_path() / "ringjump-test-json-data";
+    std::filesystem::create_directories(folder / "shapes");
+    std::ofstream(folder / "shapes" / "mine.json") << R"({"shape": {"basis": "fourier", "cosines": [-1, 0.2], "sines": [0, 0]}})";
+    std::ofstream(folder / "data.json") << R"({"description": "a 150 mm ring with a payload",
+        "ring": {"diameter_m": 0.15, "mass_kg": 0.0069, "payloads": [{"at": 0.5, "mass_kg": 0.001}]},
+        "measurements": [{"shape": "dish", "level": 3, "height_mm": 700, "sigma_mm": 20},
+                         {"shape": "shapes/mine.json", "stored_energy_J": 0.05, "height_m": 0.3,
+                          "description": "by hand"}]})";
+    const MeasuredData data = read_data_file((folder / "data.json").string());
+    ASSERT_EQ(data.measurements.size(), 2u);
+    EXPECT_EQ(data.ring.diameter_m, 0.15);
+    ASSERT_TRUE(data.ring.payloads);
+    EXPECT_EQ(data.ring.payloads->at(0).mass_kg, 0.001);
+    EXPECT_DOUBLE_EQ(data.measurements[0].stored_energy_J, level_energy(3));
+    EXPECT_DOUBLE_EQ(data.measurements[0].sigma_m, 0.020);
+    EXPECT_DOUBLE_EQ(data.measurements[1].height_m, 0.3);
+    EXPECT_DOUBLE_EQ(data.measurements[1].sigma_m, kDefaultRelativeSigma * 0.3);
+    EXPECT_EQ(data.measurements[1].shape, (folder / "shapes" / "mine.json").string());
+    // The same rows as a CSV give the same measurements.
+    std::ofstream(folder / "data.csv") << "shape,level,height_mm,sigma_mm\ndish,3,700,20\n";
+    const std::vector<Measurement> csv = read_measurements((folder / "data.csv").string());
+    EXPECT_EQ(csv[0].stored_energy_J, data.measurements[0].stored_energy_J);
+    EXPECT_EQ(csv[0].height_m, data.measurements[0].height_m);
+    EXPECT_EQ(csv[0].sigma_m, data.measurements[0].sigma_m);
+    EXPECT_TRUE(read_data_file((folder / "data.csv").string()).ring.empty());
+
+    auto expect_error = [&](const char* text, const char* needle) {
+        std::ofstream(folder / "bad.json") << text;
+        try {
+            (void)read_data_file((folder / "bad.json").string());
+            ADD_FAILURE() << "no error for " << text;
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+        }
+    };
+    expect_error(R"({"measurements": []})", "no measurements");
+    expect_error(R"({"ring": {}})", "missing key 'measurements'");
+    expect_error(R"({"rings": {}, "measurements": []})", "rings: unknown key");
+    expect_error(R"({"measurements": [{"shape": "dish", "level": "3", "height_mm": 1}]})", "measurements[0].level: expected a number");
+    expect_error(R"({"measurements": [{"shape": "dish", "level": 4, "height_mm": 100}]})", "measurements[0]: column level");
+    expect_error(R"({"measurements": [{"shape": "dish", "level": 3, "height": 100}]})", "measurements[0].height: unknown key");
+    expect_error(R"({"measurements": [{"shape": "dish", "level": 3}]})", "measurements[0]: no measured height");
+    expect_error(R"({"ring": {"payloads": [{"at": 2, "mass_kg": 0.001}]}, "measurements": [{"shape": "dish", "level": 3, "height_mm": 100}]})", "payloads[0].at");
+    std::filesystem::remove_all(folder);
+}
+
 // A data row may name an outline file, beside the data file, in mm: it is resampled to the fit's
 // particles once, and simulated as `simulate --resample` would.
 TEST(Calibration, ARowMayNameATracedOutline) {

@@ -449,8 +449,10 @@ int calibrate(const CalibrateOptions& o) {
         throw InputError("--max-iterations " + std::to_string(o.max_iterations) + ": must be from 0 to 10000");
     if (!(o.relative_step > 0 && o.relative_step < 0.5))
         throw InputError("--relative-step: must be in (0, 0.5)");
-    const std::vector<Measurement> data =
-        o.data.empty() ? paper_measurements() : read_measurements(o.data);
+    const MeasuredData measured = o.data.empty() ? MeasuredData{paper_measurements(), {}} : read_data_file(o.data);
+    const std::vector<Measurement>& data = measured.measurements;
+    // The ring the data were measured on (a JSON data file's), under the command line's.
+    const RingDescription ring = ring_over(measured.ring, o.ring);
     const bool writes = batch::is_root();  // rank 0 writes every output; the fit is everyone's
     if (writes) prepare_output_folder(o.results_dir, "--results");
     if (writes) prepare_output_file(o.save, "--save");
@@ -463,7 +465,7 @@ int calibrate(const CalibrateOptions& o) {
     settings.max_iterations = o.max_iterations;
     settings.progress = !o.quiet && writes;
     ModelSetup setup = make_setup(data, o.particles, o.dt_s);
-    if (!o.ring.empty()) setup.constants = apply_ring(o.ring, setup.constants, "the ring");
+    if (!ring.empty()) setup.constants = apply_ring(ring, setup.constants, "the ring");
     for (const std::string& name : settings.parameters) (void)parameter_value(setup, name);
     // Before any run: a prior on a parameter that is not fitted would be silently ignored.
     for (const auto& [name, prior] : settings.priors)

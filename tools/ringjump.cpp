@@ -426,8 +426,9 @@ int main(int argc, char** argv) {
     CLI::App* calibrate_cmd = app.add_subcommand(
         "calibrate", "fit the model's constants (and the presets' dent widths) to measured heights");
     calibrate_cmd->add_option("--data", cal.data,
-                              "CSV: shape, level or stored_energy_J, height_mm, [sigma_mm] "
-                              "(default: the paper's Table I)");
+                              "CSV: shape, level or stored_energy_J, height_mm, [sigma_mm]; or JSON: "
+                              "{\"ring\": {...}, \"measurements\": [{\"shape\": ..., \"level\": ..., "
+                              "\"height_mm\": ...}]} (default: the paper's Table I)");
     cal_ring.add_to(*calibrate_cmd);
     calibrate_cmd->add_option("--params", cal.parameters,
                               "comma-separated: k_bend, b_bend, k_ground, b_ground, mu_static, "

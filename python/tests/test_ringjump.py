@@ -84,6 +84,20 @@ def test_a_non_uniform_ring_and_self_contact_by_keywords():
     assert many[1]["apex_height_m"] == ours["apex_height_m"]
 
 
+def test_calibrate_takes_the_ring_of_a_json_data_file(tmp_path):
+    # Issue 17: the ring a data file was measured on reaches the fit.
+    ring = {"preset": "paper", "payloads": [{"at": 0.5, "mass_kg": 0.002}]}
+    path = tmp_path / "data.json"
+    path.write_text(json.dumps({"ring": ring, "measurements": [
+        {"shape": "dish", "level": 1, "height_mm": 250}, {"shape": "cap", "level": 1, "height_mm": 240}]}))
+    fit = ringjump.calibrate(str(path), params=["b_bend"], max_iterations=0, particles=32, dt=4e-5)
+    same = ringjump.simulate("dish", level=1, particles=32, dt=4e-5, ring=ring)
+    assert fit["simulated_m"][0] == same["apex_height_m"]
+    bare = ringjump.calibrate(str(path), params=["b_bend"], max_iterations=0, particles=32, dt=4e-5,
+                              ring={"payloads": []})
+    assert bare["simulated_m"][0] == ringjump.simulate("dish", level=1, particles=32, dt=4e-5)["apex_height_m"]
+
+
 def test_recording_gives_time_series_and_frames():
     r = ringjump.simulate("cup", level=1, particles=32, dt=2e-5, record=True)
     series = r["series"]
