@@ -556,6 +556,7 @@ if python3 -c "import json,sys; d=json.load(open(sys.argv[1])); sys.exit(0 if d[
    [[ $(ring_apex --shape "$work/ring-best.json") != $(ring_apex --shape "$work/ring-best.json" --ring paper) ]]; then
     passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: an optimum on a 120 mm ring does not carry its ring"; fi
 
+expect 2 "a robust problem takes its ring with its constants from its fit" optimize --problem optimize-robust-level3 --diameter 0.15
 # Issue 17: the farthest jump at a height, an objective like the others.
 python3 - "$work" <<'PY'
 import json, sys

@@ -140,6 +140,12 @@ int optimize(const OptimizeOptions& o) {
     ConstantsChoice choice = o.constants;
     if (document.is_object() && document.contains("ring"))
         choice.problem_ring = parse_ring(document.at("ring"), o.problem);
+    // A robust problem's model is its fit's (the fitted constants and their ring, drawn from its
+    // posterior): a ring given here would not reach the draws, so it is refused, not ignored.
+    if (document.is_object() && document.contains("robust") && (!choice.ring.empty() || !choice.problem_ring.empty()))
+        throw InputError(o.problem + ": a robust problem takes its ring with its constants from its fit "
+                         "(robust.constants); give the ring to calibrate (--ring, or a JSON data file's \"ring\") "
+                         "instead of here");
     OptimizeProblem problem = parse_optimize_problem(document, o.problem, choice.choose().physical, o.constants.file);
     SearchSettings& s = problem.search;
     s.threads = capped_threads(o.threads);
