@@ -1,6 +1,7 @@
 // Fuzz target: shape problem files (sim/problem.cpp load_shape_problem), then the shape they
-// describe built at level 3 (make_scene) when its particle count is a buildable one.
+// describe built at level 3 on its ring (make_scene) when its particle count is a buildable one.
 #include <ringjump/problem.hpp>
+#include <ringjump/ring.hpp>
 #include <ringjump/scene.hpp>
 
 #include "fuzz_target.hpp"
@@ -12,6 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (problem.particles > ringjump::fuzz::kMaxParticlesBuilt) return;
         ringjump::SceneRequest request;
         request.shape = path;
-        (void)ringjump::make_scene(request, ringjump::PhysicalConstants{});
+        // On the file's own ring (a non-uniform one too), as simulate builds it.
+        (void)ringjump::make_scene(request, ringjump::apply_ring(problem.ring, {}, path));
     });
 }
