@@ -16,10 +16,14 @@ std::string StressCase::describe() const {
         << constants.mu_static << "/" << constants.mu_kinetic << ", b_bend(64) = "
         << constants.bend_damping_Nm2s / (kPi * constants.diameter_m / 64)
         << ", dU = " << shape.stored_energy_J << " J, dt = " << options.dt_s.value_or(0) << " s";
+    for (const RingSegment& s : constants.segments)
+        out << ", a segment " << s.from << "-" << s.to << " (rigidity x " << s.rigidity_factor
+            << ", damping x " << s.damping_factor << ", mass x " << s.mass_factor << ")";
+    for (const PointPayload& p : constants.payloads) out << ", a payload of " << p.mass_kg << " kg at " << p.at;
     return out.str();
 }
 
-StressCase random_stress_case(std::mt19937& random, int max_particles) {
+StressCase random_stress_case(std::mt19937& random, int max_particles, bool nonuniform_rings) {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     StressCase c;
     const int counts[6] = {16, 32, 64, 128, 256, 512};
@@ -46,6 +50,18 @@ StressCase random_stress_case(std::mt19937& random, int max_particles) {
         c.shape.profile.sines.push_back((2 * unit(random) - 1) / n);
     }
     c.shape.stored_energy_J = 0.005 + 0.195 * unit(random);
+    // Asked for, a third of the rings are not uniform: a stretch 0.1 to 10 times as stiff, damped
+    // and heavy as the strip over 2-30 % of it, and a payload of up to twice the strip's mass.
+    if (nonuniform_rings && unit(random) < 1.0 / 3) {
+        RingSegment segment;
+        segment.from = unit(random);
+        segment.to = std::fmod(segment.from + 0.02 + 0.28 * unit(random), 1.0);
+        segment.rigidity_factor = std::pow(10.0, 2 * unit(random) - 1);
+        segment.damping_factor = std::pow(10.0, 2 * unit(random) - 1);
+        segment.mass_factor = std::pow(10.0, 2 * unit(random) - 1);
+        c.constants.segments.push_back(segment);
+        c.constants.payloads.push_back({unit(random), 2 * c.constants.mass_kg * unit(random) + 1e-6});
+    }
     const Model model = make_model(c.constants, c.particles);
     c.options.dt_s = std::min(kDefaultTimeStep_s, 0.5 * estimate_stable_step(model));
     // Bounded work per case: at most 20000 steps or 50 ms of simulated time.

@@ -20,9 +20,11 @@ struct StressCase {
 };
 
 // Draws a case: N in 16..512, k_ground 1e4..1e9, b_ground 0..1e4, mu 0..2, b_bend 0..1e-3
-// (at N = 64), a random Fourier profile (modes 2..6) at up to 0.2 J, a stable step. Shapes
+// (at N = 64), a random Fourier profile (modes 2..6) at up to 0.2 J, a stable step; with
+// `nonuniform_rings`, one ring in three not uniform (a random segment and payload; the draws
+// differ from then on, so a seed's uniform cases are those without). Shapes
 // that cannot be built are redrawn at lower energy; `max_particles` caps N.
-StressCase random_stress_case(std::mt19937& random, int max_particles = 512);
+StressCase random_stress_case(std::mt19937& random, int max_particles = 512, bool nonuniform_rings = false);
 
 enum class StressVerdict {
     finite,          // an outcome with every number finite, no energy gained beyond tolerance

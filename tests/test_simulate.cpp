@@ -178,6 +178,20 @@ TEST(Simulate, FlightLookAheadAgreesWithTheStepByStepFlight) {
         taken += expect_same({model, shape.position}, c.options, c.describe());
     }
     EXPECT_GE(taken, 6);
+    // Non-uniform rings too: their own clear height bounds the skip.
+    std::mt19937 mixed(6);
+    int compared = 0, skipped = 0;
+    for (int i = 0; i < 40; ++i) {
+        const StressCase c = random_stress_case(mixed, 32, true);
+        if (c.constants.uniform()) continue;
+        const Model model = make_model(c.constants, c.particles);
+        const ShapeResult shape = build_shape(model, c.shape);
+        if (!shape.validity.valid()) continue;
+        ++compared;
+        skipped += expect_same({model, shape.position}, c.options, c.describe());
+    }
+    EXPECT_GE(compared, 8);
+    EXPECT_GE(skipped, 1) << compared << " compared";
 }
 
 // The look-ahead's promise is a flight with every particle kLookAheadMargin_m clear of the

@@ -17,7 +17,7 @@ TEST(Stress, RandomCasesEndFiniteOrReportTheirInstability) {
     std::mt19937 random(7);
     std::map<StressVerdict, int> verdicts;
     for (int i = 0; i < 30; ++i) {
-        const StressCase c = random_stress_case(random, 64);
+        const StressCase c = random_stress_case(random, 64, true);  // a third not uniform
         const StressResult r = run_stress_case(c);
         ++verdicts[r.verdict];
         EXPECT_NE(r.verdict, StressVerdict::failed) << c.describe() << ": " << r.message;
@@ -40,7 +40,7 @@ TEST(Stress, AnUndampedRingVibratesForTwoSecondsWithoutEnergyDrift) {
 TEST(Stress, TheSameScenesGiveBitIdenticalOutcomesOnOneOrTwoThreads) {
     std::mt19937 random(11);
     std::vector<StressCase> cases;
-    for (int i = 0; i < 6; ++i) cases.push_back(random_stress_case(random, 32));
+    for (int i = 0; i < 6; ++i) cases.push_back(random_stress_case(random, 32, true));
     auto run_all = [&](int threads) {
         std::vector<Outcome> outcomes(cases.size());
 #pragma omp parallel for num_threads(threads) schedule(dynamic)

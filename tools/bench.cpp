@@ -604,7 +604,7 @@ int stress_suite(const BenchOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     std::cerr << "stress: " << runs << " random cases";
     for (int i = 0; i < runs; ++i) {
-        const StressCase c = random_stress_case(random, options.quick ? 64 : 512);
+        const StressCase c = random_stress_case(random, options.quick ? 64 : 512, true);
         const StressResult r = run_stress_case(c);
         ++verdicts[r.verdict];
         ++by_particles[c.particles][r.verdict];
