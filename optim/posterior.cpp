@@ -98,19 +98,29 @@ Prediction predict(const SceneRequest& request, const ConstantsFile& file, const
         throw InputError("--quantile: must be from 0 to 1");
     const std::vector<ModelSample> samples = sample_posterior(file, settings.samples, settings.seed);
     Prediction prediction;
+    SceneRequest nominal = request;
+    nominal.shape_widths = file.shape_widths;
+    const Scene nominal_scene = make_scene(nominal, apply_constants(file));
     {
-        SceneRequest nominal = request;
-        nominal.shape_widths = file.shape_widths;
-        const Outcome o = simulate(make_scene(nominal, apply_constants(file)), settings.run);
+        const Outcome o = simulate(nominal_scene, settings.run);
         if (o.status != RunStatus::ok) throw UnstableError("at the file's own values: " + o.message);
         prediction.nominal_m = o.apex_height_m;
     }
+    // Coordinates (a .csv shape, resampled or not) do not depend on the constants a draw varies
+    // (the ring's size is not drawn): read and placed once. A shape built from a profile is
+    // built again in each draw: its stored energy, at the draw's rigidity, sets its amplitude.
+    const bool coordinates = request.shape.size() > 4 &&
+                             request.shape.compare(request.shape.size() - 4, 4, ".csv") == 0;
     const std::vector<Draw> draws = batch::run<Draw>(static_cast<int>(samples.size()), [&](int i) {
         Draw d;
         try {
+            const ModelSample& sample = samples[static_cast<std::size_t>(i)];
             SceneRequest r = request;
-            r.shape_widths = samples[static_cast<std::size_t>(i)].shape_widths;
-            const Outcome o = simulate(make_scene(r, samples[static_cast<std::size_t>(i)].constants), settings.run);
+            r.shape_widths = sample.shape_widths;
+            const Scene scene =
+                coordinates ? Scene{make_model(sample.constants, nominal_scene.model.particles), nominal_scene.initial_position}
+                            : make_scene(r, sample.constants);
+            const Outcome o = simulate(scene, settings.run);
             if (o.status == RunStatus::ok) d.apex_m = o.apex_height_m;
             else d.failure = "unstable: " + o.message;
         } catch (const std::exception& e) {

@@ -200,6 +200,38 @@ TEST(Predict, TheSameNumbersOnOneThreadAndTwo) {
     EXPECT_DOUBLE_EQ(one.mean_m, sum / 12);
 }
 
+// A traced outline is read and resampled once; each draw jumps it with its own constants, as a
+// simulate of the same file with those constants would.
+TEST(Predict, ATracedOutlineIsEachDrawsOwnJump) {
+    const auto path = std::filesystem::temp_directory_path() / "ringjump-test-predict-outline.csv";
+    {
+        std::ofstream out(path);
+        out << "x,y\n";
+        for (int k = 0; k < 200; ++k) {  // an ellipse, 1.35 : 1, perimeter 316 mm
+            const double t = 2 * kPi * k / 200;
+            out << 57.5 * std::cos(t) << ',' << 42.6 * std::sin(t) << '\n';
+        }
+    }
+    SceneRequest request;
+    request.shape = path.string();
+    request.resample = true;
+    request.units = "mm";
+    request.particles = 32;
+    optim::PredictSettings settings;
+    settings.samples = 4;
+    settings.seed = 3;
+    settings.run.dt_s = 4e-5;
+    const ConstantsFile f = parse(kFit);
+    const optim::Prediction p = optim::predict(request, f, settings);
+    const std::vector<optim::ModelSample> samples = optim::sample_posterior(f, 4, 3);
+    ASSERT_EQ(p.apex_m.size(), 4u);
+    for (int i = 0; i < 4; ++i)
+        EXPECT_EQ(p.apex_m[static_cast<std::size_t>(i)],
+                  simulate(make_scene(request, samples[static_cast<std::size_t>(i)].constants), settings.run).apex_height_m);
+    EXPECT_GT(p.std_m, 0);
+    std::filesystem::remove(path);
+}
+
 TEST(Predict, MoreBendingDampingLowersThePrediction) {
     optim::PredictSettings settings;
     settings.samples = 1;
