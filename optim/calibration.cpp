@@ -242,13 +242,24 @@ bool is_traced(const Measurement& m) {
     return m.shape.size() > 4 && m.shape.compare(m.shape.size() - 4, 4, ".csv") == 0;
 }
 
+namespace {
+
+// An outline named by a relative path sits beside the data file; so does a shape file, unless
+// it is only found from the working folder (as these were once read).
+void place_beside(Measurement& m, const std::filesystem::path& folder) {
+    if (is_preset(m.shape) || !std::filesystem::path(m.shape).is_relative()) return;
+    const std::string beside = (folder / m.shape).lexically_normal().string();
+    std::error_code error;
+    if (is_traced(m) || std::filesystem::exists(beside, error) || !std::filesystem::exists(m.shape, error))
+        m.shape = beside;
+}
+
+}  // namespace
+
 std::vector<Measurement> read_measurements(const std::string& path) {
     std::vector<Measurement> data = parse_measurements(read_text_file(path, "CSV"), path);
-    // An outline named by a relative path sits beside the data file.
     const std::filesystem::path folder = std::filesystem::path(path).parent_path();
-    for (Measurement& m : data)
-        if (is_traced(m) && std::filesystem::path(m.shape).is_relative())
-            m.shape = (folder / m.shape).lexically_normal().string();
+    for (Measurement& m : data) place_beside(m, folder);
     return data;
 }
 
@@ -419,9 +430,7 @@ MeasuredData read_data_file(const std::string& path) {
         }
         if (object.contains("description")) (void)read.text(object.at("description"), item + ".description");
         Measurement m = measurement_from(header, fields, path + ": " + item);
-        // A shape file named by a relative path sits beside the data file.
-        if (!is_preset(m.shape) && std::filesystem::path(m.shape).is_relative())
-            m.shape = (folder / m.shape).lexically_normal().string();
+        place_beside(m, folder);
         data.measurements.push_back(m);
     }
     return data;

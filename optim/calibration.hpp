@@ -20,8 +20,9 @@ namespace ringjump::optim {
 // One measured jump.
 struct Measurement {
     // A preset (cap, cup, peanut, dish), a shape problem file (.json), or a file of outline
-    // coordinates (.csv: resampled to the fit's particles, its own stored energy; a relative
-    // path is taken from the data file's folder).
+    // coordinates (.csv: resampled to the fit's particles, its own stored energy). A relative
+    // path is taken from the data file's folder (a shape file found only from the working
+    // folder, from there).
     std::string shape;
     std::string units = "m";  // of a .csv shape's coordinates: m or mm (the column `units`)
     double stored_energy_J = 0;  // 0 for a .csv shape: its outline fixes it

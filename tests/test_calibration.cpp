@@ -462,6 +462,10 @@ TEST(Calibration, ARowMayNameATracedOutline) {
     settings.max_iterations = 1;
     const Fit fit = calibrate(setup, data, settings);
     EXPECT_EQ(fit.simulated_m.size(), 2u);
+    // A shape file beside the data file is found from any working folder.
+    std::ofstream(folder / "mine.json") << R"({"shape": {"basis": "fourier", "cosines": [-1, 0.2], "sines": [0, 0]}})";
+    std::ofstream(folder / "with-shape.csv") << "shape,level,height_mm\nmine.json,1,300\n";
+    EXPECT_EQ(read_measurements((folder / "with-shape.csv").string())[0].shape, (folder / "mine.json").string());
     std::ofstream(folder / "bad.csv") << "shape,level,height_mm,units\nellipse.csv,3,300,mm\n";
     EXPECT_THROW(read_measurements((folder / "bad.csv").string()), InputError);
     std::filesystem::remove_all(folder);
