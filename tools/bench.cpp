@@ -601,6 +601,7 @@ int stress_suite(const BenchOptions& options) {
     std::map<StressVerdict, int> verdicts;
     std::map<int, std::map<StressVerdict, int>> by_particles;
     std::vector<std::string> failures, instabilities;
+    int nonuniform = 0;
     const auto start = std::chrono::steady_clock::now();
     std::cerr << "stress: " << runs << " random cases";
     for (int i = 0; i < runs; ++i) {
@@ -608,6 +609,7 @@ int stress_suite(const BenchOptions& options) {
         const StressResult r = run_stress_case(c);
         ++verdicts[r.verdict];
         ++by_particles[c.particles][r.verdict];
+        nonuniform += !c.constants.uniform();
         if (r.verdict == StressVerdict::failed) failures.push_back(c.describe() + ": " + r.message);
         if (r.verdict == StressVerdict::unstable && instabilities.size() < 8)
             instabilities.push_back(c.describe() + ": " + r.message);
@@ -670,7 +672,9 @@ int stress_suite(const BenchOptions& options) {
        << runs << " cases: a random Fourier profile (modes 2-6) at 0.005-0.2 J (halved up to six "
           "times until the shape is valid), N from 16 to 512, k_ground 1e4-1e9 N/m, b_ground "
           "0-1e4 N s/m, mu_static 0-2 with mu_kinetic below it, b_bend 0-1e-3 N m s/rad (at N = "
-          "64), the default integrator at half its estimated stable step (at most "
+          "64), " << nonuniform << " of the rings not uniform (a stretch over 2-30 % of the "
+          "ring 0.1 to 10 times as stiff, damped and heavy as the strip, and a payload of up to "
+          "twice the strip's mass), the default integrator at half its estimated stable step (at most "
        << kDefaultTimeStep_s << " s), run for at most 50 ms or 20000 steps.\n\n"
        << "| N | finite outcome | finite, numerically lossy | instability reported | no valid shape | failed |\n| --- | --- | --- | --- | --- | --- |\n";
     for (const auto& [n, counts] : by_particles) {
