@@ -54,7 +54,7 @@ std::string PhysicalConstants::validate() const {
         check(out, s.mass_factor >= 1e-3 && s.mass_factor <= 1e4, (name + "mass_factor").c_str(),
               s.mass_factor, "from 1e-3 to 1e4");
         for (std::size_t j = 0; j < i; ++j)
-            check(out, arc_overlap(segments[j], s.from, s.from + arc_length(s)) <= 0,
+            check(out, arc_overlap(segments[j], s.from, s.from + arc_length(s)) <= 1e-12,  // touching: rounding
                   (name + "from").c_str(), s.from,
                   ("outside segments[" + std::to_string(j) + "]: segments must not overlap").c_str());
     }

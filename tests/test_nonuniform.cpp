@@ -258,6 +258,9 @@ TEST(Nonuniform, ReadStrictlyAndWrittenBack) {
     };
     expect_error(R"({"segments": [{"from": 0.1, "to": 0.3}, {"from": 0.2, "to": 0.4}]})", "overlap");
     expect_error(R"({"segments": [{"from": 0.9, "to": 0.1}, {"from": 0.05, "to": 0.2}]})", "overlap");
+    // Segments that touch are not overlapping, however the sum of an arc rounds.
+    EXPECT_NO_THROW((void)parse_ring(nlohmann::json::parse(
+        R"({"segments": [{"from": 0.2, "to": 0.3}, {"from": 0.3, "to": 0.4}, {"from": 0.9, "to": 0.2}]})"), "touching"));
     expect_error(R"({"segments": [{"from": 0.3, "to": 0.3}]})", "segments[0].to");
     expect_error(R"({"segments": [{"from": 1.5, "to": 0.3}]})", "segments[0].from");
     expect_error(R"({"segments": [{"from": 0.1, "to": 0.3, "rigidity_factor": 0}]})", "rigidity_factor");
