@@ -46,7 +46,8 @@ std::string PhysicalConstants::validate() const {
         check(out, s.to >= 0 && s.to <= 1, (name + "to").c_str(), s.to,
               "an arc position from 0 to 1 (a fraction of the circumference)");
         check(out, arc_length(s) > 0 && arc_length(s) < 1, (name + "to").c_str(), s.to,
-              "another arc position than from's: a segment covers part of the ring");
+              "an arc position other than from's, the ring round: a segment covers part of the "
+              "ring (for the whole ring, give its own rigidity or mass)");
         check(out, s.rigidity_factor >= 1e-3 && s.rigidity_factor <= 1e4,
               (name + "rigidity_factor").c_str(), s.rigidity_factor, "from 1e-3 to 1e4");
         check(out, s.damping_factor >= 1e-3 && s.damping_factor <= 1e4,
