@@ -220,7 +220,7 @@ RingDescription read_ring_argument(const std::string& name_or_path) {
             return parse_ring(parse_json_strict(text, name_or_path), name_or_path);
     if (name_or_path.size() < 5 || name_or_path.compare(name_or_path.size() - 5, 5, ".json") != 0)
         throw InputError("--ring " + name_or_path + ": not a ring preset (paper), an embedded ring "
-                         "(ring-stainless-150mm) nor a ring file (.json)");
+                         "(ring-stainless-150mm, ring-paper-servo-battery) nor a ring file (.json)");
     // The file is a ring section, or holds one under "ring" (a problem or shape file's).
     const nlohmann::json file = read_json_file(name_or_path);
     if (file.is_object() && file.contains("ring")) return parse_ring(file.at("ring"), name_or_path);

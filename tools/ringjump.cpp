@@ -88,7 +88,9 @@ struct RingOptions {
     ringjump::RingDescription parts;
 
     void add_to(CLI::App& app) {
-        app.add_option("--ring", ring, "the ring: a preset (paper) or a ring file (.json); the parts below win");
+        app.add_option("--ring", ring,
+                       "the ring: a preset (paper), an example (ring-stainless-150mm, ring-paper-servo-battery) "
+                       "or a ring file (.json, or any file with a \"ring\" section); the parts below win");
         app.add_option("--diameter", parts.diameter_m, "ring diameter [m] (paper 0.1)");
         app.add_option("--mass", parts.mass_kg, "ring mass [kg] (paper 0.0046)");
         app.add_option("--flexural-rigidity", parts.flexural_rigidity_Nm2,
