@@ -141,11 +141,13 @@ ShapeProblem parse_shape_part(const Json& document, const std::string& where) {
 
 ShapeProblem parse_shape_problem(const Json& document, const std::string& where) {
     const Reader read{where};
-    // A shape file: what `ringjump optimize --out` and the presets hold, nothing else.
+    // A shape file: what `ringjump optimize --out`, `fit-threads --out` and the presets hold,
+    // nothing else ("optimum" and "fit" say how it was found).
     read.only_keys(document, "(top)",
                    {"description", "particles", "shape", "validity", "stored_energy_J", "preset", "optimum",
-                    "ring"});
+                    "fit", "ring"});
     if (document.contains("optimum")) read.object(document.at("optimum"), "optimum");
+    if (document.contains("fit")) read.object(document.at("fit"), "fit");
     return parse_shape_part(document, where);
 }
 

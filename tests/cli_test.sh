@@ -429,6 +429,25 @@ expect 2 'shape.threads\[1\].lenght: unknown key' simulate --shape "$work/typo.j
 expect 2 "start '0.1,0.5' has 2 threads, --count is 3" fit-threads --shape dish --level 1 --start 0.1,0.5
 expect 2 "'x' is not u or u:ratio" fit-threads --shape dish --level 1 --start 0.1,x,0.5
 expect 2 "at = 1.5 must be in \[0, 1\)" fit-threads --shape dish --level 1 --start 0.1,1.5,0.5
+# fit-threads fits on the shape's own ring (issue 17), and its --out file is a shape file that
+# simulate runs again to the height it reported (on that ring).
+cat > "$work/payload-shape.json" <<'JSON'
+{"shape": {"basis": "fourier", "cosines": [-1, 0.2], "sines": [0, 0]}, "particles": 32,
+ "ring": {"diameter_m": 0.15, "mass_kg": 0.0069, "payloads": [{"at": 0.5, "mass_kg": 0.001}]}}
+JSON
+if "$ringjump" fit-threads --shape "$work/payload-shape.json" --level 1 --starts 1 --iterations 3 --threads 1 \
+       --dt 4e-5 --json --out "$work/payload-threads.json" > "$work/payload-fit.json" &&
+   python3 - "$ringjump" "$work" <<'PY'
+import json, subprocess, sys
+rj, work = sys.argv[1], sys.argv[2]
+fit = json.load(open(f"{work}/payload-fit.json"))
+shape = json.load(open(f"{work}/payload-threads.json"))
+assert shape["ring"]["payloads"][0]["mass_kg"] == 0.001, shape.get("ring")
+out = json.loads(subprocess.run([rj, "simulate", "--shape", f"{work}/payload-threads.json", "--dt", "4e-5", "--json"],
+                                check=True, capture_output=True, text=True).stdout)
+assert out["apex_height_m"] == fit["threads_apex_m"] and not out["uniform_ring"], (out["apex_height_m"], fit["threads_apex_m"])
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: fit-threads on a shape's own ring, its --out run again"; fi
 
 # Issue 20: ringjump alone prints its help (and does not start the main job); --version gives
 # CMake's version and the commit; every command's help ends with examples.

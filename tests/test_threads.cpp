@@ -197,6 +197,12 @@ TEST(Threads, ShapeFilesAreReadStrictly) {
     EXPECT_THROW(parse(R"({"shape": {"basis": "threads", "cosines": [],
                         "threads": [{"at": 0.1, "length_ratio": 1}, {"at": 0.5, "length_ratio": 1}]}})"),
                  InputError);  // a key of another basis
+    // What fit-threads --out writes: its "fit" says how the layout was found.
+    EXPECT_NO_THROW(parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1},
+                        {"at": 0.5, "length_ratio": 1}]}, "fit": {"target": "cap", "rms_distance_m": 0.003}})"));
+    EXPECT_THROW(parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1},
+                        {"at": 0.5, "length_ratio": 1}]}, "fit": 3})"),
+                 InputError);
     try {
         (void)parse(R"({"shape": {"basis": "threads", "threads": [{"at": 0.1, "length_ratio": 1},
                        {"at": 0.6, "length": 1}]}})");

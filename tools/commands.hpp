@@ -185,6 +185,7 @@ struct FitThreadsOptions {
     bool full = false;
     std::string out;          // write the layout as a shape file
     bool json = false;
+    ConstantsChoice constants;  // the model and the ring (the shape file's under the flags')
 };
 int fit_threads(const FitThreadsOptions& options);
 

@@ -10,6 +10,7 @@
 #include <ringjump/errors.hpp>
 #include <ringjump/output.hpp>
 #include <ringjump/problem.hpp>
+#include <ringjump/ring.hpp>
 #include <ringjump/scene.hpp>
 #include <ringjump/shapes.hpp>
 #include <ringjump/threads.hpp>
@@ -68,7 +69,10 @@ int fit_threads(const FitThreadsOptions& o) {
     prepare_output_file(o.out, "--out");  // checked before the fit, not after it
     if (o.threads < 0) throw InputError("--threads must not be negative, is " + std::to_string(o.threads));
     if (o.iterations < 0) throw InputError("--iterations must not be negative, is " + std::to_string(o.iterations));
-    const Scene target = make_scene(o.scene, PhysicalConstants{});
+    const ChosenConstants chosen = o.constants.choose();
+    SceneRequest request = o.scene;
+    request.shape_widths = chosen.shape_widths;
+    const Scene target = make_scene(request, chosen.physical);
     const Model& model = target.model;
     const double energy = bending_energy(model, target.initial_position);
     std::vector<std::vector<ThreadTie>> given;
@@ -152,6 +156,8 @@ int fit_threads(const FitThreadsOptions& o) {
         file["stored_energy_J"] = energy;
         file["shape"] = {{"basis", "threads"}, {"threads", ties_json(best.ties)}};
         file["fit"] = {{"target", o.scene.shape}, {"rms_distance_m", best.rms_m}};
+        // The layout holds this shape on this ring: a shape file on another carries its ring.
+        if (!is_paper_ring(model.constants)) file["ring"] = ring_section(model.constants);
         write_file_atomically(o.out, file.dump(2) + "\n");
     }
     if (o.json) {

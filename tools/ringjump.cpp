@@ -504,6 +504,10 @@ int main(int argc, char** argv) {
     fit_threads_cmd->add_flag("--full", fth.full, "the flight step by step");
     fit_threads_cmd->add_option("--out", fth.out, "write the layout as a shape file (.json)");
     fit_threads_cmd->add_flag("--json", fth.json, "print one JSON object");
+    ConstantOptions fth_constants;
+    RingOptions fth_ring;
+    fth_constants.add_to(*fit_threads_cmd);
+    fth_ring.add_to(*fit_threads_cmd);
 
     ringjump::commands::SensitivityOptions sens;
     RingOptions sens_ring;
@@ -614,7 +618,13 @@ int main(int argc, char** argv) {
         if (*optimize_cmd) return ringjump::commands::optimize(opt);
         if (*calibrate_cmd) return ringjump::commands::calibrate(cal);
         if (*render_cmd) return ringjump::commands::render(ren);
-        if (*fit_threads_cmd) return ringjump::commands::fit_threads(fth);
+        if (*fit_threads_cmd) {
+            // The ring the held shape is for: the flags', over the shape file's own (as simulate).
+            fth.constants = fth_constants.choice();
+            fth.constants.ring = fth_ring.description();
+            fth.constants.problem_ring = ringjump::ring_of_shape(fth.scene.shape);
+            return ringjump::commands::fit_threads(fth);
+        }
         if (*sensitivity_cmd) return ringjump::commands::sensitivity(sens);
         if (*merge_cmd) return ringjump::commands::merge(mrg);
         if (*predict_cmd) return ringjump::commands::predict(pre);
