@@ -244,6 +244,23 @@ bool is_traced(const Measurement& m) {
 
 namespace {
 
+// The columns of a data file (a CSV header's, a JSON measurement's keys), in the order they
+// are read.
+constexpr const char* kColumns[] = {"shape", "level", "stored_energy_J", "height_mm", "height_m",
+                                    "sigma_mm", "sigma_m", "units"};
+
+bool is_column(const std::string& name) {
+    for (const char* c : kColumns)
+        if (name == c) return true;
+    return false;
+}
+
+std::string column_list() {
+    std::string list;
+    for (const char* c : kColumns) list += (list.empty() ? "" : ", ") + std::string(c);
+    return list;
+}
+
 // An outline named by a relative path sits beside the data file; so does a shape file, unless
 // it is only found from the working folder (as these were once read).
 void place_beside(Measurement& m, const std::filesystem::path& folder) {
@@ -370,11 +387,8 @@ std::vector<Measurement> parse_measurements(const std::string& text, const std::
                 throw InputError(where(number) + ": the header has no column 'level' or 'stored_energy_J'");
             for (std::size_t c = 0; c < header.size(); ++c) {
                 const std::string& h = header[c];
-                if (h != "shape" && h != "level" && h != "stored_energy_J" && h != "height_mm" &&
-                    h != "height_m" && h != "sigma_mm" && h != "sigma_m" && h != "units")
-                    throw InputError(where(number) + ": unknown column '" + h +
-                                     "' (shape, level, stored_energy_J, height_mm, height_m, "
-                                     "sigma_mm, sigma_m, units)");
+                if (!is_column(h))
+                    throw InputError(where(number) + ": unknown column '" + h + "' (" + column_list() + ")");
                 for (std::size_t d = 0; d < c; ++d)
                     if (header[d] == h) throw InputError(where(number) + ": column '" + h + "' twice");
             }
@@ -408,16 +422,16 @@ MeasuredData read_data_file(const std::string& path) {
         read.fail("measurements", std::to_string(list.size()) + " measurements, above the limit of " +
                                       std::to_string(kMaxMeasurements));
     // Each measurement an object with the CSV's columns as keys, checked by the same rules.
-    static const std::vector<std::string> columns = {"shape", "level", "stored_energy_J", "height_mm", "height_m",
-                                                     "sigma_mm", "sigma_m", "units"};
     const std::filesystem::path folder = std::filesystem::path(path).parent_path();
     for (std::size_t i = 0; i < list.size(); ++i) {
         const std::string item = "measurements[" + std::to_string(i) + "]";
         const nlohmann::json& object = list[i];
-        read.only_keys(object, item, {"shape", "level", "stored_energy_J", "height_mm", "height_m", "sigma_mm",
-                                      "sigma_m", "units", "description"});
+        read.object(object, item);
+        for (const auto& [key, value] : object.items())
+            if (key != "description" && !is_column(key))
+                read.fail(item + "." + key, "unknown key (known here: " + column_list() + ", description)");
         std::vector<std::string> header, fields;
-        for (const std::string& column : columns) {
+        for (const std::string column : kColumns) {
             if (!object.contains(column)) continue;
             header.push_back(column);
             const nlohmann::json& value = object.at(column);

@@ -69,10 +69,10 @@ bool EdgeConstraints::project_positions(const Model& model, Points& x_new,
 void EdgeConstraints::add_projection(const Model& model, const Eigen::VectorXd& lambda,
                                      double scale, Points& v) const {
     const int n = static_cast<int>(v.cols());
-    // -scale / m, per particle when the masses differ (a division, not scale times 1/m: the
-    // same bits as before there were profiles).
+    // -scale / m, per particle when the masses differ (a uniform ring divides once, as it
+    // always did: the same bits).
     const double factor = -scale / model.particle_mass_kg;
-    auto factor_at = [&](int j) { return model.uniform ? factor : -scale / model.mass_kg(j); };
+    auto factor_at = [&](int j) { return model.uniform ? factor : -scale * model.inverse_mass(j); };
     for (int k = 0; k < n; ++k) {
         const int next = wrap(k + 1, n);
         v.col(k) += factor_at(k) * lambda(k) * reference_edges_.col(k);

@@ -17,7 +17,8 @@ StateEnergy state_energy(const Model& model, const RingState& state) {
 }
 
 StepContext step_context(const Model& model, double dt) {
-    return {dt, 0.5 * dt / model.particle_mass_kg, model.unequal_masses(), ground_law(model, dt)};
+    return {dt, 0.5 * dt / model.particle_mass_kg, model.uniform ? nullptr : &model.inverse_mass,
+            ground_law(model, dt)};
 }
 
 void ConservativeState::evaluate(const Model& model, const Points& x) {
@@ -41,11 +42,12 @@ StateEnergy ConservativeState::energy(const Model& model, const Points& v) const
 }
 
 void kick(const StepContext& step, const Points& force, Points& v) {
-    if (!step.masses) {
+    if (!step.inverse_masses) {
         v += step.half_kick * force;
         return;
     }
-    for (Eigen::Index j = 0; j < v.cols(); ++j) v.col(j) += (0.5 * step.dt / (*step.masses)(j)) * force.col(j);
+    const double half_dt = 0.5 * step.dt;
+    for (Eigen::Index j = 0; j < v.cols(); ++j) v.col(j) += (half_dt * (*step.inverse_masses)(j)) * force.col(j);
 }
 
 bool drift(const Model& model, const StepContext& step, EdgeConstraints& constraints,

@@ -53,7 +53,7 @@ StateEnergy state_energy(const Model& model, const RingState& state);
 struct StepContext {
     double dt = 0;
     double half_kick = 0;  // dt / 2m: velocity per unit force over half a step
-    const Eigen::VectorXd* masses = nullptr;  // a non-uniform ring's: then dt / 2m_j each
+    const Eigen::VectorXd* inverse_masses = nullptr;  // a non-uniform ring's: then dt / 2m_j each
     GroundLaw ground;      // the contact law's constants over the step
 };
 StepContext step_context(const Model& model, double dt);

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include <ringjump/batch.hpp>
+#include <ringjump/csv.hpp>
 #include <ringjump/errors.hpp>
 #include <ringjump/explicit_integrator.hpp>
 #include <ringjump/limits.hpp>
@@ -143,17 +144,11 @@ private:
         while (true) {
             const std::size_t end = text.find(':', start);
             const std::string item = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
-            std::size_t used = 0;
-            double value = 0;
-            try {
-                value = std::stod(item, &used);
-            } catch (const std::exception&) {
-                used = 0;
-            }
-            if (item.empty() || used != item.size() || !std::isfinite(value))
+            const std::optional<double> value = ringjump::parse_finite_number(item);
+            if (!value)
                 throw ringjump::InputError(std::string(flag) + " " + text + ": '" + item +
                                            "' is not a number (expected " + form + ")");
-            out.push_back(value);
+            out.push_back(*value);
             if (end == std::string::npos) break;
             start = end + 1;
         }

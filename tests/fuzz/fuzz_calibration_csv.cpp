@@ -8,7 +8,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {
         const bool json = n > 0 && d[0] == '{';
         const std::string path = ringjump::fuzz::input_file(d, n, json ? "data.json" : "data.csv");
-        const ringjump::optim::MeasuredData measured = ringjump::optim::read_data_file(path);
-        if (!measured.ring.empty()) (void)ringjump::apply_ring(measured.ring, {}, path);
+        (void)ringjump::optim::read_data_file(path);  // its ring checked as it is read (parse_ring)
     });
 }
