@@ -465,7 +465,7 @@ std::vector<Measurement> paper_measurements() {
     return data;
 }
 
-ModelSetup make_setup(const std::vector<Measurement>& data, int particles, double dt_s) {
+ModelSetup make_setup(const std::vector<Measurement>& data, int particles, std::optional<double> dt_s) {
     ModelSetup setup;
     std::map<std::string, std::string> units_of;  // each outline's units, as first given
     setup.particles = particles;

@@ -85,7 +85,7 @@ struct ModelSetup {
     int particles = 64;
     RunOptions run;
 };
-ModelSetup make_setup(const std::vector<Measurement>& data, int particles, double dt_s);
+ModelSetup make_setup(const std::vector<Measurement>& data, int particles, std::optional<double> dt_s);
 double parameter_value(const ModelSetup& setup, const std::string& name);
 void set_parameter(ModelSetup& setup, const std::string& name, double value);  // InputError
 

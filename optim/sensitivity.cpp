@@ -456,7 +456,8 @@ Eigen::VectorXd base_values(const Study& study) {
         const std::string& name = study.parameters[i].name;
         const auto k = static_cast<Eigen::Index>(i);
         if (is_constant_name(name)) base(k) = constant_value(constants, name);
-        else if (name == "dt_s") base(k) = study.dt_s;
+        else if (name == "dt_s")
+            base(k) = study.dt_s.value_or(default_time_step(make_model(constants, study.particles)));
         else if (name == "particles") base(k) = study.particles;
         else base(k) = profile_parameter(shape.spec.profile, name);  // InputError if unknown
     }
@@ -806,7 +807,8 @@ Json analyse(const Study& study, const std::vector<StudyRow>& rows) {
     j["study"] = study.name;
     j["method"] = study.method;
     j["shape"] = study.shape;
-    j["dt_s"] = study.dt_s;  // the base step (a dt_s parameter varies it)
+    // the base step (a dt_s parameter varies it); null: each point's default step
+    j["dt_s"] = study.dt_s ? Json(*study.dt_s) : Json(nullptr);
     j["parameters"] = Json::array();
     for (const StudyParameter& p : study.parameters) j["parameters"].push_back(p.name);
     j["names"] = j["parameters"];  // as SALib's results carry them

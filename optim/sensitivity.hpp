@@ -30,7 +30,8 @@ struct Study {
     std::optional<int> level;    // or the file's/an energy
     std::optional<double> stored_energy_J;
     int particles = 64;
-    double dt_s = kDefaultTimeStep_s;
+    // none: each point's own default step (default_time_step), which follows its damping
+    std::optional<double> dt_s;
     std::string method = "sweep";  // sweep, local, morris, sobol
     std::vector<StudyParameter> parameters;
     int points = 9;          // sweep: grid points per parameter

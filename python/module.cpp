@@ -732,7 +732,7 @@ failed ones left out), has_posterior.)");
     m.def("calibrate",
           [](const py::object& data, const std::optional<std::vector<std::string>>& params,
              const std::string& loss, bool cross_validate, double relative_step, int max_iterations,
-             int particles, double dt, int threads, const std::map<std::string, double>& priors,
+             int particles, std::optional<double> dt, int threads, const std::map<std::string, double>& priors,
              const std::optional<std::string>& save, const py::object& ring_value) {
               std::vector<optim::Measurement> rows;
               RingDescription ring;  // a JSON data file's, under ring=
@@ -752,7 +752,7 @@ failed ones left out), has_posterior.)");
               if (particles < 8 || particles > kMaxParticles)
                   throw InputError("particles " + std::to_string(particles) + ": must be from 8 to " +
                                    std::to_string(kMaxParticles));
-              if (!(dt > 0 && dt <= 1e-3)) throw InputError("dt: must be in (0, 1e-3] s");
+              if (dt && !(*dt > 0 && *dt <= 1e-3)) throw InputError("dt: must be in (0, 1e-3] s");
               if (threads < 0) throw InputError("threads " + std::to_string(threads) + ": must be 0 (all cores) or more");
               optim::ModelSetup setup = optim::make_setup(rows, particles, dt);
               if (!ring.empty()) setup.constants = apply_ring(ring, setup.constants, "the ring");
@@ -802,7 +802,7 @@ failed ones left out), has_posterior.)");
           py::arg("data") = py::none(), py::arg("params") = py::none(), py::arg("loss") = "none",
           py::arg("cross_validate") = false, py::arg("relative_step") = 0.05,
           py::arg("max_iterations") = 40, py::arg("particles") = 64,
-          py::arg("dt") = kDefaultTimeStep_s, py::arg("threads") = 0,
+          py::arg("dt") = py::none(), py::arg("threads") = 0,
           py::arg("priors") = std::map<std::string, double>{}, py::arg("save") = py::none(),
           py::arg("ring") = py::none(),
           R"(Runs `ringjump calibrate`: fits params (default b_bend and the widths of the presets the data name; b_ground

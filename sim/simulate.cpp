@@ -405,6 +405,19 @@ const char* integrator_name(IntegratorKind kind) {
     return kind == IntegratorKind::explicit_ ? "explicit" : "implicit";
 }
 
+double ovalling_damping_ratio(const Model& model) {
+    double k_bend = model.k_bend, m = model.particle_mass_kg, damping_time_s = model.b_bend / model.k_bend;
+    if (!model.uniform) {
+        k_bend = model.joint_k_bend.maxCoeff();
+        m = model.mass_kg.minCoeff();
+        damping_time_s = (model.joint_b_bend.array() / model.joint_k_bend.array()).maxCoeff();
+    }
+    // R_flex = k_bend l and rho A = m / l, so sqrt(R_flex / (rho A)) = l sqrt(k_bend / m).
+    const double l = model.edge_length_m, radius = 0.5 * model.circumference_m / kPi;
+    const double omega_2 = 6.0 / std::sqrt(5.0) * l * std::sqrt(k_bend / m) / (radius * radius);
+    return 0.5 * omega_2 * damping_time_s;
+}
+
 double default_time_step(const Model& model) {
     // The fastest bending mode, the zig-zag of normal displacements, has stiffness
     // 16 k_bend / l^2 per particle (model.cpp) and, the damper having the spring's form, damping
@@ -419,13 +432,15 @@ double default_time_step(const Model& model) {
     const double omega_max = 4.0 * std::sqrt(k_bend / m) / model.edge_length_m;
     const double bending_ratio = 0.5 * omega_max * b_bend / k_bend;
     // A particle on the ground's Voigt element: omega = sqrt(k / m), damping ratio
-    // zeta = b / (2 sqrt(k m)). Underdamped, a particle bounces within a contact; backward Euler
-    // adds a numerical damping ratio of about omega dt / 2, kept below half the physical one by
-    // omega dt <= zeta, and the bounce of a nearly undamped ground resolved at kResolvedPhase.
+    // zeta = b / (2 sqrt(k m)). Underdamped, a particle bounces within a contact.
     const double omega_ground = std::sqrt(model.k_ground / m);
     const double ground_ratio = 0.5 * model.b_ground / std::sqrt(model.k_ground * m);
     double dt = kDefaultTimeStep_s;
-    if (bending_ratio < kUndampedRatio) dt = std::min(dt, kResolvedPhase / omega_max);
+    dt = std::min(dt, std::max(bending_ratio, kUndampedBendingPhase) / omega_max);
+    const double ovalling_ratio = ovalling_damping_ratio(model);
+    if (ovalling_ratio > kDampedRatio)
+        dt = std::min(dt, kDefaultTimeStep_s /
+                              (1 + kDampedStepGain * (ovalling_ratio - kDampedRatio)));
     dt = std::min(dt, std::max(ground_ratio, kResolvedPhase) / omega_ground);
     return dt;
 }

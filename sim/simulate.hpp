@@ -37,15 +37,32 @@ const char* integrator_name(IntegratorKind kind);
 // the paper's 12 scenes (results/work-precision.md).
 constexpr double kDefaultTimeStep_s = 1.5e-5;
 
-// The default integrator's step for a model: kDefaultTimeStep_s, or less where a vibration of
-// the model is too lightly damped for it. A nearly undamped bending spring (damping ratio of the
-// ring's fastest mode below kUndampedRatio) leaves that mode ringing: it is then resolved, at
-// omega_max dt = kResolvedPhase (5e-6 s at N = 64). An underdamped ground (damping ratio zeta
-// of a particle on its Voigt element below 1.8 at the default step) is resolved at
-// omega dt = max(zeta, kResolvedPhase): 5e-6 s at b_ground = 10, 1.5e-6 s when it is about zero.
-// The damping table of results/work-precision.md measures where this is needed.
-inline constexpr double kUndampedRatio = 0.05;
+// The default integrator's step for a model: kDefaultTimeStep_s, or less where the model's
+// damping is far from the paper's, each limit continuous in the constants (so that a fit or a
+// study that moves a constant moves the step smoothly):
+// - Backward Euler adds a numerical damping ratio of about omega dt / 2 to a mode of frequency
+//   omega; it is kept below half the physical ratio zeta by omega dt <= zeta, for the ring's
+//   fastest bending mode (the zig-zag, omega_max) and for a particle on the ground's Voigt
+//   element. A nearly undamped mode is resolved instead, at omega dt = kUndampedBendingPhase
+//   for the zig-zag (1.1e-6 s at N = 64: the undamped ring's contacts excite it, and coarser
+//   steps were 5.6e-3 off on the cap at level 2) and kResolvedPhase for the ground's bounce
+//   (1.5e-6 s when b_ground is about zero, 5e-6 s at b_ground = 10).
+// - A heavily damped ring (damping ratio zeta_2 of its slowest bending mode, the ovalling of a
+//   free ring, above kDampedRatio) spends much of its energy in the dampers during the push-off,
+//   and the backward-Euler damper's first-order error in that loss becomes the largest: the step
+//   shortens as 1 / (1 + kDampedStepGain (zeta_2 - kDampedRatio)) (a third of the default at
+//   b_bend = 1e-3, zeta_2 = 0.83).
+// At the paper's constants none binds. The damping table of results/work-precision.md measures
+// each; kUndampedBendingPhase and kDampedStepGain were set from its b_bend column on the 12
+// scenes and checked at values between.
 inline constexpr double kResolvedPhase = 0.18;
+inline constexpr double kUndampedBendingPhase = 0.04;
+inline constexpr double kDampedRatio = 0.1;
+inline constexpr double kDampedStepGain = 3.0;
+// The damping ratio of the ring's ovalling mode (n = 2 of a free ring: omega_2 = 6 / sqrt(5)
+// sqrt(R_flex / (rho A)) / R^2; the damper has the spring's form, so zeta_2 = omega_2 b / (2 k)).
+// A non-uniform ring: the stiffest turning on the lightest particle, the most damped ratio.
+double ovalling_damping_ratio(const Model& model);
 double default_time_step(const Model& model);
 
 struct RunOptions {

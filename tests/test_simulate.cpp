@@ -341,11 +341,62 @@ TEST(Simulate, DefaultStepFollowsTheDampingOfTheFastestModes) {
     EXPECT_DOUBLE_EQ(default_time_step(ground), zeta / omega);
     light.ground_damping_Ns_per_m = 0;
     EXPECT_DOUBLE_EQ(default_time_step(make_model(light, 64)), kResolvedPhase / omega);
-    // Bending: the zig-zag mode, omega_max = 4 sqrt(k_bend / m) / l.
+    // Bending: the zig-zag mode, omega_max = 4 sqrt(k_bend / m) / l, damping ratio
+    // omega_max b_bend / (2 k_bend); undamped, it is resolved at kUndampedBendingPhase.
     const Model bending = testing::undamped_model();
     const double omega_max =
         4 * std::sqrt(bending.k_bend / bending.particle_mass_kg) / bending.edge_length_m;
-    EXPECT_DOUBLE_EQ(default_time_step(bending), kResolvedPhase / omega_max);
+    EXPECT_DOUBLE_EQ(default_time_step(bending), kUndampedBendingPhase / omega_max);
+    PhysicalConstants lightly_damped;
+    set_constant(lightly_damped, "b_bend", 2e-6);  // a tenth of the paper's
+    const Model lightly = make_model(lightly_damped, 64);
+    const double zigzag_ratio = 0.5 * omega_max * lightly.b_bend / lightly.k_bend;
+    ASSERT_GT(zigzag_ratio, kUndampedBendingPhase);
+    EXPECT_DOUBLE_EQ(default_time_step(lightly), zigzag_ratio / omega_max);
+}
+
+TEST(Simulate, DefaultStepShortensForAHeavilyDampedRing) {
+    // The paper's ring: omega_2 = 6 / sqrt(5) sqrt(R_flex / (rho A)) / R^2 with
+    // R_flex = 6.95e-4 N m^2, rho A = 4.6 g / (pi 0.1 m), R = 0.05 m: 233.9 rad/s, by hand.
+    const double omega_2 = 6 / std::sqrt(5.0) * std::sqrt(6.95e-4 / (0.0046 / (kPi * 0.1))) / (0.05 * 0.05);
+    EXPECT_NEAR(omega_2, 233.9, 0.1);
+    PhysicalConstants heavy;
+    set_constant(heavy, "b_bend", 1e-3);  // fifty times the paper's
+    const Model model = make_model(heavy, 64);
+    // The damper has the spring's form: zeta_2 = omega_2 b_bend / (2 k_bend), at any N.
+    const double zeta_2 = 0.5 * omega_2 * model.b_bend / model.k_bend;
+    EXPECT_NEAR(ovalling_damping_ratio(model), zeta_2, 1e-9 * zeta_2);
+    EXPECT_NEAR(ovalling_damping_ratio(make_model(heavy, 128)), zeta_2, 1e-3 * zeta_2);
+    EXPECT_NEAR(ovalling_damping_ratio(paper_model()), 0.5 * omega_2 * 2e-5 / 0.1417, 1e-3);
+    EXPECT_LT(ovalling_damping_ratio(paper_model()), kDampedRatio);
+    EXPECT_DOUBLE_EQ(default_time_step(model),
+                     kDefaultTimeStep_s / (1 + kDampedStepGain * (zeta_2 - kDampedRatio)));
+}
+
+// The default step against a run at a tenth of it, for a ring far from the paper's damping: the
+// scenes where the plain default step was off by more than 1e-3 (the damping table of
+// results/work-precision.md).
+double default_step_error(const std::string& shape, int level, const std::string& constant, double value) {
+    PhysicalConstants constants;
+    set_constant(constants, constant, value);
+    const Scene scene = make_scene(SceneRequest{shape, std::nullopt, level, std::nullopt, {}}, constants);
+    const Outcome at_default = simulate(scene, RunOptions{});
+    RunOptions fine;
+    fine.dt_s = default_time_step(scene.model) / 10;
+    const Outcome reference = simulate(scene, fine);
+    EXPECT_EQ(at_default.status, RunStatus::ok);
+    EXPECT_EQ(reference.status, RunStatus::ok);
+    return std::abs(at_default.apex_height_m - reference.apex_height_m) / reference.apex_height_m;
+}
+
+TEST(Simulate, DefaultStepIsAccurateOnAHeavilyDampedRing) {
+    // b_bend = 1e-3: at the plain default step the cap at level 3 was 1.4e-3 off.
+    EXPECT_LT(default_step_error("cap", 3, "b_bend", 1e-3), 1e-3);
+}
+
+TEST(Simulate, DefaultStepIsAccurateOnAnUndampedRing) {
+    // b_bend = 0: at the zig-zag resolved at omega_max dt = 0.18 the cap at level 2 was 5.6e-3 off.
+    EXPECT_LT(default_step_error("cap", 2, "b_bend", 0), 1e-3);
 }
 
 TEST(Simulate, DefaultStepIsAccurateOnALightlyDampedGround) {

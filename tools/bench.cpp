@@ -235,7 +235,8 @@ struct DampingRow {
 
 std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const SceneConstants& base) {
     const std::vector<std::pair<std::string, std::vector<double>>> sweeps = {
-        {"b_bend", {0, 2e-7, 2e-6, 2e-5, 1e-4, 1e-3}}, {"b_ground", {0, 10, 100, 1e3, 1e4}}};
+        {"b_bend", {0, 2e-7, 2e-6, 6e-6, 2e-5, 1e-4, 3e-4, 1e-3}},
+        {"b_ground", {0, 10, 100, 1e3, 1e4}}};
     std::vector<DampingRow> rows;
     for (const auto& [constant, values] : sweeps)
         for (const double value : values) {
@@ -276,11 +277,13 @@ std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const 
 void write_damping_table(std::ostream& md, const std::vector<DampingRow>& rows,
                          const std::vector<SceneId>& scenes) {
     md << "\n## Every damping at the defaults\n\n"
-       << "The default settings (implicit, N = 64, the default step for the model: "
-       << kDefaultTimeStep_s << " s, or " << kResolvedPhase << " / omega_max where the ring's "
-          "fastest bending mode has a damping ratio below " << kUndampedRatio
-       << ", and at most max(zeta, " << kResolvedPhase << ") / omega for a particle on an "
-          "underdamped ground, zeta its damping ratio: `default_time_step`) with one damper far from the paper's, the other at the paper's value, on ";
+       << "The default settings (implicit, N = 64, the default step for the model, "
+          "`default_time_step`: " << kDefaultTimeStep_s << " s, or at most max(zeta, "
+       << kUndampedBendingPhase << ") / omega_max for the ring's fastest bending mode and max(zeta, "
+       << kResolvedPhase << ") / omega for a particle on the ground, zeta each one's damping "
+          "ratio, and the default over 1 + " << kDampedStepGain << " (zeta_2 - " << kDampedRatio
+       << ") where the ring's ovalling mode has a damping ratio zeta_2 above " << kDampedRatio
+       << ") with one damper far from the paper's, the other at the paper's value, on ";
     for (const SceneId& id : scenes) md << id.label() << " ";
     md << "against each scene's own reference at the step over 8 (its own error estimated "
           "from the step over 4; an undamped ground, b_ground = 0, on the first scene only: its "
@@ -581,10 +584,10 @@ int work_precision(const BenchOptions& options) {
     }
     {
         std::cerr << "bench: the damping table";
-        std::vector<SceneId> damping_scenes;
-        if (options.quick) damping_scenes = {scenes.front()};
-        else
-            for (const std::string& s : paper_shapes()) damping_scenes.push_back({s, 3});
+        // Every scene of the study: the error scatters from scene to scene by a factor of
+        // about 2, and the worst is not always at level 3.
+        const std::vector<SceneId> damping_scenes =
+            options.quick ? std::vector<SceneId>{scenes.front()} : scenes;
         const std::vector<DampingRow> damping = damping_table(damping_scenes, constants);
         std::cerr << "\n";
         write_damping_table(md, damping, damping_scenes);

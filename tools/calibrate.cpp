@@ -274,7 +274,10 @@ void write_report(const std::string& dir, const std::vector<Measurement>& data, 
     paper_errors(paper_rms, paper_max);
     md << "# Calibration against measured heights\n\n"
        << "Made by `ringjump calibrate --results " << dir << "` (" << provenance() << ") on " << data_name << " (N = "
-       << setup.particles << ", dt = " << setup.run.dt_s.value_or(0) << " s; parameters "
+       << setup.particles << ", dt = ";
+    if (setup.run.dt_s) md << *setup.run.dt_s << " s";
+    else md << "each model's default step (" << kDefaultTimeStep_s << " s at the paper's constants)";
+    md << "; parameters "
        << json["parameters"].dump() << ", loss " << settings.loss << ", central differences in "
        << "ln p with relative step " << settings.relative_step << "; sigma "
        << kDefaultRelativeSigma * 100 << " % of each height where the data give none; "
@@ -444,7 +447,7 @@ int calibrate(const CalibrateOptions& o) {
     if (o.particles < 8 || o.particles > kMaxParticles)
         throw InputError("--particles " + std::to_string(o.particles) + ": must be from 8 to " +
                          std::to_string(kMaxParticles));
-    if (!(o.dt_s > 0) || !std::isfinite(o.dt_s)) throw InputError("--dt: must be positive");
+    if (o.dt_s && !(*o.dt_s > 0 && *o.dt_s <= 1e-3)) throw InputError("--dt: must be in (0, 1e-3] s");
     if (o.max_iterations < 0 || o.max_iterations > 10000)
         throw InputError("--max-iterations " + std::to_string(o.max_iterations) + ": must be from 0 to 10000");
     if (!(o.relative_step > 0 && o.relative_step < 0.5))

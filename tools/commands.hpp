@@ -118,7 +118,7 @@ struct CalibrateOptions {
     double relative_step = 0.05;
     int max_iterations = 40;
     int particles = 64;
-    double dt_s = kDefaultTimeStep_s;
+    std::optional<double> dt_s;  // none: each model's default_time_step
     int threads = 0;
     bool no_cv = false;
     bool json = false;
@@ -200,7 +200,7 @@ struct PredictOptions {
     int samples = 200;
     long seed = 1;
     std::optional<double> quantile;
-    double dt_s = kDefaultTimeStep_s;
+    std::optional<double> dt_s;  // none: each model's default_time_step
     int threads = 0;
     bool json = false;
 };

@@ -25,7 +25,7 @@ int predict(const PredictOptions& o) {
         throw InputError("--samples " + std::to_string(o.samples) + ": must be from 1 to " + std::to_string(optim::kMaxSamples));
     if (o.seed < 0) throw InputError("--seed " + std::to_string(o.seed) + ": must not be negative");
     if (o.quantile && !(*o.quantile >= 0 && *o.quantile <= 1)) throw InputError("--quantile: must be from 0 to 1");
-    if (!(o.dt_s > 0 && std::isfinite(o.dt_s))) throw InputError("--dt: must be positive");
+    if (o.dt_s && !(*o.dt_s > 0 && *o.dt_s <= 1e-3)) throw InputError("--dt: must be in (0, 1e-3] s");
     if (o.scene.particles && (*o.scene.particles < 8 || *o.scene.particles > kMaxParticles))
         throw InputError("--particles " + std::to_string(*o.scene.particles) + ": must be from 8 to " +
                          std::to_string(kMaxParticles));
@@ -49,7 +49,7 @@ int predict(const PredictOptions& o) {
         j["has_posterior"] = file.posterior.has_value();
         j["samples"] = o.samples;
         j["seed"] = o.seed;
-        j["dt_s"] = o.dt_s;
+        j["dt_s"] = o.dt_s ? Json(*o.dt_s) : Json(nullptr);  // null: each draw's default step
         j["nominal_m"] = p.nominal_m;
         j["mean_m"] = p.mean_m;
         j["std_m"] = p.std_m;

@@ -441,7 +441,8 @@ int main(int argc, char** argv) {
     calibrate_cmd->add_option("--max-iterations", cal.max_iterations, "Ceres iterations")
         ->capture_default_str();
     calibrate_cmd->add_option("--particles", cal.particles, "particle count")->capture_default_str();
-    calibrate_cmd->add_option("--dt", cal.dt_s, "time step [s]")->capture_default_str();
+    calibrate_cmd->add_option("--dt", cal.dt_s,
+                              "time step [s] (default: each model's own, 1.5e-5 at the paper's constants, less for a nearly undamped or a heavily damped ring)");
     calibrate_cmd->add_option("--threads", cal.threads, "OpenMP threads (0: all cores)");
     calibrate_cmd->add_flag("--no-cv", cal.no_cv, "skip the cross-validation refits");
     calibrate_cmd->add_flag("--json", cal.json, "print one JSON object instead of the summary");
@@ -536,7 +537,8 @@ int main(int argc, char** argv) {
     predict_cmd->add_option("--samples", pre.samples, "posterior samples")->capture_default_str();
     predict_cmd->add_option("--seed", pre.seed, "seed of the samples")->capture_default_str();
     predict_cmd->add_option("--quantile", pre.quantile, "also report this quantile (0 to 1)");
-    predict_cmd->add_option("--dt", pre.dt_s, "time step [s]")->capture_default_str();
+    predict_cmd->add_option("--dt", pre.dt_s,
+                            "time step [s] (default: each draw's own, 1.5e-5 at the paper's constants, less for a nearly undamped or a heavily damped ring)");
     predict_cmd->add_option("--threads", pre.threads, "OpenMP threads (0: all cores)");
     predict_cmd->add_flag("--json", pre.json, "print the prediction as JSON");
 

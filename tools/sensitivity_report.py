@@ -79,7 +79,8 @@ def main(results):
         "`problems/study-*.json`, run by "
         "`ringjump sensitivity`; rows, analyses and figures in `results/sensitivity/`). The "
         "dish at level 3 and the optimiser's best shape (`results/optimal-level3.json`), "
-        f"N = 64, dt = {dt:g} s, the fast path.\n")
+        + (f"N = 64, dt = {dt:g} s, the fast path.\n" if dt is not None else
+           "N = 64, each point at its own default step (`default_time_step`: 1.5e-05 s at the paper's constants), the fast path.\n"))
     ds, os_ = load(results, "study-dish-sobol"), load(results, "study-optimum-sobol")
     dw, ow = load(results, "study-dish-sweep"), load(results, "study-optimum-sweep")
     add("## Which constants matter for the height\n")
