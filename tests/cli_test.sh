@@ -341,6 +341,8 @@ printf 'shape,level,height_mm,sigma_mm\ndish,3,1180,1e-300\n' > "$work/sigma.csv
 expect 2 "sigma.csv:2: sigma" calibrate --data "$work/sigma.csv" --no-cv
 expect 4 "--results '$work/circle.csv/out'" calibrate --data "$work/dish.csv" --params b_bend --no-cv --results "$work/circle.csv/out"
 expect 2 "--threads -1" calibrate --threads -1
+expect 2 "--dt: must be in .0, 1e-3. s" calibrate --dt 0 --no-cv
+expect 2 "--dt: must be in .0, 1e-3. s" predict --shape dish --constants "$work/fit.json" --dt 2e-3
 # calibrate: a prior written wrongly or on a parameter not fitted; the default fit on the paper's
 # data converges (issue 19: it ran to its iteration limit with the ground damper on a bound), with
 # no parameter on a bound, chi2 per degree of freedom as defined and the covariance as a matrix.

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include <ringjump/errors.hpp>
+#include <ringjump/scene.hpp>
 #include <ringjump/sensitivity.hpp>
 #include <ringjump/sensitivity_methods.hpp>
 
@@ -57,6 +58,34 @@ TEST(Sensitivity, AShardedStudyMergedIsTheUnshardedOne) {
         EXPECT_THROW(merge_rows({parts[0], parts[1]}, merged_study), InputError);
         std::filesystem::remove_all(dir);
     }
+}
+
+TEST(Sensitivity, APointWithoutAStepRunsAtItsOwnDefaultStep) {
+    // A sweep of b_bend into heavy damping, no dt_s: each point at default_time_step of its own
+    // model (shorter at b_bend = 1e-3), as `ringjump simulate` would run it.
+    nlohmann::json d = nlohmann::json::parse(R"({
+      "description": "test", "shape": "cup", "level": 1, "particles": 32, "method": "sweep",
+      "points": 2, "parameters": [{"name": "b_bend", "lower": 2e-5, "upper": 1e-3, "log": true},
+                                  {"name": "dt_s", "lower": 1e-5, "upper": 2e-5}]})");
+    const Study study = parse_study(d, "own-step");
+    EXPECT_FALSE(study.dt_s.has_value());
+    const Eigen::MatrixXd design = study_design(study);
+    ASSERT_EQ(design.rows(), 4);
+    PhysicalConstants heavy;
+    set_constant(heavy, "b_bend", 1e-3);
+    const Scene scene = make_scene(SceneRequest{"cup", std::nullopt, 1, 32, {}}, heavy);
+    ASSERT_LT(default_time_step(scene.model), 0.5 * kDefaultTimeStep_s);
+    // Row 1: b_bend at its upper end, dt_s at its base, the paper model's default step.
+    EXPECT_DOUBLE_EQ(design(1, 0), 1e-3);
+    EXPECT_DOUBLE_EQ(design(1, 1), default_time_step(make_model(PhysicalConstants{}, 32)));
+    // The point's own run leaves dt_s to its model when only b_bend varies.
+    Study only_damping = study;
+    only_damping.parameters.pop_back();
+    Eigen::VectorXd point(1);
+    point << 1e-3;
+    const StudyOutputs out = run_point(only_damping, point);
+    ASSERT_TRUE(out.ok) << out.failure;
+    EXPECT_EQ(out.apex_height_m, simulate(scene, RunOptions{}).apex_height_m);
 }
 
 TEST(Sensitivity, SameNumbersOnOneAndTwoThreads) {
