@@ -235,7 +235,7 @@ struct DampingRow {
 
 std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const SceneConstants& base) {
     const std::vector<std::pair<std::string, std::vector<double>>> sweeps = {
-        {"b_bend", {0, 2e-7, 2e-6, 6e-6, 2e-5, 1e-4, 3e-4, 1e-3}},
+        {"b_bend", {0, 2e-7, 2e-6, 6e-6, 2e-5, 1e-4, 1.5e-4, 3e-4, 1e-3}},
         {"b_ground", {0, 10, 100, 1e3, 1e4}}};
     std::vector<DampingRow> rows;
     for (const auto& [constant, values] : sweeps)
