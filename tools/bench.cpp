@@ -296,6 +296,17 @@ void write_damping_table(std::ostream& md, const std::vector<DampingRow>& rows,
            << r.mean_ms << " |\n";
     md << "\nAn entry whose reference's own error is not well below 1e-3 is not resolved by "
           "this table: there the apex itself does not converge at the finest steps tried.\n";
+    std::ostringstream above;
+    for (const DampingRow& r : rows)
+        if (r.worst_error > 1e-3)
+            above << (above.tellp() > 0 ? "; " : "") << r.constant << " = " << r.value << ": "
+                  << r.worst_error << " on " << r.worst_scene << " at " << format_dt(r.dt_s) << " s";
+    if (above.tellp() > 0)
+        md << "\nAbove 1e-3: " << above.str() << ". The scheme is first order, and its error at a "
+              "given step scatters from scene to scene and from constant to constant (by about 2 "
+              "over this table's scenes) as contacts start and end at other points of a step; "
+              "the step rule follows the damping's time scales, not that scatter, so where it "
+              "leaves the step near the default the largest error over 12 scenes can pass 1e-3.\n";
 }
 
 // The same scenes run by a ringjump program of an earlier commit (--baseline), each the fastest
