@@ -53,18 +53,21 @@ bool CyclicBandSolver::factorize_fixed() {
 
     // One row; `Full`: i >= P, so that every neighbour exists and the loops have fixed bounds.
     // `Ends`: i within P of either end, where the border's entries of A are nonzero.
+    // Each sum subtracts its newest term last (the one that waits on the row before, and so on
+    // its pivot's division): the chain from one row's pivot to the next is then a multiply, one
+    // multiply-add and the division, and the other terms are ready before it.
     auto row = [&]<bool Full, bool Ends>(int i) {
         const int reach = Full ? P : i;
         double w[P + 1] = {};
         for (int q = reach; q >= 1; --q) {
             const int j = i - q;
             double s = a[j * W + q];
-            for (int r = q + 1; r <= reach; ++r) s -= w[r] * l[j * P + (r - q - 1)];
+            for (int r = reach; r > q; --r) s -= w[r] * l[j * P + (r - q - 1)];
             w[q] = s;
             l[i * P + (q - 1)] = s * pivot[j];
         }
         double d = a[i * W];
-        for (int q = 1; q <= reach; ++q) d -= w[q] * l[i * P + (q - 1)];
+        for (int q = reach; q >= 1; --q) d -= w[q] * l[i * P + (q - 1)];
         if (!(d > 0) || !(d < 1e300)) return false;  // not positive definite, or not finite
         pivot[i] = 1.0 / d;
         double wc[P] = {};
