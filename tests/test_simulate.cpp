@@ -401,19 +401,8 @@ TEST(Simulate, DefaultStepIsAccurateOnAnUndampedRing) {
 
 TEST(Simulate, DefaultStepIsAccurateOnALightlyDampedGround) {
     // An underdamped ground (b_ground = 10, zeta about 0.6): at the plain default step the
-    // cup at level 3 was 1.9e-3 off; at the step the rule gives, within 1e-3 of a run at a
-    // tenth of it.
-    PhysicalConstants light;
-    light.ground_damping_Ns_per_m = 10;
-    const Scene scene = make_scene(SceneRequest{"cup", std::nullopt, 3, std::nullopt, {}}, light);
-    const Outcome at_default = simulate(scene, RunOptions{});
-    RunOptions fine;
-    fine.dt_s = default_time_step(scene.model) / 10;
-    const Outcome reference = simulate(scene, fine);
-    ASSERT_EQ(at_default.status, RunStatus::ok);
-    ASSERT_EQ(reference.status, RunStatus::ok);
-    EXPECT_LT(std::abs(at_default.apex_height_m - reference.apex_height_m) /
-                  reference.apex_height_m, 1e-3);
+    // cup at level 3 was 1.9e-3 off.
+    EXPECT_LT(default_step_error("cup", 3, "b_ground", 10), 1e-3);
 }
 
 TEST(Simulate, ARingThatCannotJumpStopsWithoutTakingOff) {
