@@ -405,32 +405,45 @@ const char* integrator_name(IntegratorKind kind) {
     return kind == IntegratorKind::explicit_ ? "explicit" : "implicit";
 }
 
-double ovalling_damping_ratio(const Model& model) {
-    double k_bend = model.k_bend, m = model.particle_mass_kg, damping_time_s = model.b_bend / model.k_bend;
-    if (!model.uniform) {
-        k_bend = model.joint_k_bend.maxCoeff();
-        m = model.mass_kg.minCoeff();
-        damping_time_s = (model.joint_b_bend.array() / model.joint_k_bend.array()).maxCoeff();
+namespace {
+
+// The bending constants the step rules bound a ring by: its stiffest turning on its lightest
+// particle, and the least and the most damped turnings' damping times b_bend / k_bend (each the
+// scalar for a uniform ring).
+struct BendingExtremes {
+    double k_bend = 0, mass_kg = 0;
+    double least_damping_time_s = 0, most_damping_time_s = 0;
+};
+
+BendingExtremes bending_extremes(const Model& model) {
+    if (model.uniform) {
+        const double damping_time_s = model.b_bend / model.k_bend;
+        return {model.k_bend, model.particle_mass_kg, damping_time_s, damping_time_s};
     }
+    const Eigen::ArrayXd damping_times = model.joint_b_bend.array() / model.joint_k_bend.array();
+    return {model.joint_k_bend.maxCoeff(), model.mass_kg.minCoeff(), damping_times.minCoeff(),
+            damping_times.maxCoeff()};
+}
+
+}  // namespace
+
+double ovalling_damping_ratio(const Model& model) {
+    const BendingExtremes bending = bending_extremes(model);
     // R_flex = k_bend l and rho A = m / l, so sqrt(R_flex / (rho A)) = l sqrt(k_bend / m).
     const double l = model.edge_length_m, radius = 0.5 * model.circumference_m / kPi;
-    const double omega_2 = 6.0 / std::sqrt(5.0) * l * std::sqrt(k_bend / m) / (radius * radius);
-    return 0.5 * omega_2 * damping_time_s;
+    const double omega_2 =
+        6.0 / std::sqrt(5.0) * l * std::sqrt(bending.k_bend / bending.mass_kg) / (radius * radius);
+    return 0.5 * omega_2 * bending.most_damping_time_s;
 }
 
 double default_time_step(const Model& model) {
     // The fastest bending mode, the zig-zag of normal displacements, has stiffness
     // 16 k_bend / l^2 per particle (model.cpp) and, the damper having the spring's form, damping
-    // ratio omega_max b_bend / (2 k_bend).
-    // A non-uniform ring: the stiffest turning on the lightest particle, the least damped ratio.
-    double k_bend = model.k_bend, m = model.particle_mass_kg, b_bend = model.b_bend;
-    if (!model.uniform) {
-        k_bend = model.joint_k_bend.maxCoeff();
-        m = model.mass_kg.minCoeff();
-        b_bend = k_bend * (model.joint_b_bend.array() / model.joint_k_bend.array()).minCoeff();
-    }
-    const double omega_max = 4.0 * std::sqrt(k_bend / m) / model.edge_length_m;
-    const double bending_ratio = 0.5 * omega_max * b_bend / k_bend;
+    // ratio omega_max b_bend / (2 k_bend); a non-uniform ring's least damped.
+    const BendingExtremes bending = bending_extremes(model);
+    const double m = bending.mass_kg;
+    const double omega_max = 4.0 * std::sqrt(bending.k_bend / m) / model.edge_length_m;
+    const double bending_ratio = 0.5 * omega_max * bending.least_damping_time_s;
     // A particle on the ground's Voigt element: omega = sqrt(k / m), damping ratio
     // zeta = b / (2 sqrt(k m)). Underdamped, a particle bounces within a contact.
     const double omega_ground = std::sqrt(model.k_ground / m);
