@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -408,11 +409,13 @@ const char* integrator_name(IntegratorKind kind) {
 namespace {
 
 // The bending constants the step rules bound a ring by: its stiffest turning on its lightest
-// particle, and the least and the most damped turnings' damping times b_bend / k_bend (each the
-// scalar for a uniform ring).
+// particle, the mean of its turnings' damping times b_bend / k_bend (the jump's energy is in
+// modes of the whole ring; a short stiff segment's own modes carry little of it: the servo of
+// ring-paper-servo-battery, at a quarter of the damping time, is within 4e-4 at the default step)
+// and the most damped turning's (each the scalar for a uniform ring).
 struct BendingExtremes {
     double k_bend = 0, mass_kg = 0;
-    double least_damping_time_s = 0, most_damping_time_s = 0;
+    double mean_damping_time_s = 0, most_damping_time_s = 0;
 };
 
 BendingExtremes bending_extremes(const Model& model) {
@@ -421,7 +424,7 @@ BendingExtremes bending_extremes(const Model& model) {
         return {model.k_bend, model.particle_mass_kg, damping_time_s, damping_time_s};
     }
     const Eigen::ArrayXd damping_times = model.joint_b_bend.array() / model.joint_k_bend.array();
-    return {model.joint_k_bend.maxCoeff(), model.mass_kg.minCoeff(), damping_times.minCoeff(),
+    return {model.joint_k_bend.maxCoeff(), model.mass_kg.minCoeff(), damping_times.mean(),
             damping_times.maxCoeff()};
 }
 
@@ -436,25 +439,33 @@ double ovalling_damping_ratio(const Model& model) {
     return 0.5 * omega_2 * bending.most_damping_time_s;
 }
 
+double heavy_damping_step(double ovalling_ratio) {
+    // Down from the default to kDampedStepFactor of it across the ramp, linearly in zeta_2; the
+    // old gain beyond, where it is the smaller.
+    const double ramp = std::clamp((ovalling_ratio - kDampedRampStart) / (kDampedRatio - kDampedRampStart), 0.0, 1.0);
+    const double step = kDefaultTimeStep_s * (1 - (1 - kDampedStepFactor) * ramp);
+    const double beyond = kDefaultTimeStep_s / (1 + kDampedStepGain * std::max(ovalling_ratio - kDampedRatio, 0.0));
+    return std::min(step, beyond);
+}
+
 double default_time_step(const Model& model) {
     // The fastest bending mode, the zig-zag of normal displacements, has stiffness
-    // 16 k_bend / l^2 per particle (model.cpp) and, the damper having the spring's form, damping
-    // ratio omega_max b_bend / (2 k_bend); a non-uniform ring's least damped.
+    // 16 k_bend / l^2 per particle (model.cpp); a non-uniform ring's stiffest on its lightest
+    // particle.
     const BendingExtremes bending = bending_extremes(model);
     const double m = bending.mass_kg;
     const double omega_max = 4.0 * std::sqrt(bending.k_bend / m) / model.edge_length_m;
-    const double bending_ratio = 0.5 * omega_max * bending.least_damping_time_s;
     // A particle on the ground's Voigt element: omega = sqrt(k / m), damping ratio
     // zeta = b / (2 sqrt(k m)). Underdamped, a particle bounces within a contact.
     const double omega_ground = std::sqrt(model.k_ground / m);
     const double ground_ratio = 0.5 * model.b_ground / std::sqrt(model.k_ground * m);
     double dt = kDefaultTimeStep_s;
-    dt = std::min(dt, std::max(bending_ratio, kUndampedBendingPhase) / omega_max);
-    const double ovalling_ratio = ovalling_damping_ratio(model);
-    if (ovalling_ratio > kDampedRatio)
-        dt = std::min(dt, kDefaultTimeStep_s /
-                              (1 + kDampedStepGain * (ovalling_ratio - kDampedRatio)));
-    dt = std::min(dt, std::max(ground_ratio, kResolvedPhase) / omega_ground);
+    // Backward Euler's numerical damping in an underdamped bending mode is dt / tau of its
+    // physical damping in every mode (tau = b_bend / k_bend); the undamped zig-zag is resolved.
+    dt = std::min(dt, std::max(kBendingDampingShare * bending.mean_damping_time_s,
+                               kUndampedBendingPhase / omega_max));
+    dt = std::min(dt, heavy_damping_step(ovalling_damping_ratio(model)));
+    dt = std::min(dt, std::max(kGroundDampingShare * ground_ratio, kGroundBouncePhase) / omega_ground);
     return dt;
 }
 

@@ -40,29 +40,42 @@ constexpr double kDefaultTimeStep_s = 1.5e-5;
 // The default integrator's step for a model: kDefaultTimeStep_s, or less where the model's
 // damping is far from the paper's, each limit continuous in the constants (so that a fit or a
 // study that moves a constant moves the step smoothly):
-// - Backward Euler adds a numerical damping ratio of about omega dt / 2 to a mode of frequency
-//   omega; it is kept below half the physical ratio zeta by omega dt <= zeta, for the ring's
-//   fastest bending mode (the zig-zag, omega_max) and for a particle on the ground's Voigt
-//   element. A nearly undamped mode is resolved instead, at omega dt = kUndampedBendingPhase
-//   for the zig-zag (1.1e-6 s at N = 64: the undamped ring's contacts excite it, and coarser
-//   steps were 5.6e-3 off on the cap at level 2) and kResolvedPhase for the ground's bounce
-//   (1.5e-6 s when b_ground is about zero, 5e-6 s at b_ground = 10).
-// - A heavily damped ring (damping ratio zeta_2 of its slowest bending mode, the ovalling of a
-//   free ring, above kDampedRatio) spends much of its energy in the dampers during the push-off,
-//   and the backward-Euler damper's first-order error in that loss becomes the largest: the step
-//   shortens as 1 / (1 + kDampedStepGain (zeta_2 - kDampedRatio)) (a third of the default at
-//   b_bend = 1e-3, zeta_2 = 0.83).
+// - Lightly damped bending: backward Euler adds to a bending mode of frequency omega a
+//   numerical damping ratio of about omega dt / 2, against the physical omega tau / 2
+//   (tau = b_bend / k_bend, the damper having the spring's form): the share dt / tau is the same
+//   in every mode, and is kept below kBendingDampingShare (the paper's constants have 0.106); a
+//   non-uniform ring's mean tau over its turnings.
+//   A nearly undamped ring is resolved instead, its zig-zag (the fastest mode, omega_max) at
+//   omega_max dt = kUndampedBendingPhase (1.1e-6 s at N = 64: the undamped ring's contacts excite
+//   it, and coarser steps were 5.6e-3 off on the cap at level 2).
+// - The ground: a particle on its Voigt element (omega, zeta) at omega dt <=
+//   kGroundDampingShare zeta (numerical damping a third of the physical), or, nearly undamped,
+//   its bounce resolved at omega dt = kGroundBouncePhase (2.1e-7 s at b_ground = 0: an elastic
+//   ground's bounces had first-order errors of 2000 times dt at b_ground = 1, and 5e-3 at the
+//   old 1.5e-6 s); 3e-6 s at b_ground = 10, the default from b_ground = 50.
+// - Heavily damped bending (damping ratio zeta_2 of the ring's slowest bending mode, the
+//   ovalling of a free ring, above kDampedRampStart): the error of the push-off grows there by
+//   about five (the first-order error of the cap at level 1 goes from 45 to 100-220 times dt
+//   between zeta_2 = 0.09 and 0.13), so the step falls linearly in zeta_2 from the default to
+//   kDampedStepFactor of it at kDampedRatio, and beyond as 1 / (1 + kDampedStepGain
+//   (zeta_2 - kDampedRatio)) where that is the smaller (b_bend above 1.7e-3 for the paper's ring).
 // At the paper's constants none binds. The damping table of results/work-precision.md measures
-// each; kUndampedBendingPhase and kDampedStepGain were set from its b_bend column on the 12
-// scenes and checked at values between.
-inline constexpr double kResolvedPhase = 0.18;
+// each; the constants were set from a dense sweep of b_bend (24 values, 0 to 1e-3) on the 12
+// scenes, the largest error of each against a reference at an eighth of the step.
+inline constexpr double kGroundDampingShare = 0.6;
+inline constexpr double kGroundBouncePhase = 0.025;
 inline constexpr double kUndampedBendingPhase = 0.04;
+inline constexpr double kBendingDampingShare = 0.125;
+inline constexpr double kDampedRampStart = 0.08;
 inline constexpr double kDampedRatio = 0.1;
+inline constexpr double kDampedStepFactor = 0.2;
 inline constexpr double kDampedStepGain = 3.0;
 // The damping ratio of the ring's ovalling mode (n = 2 of a free ring: omega_2 = 6 / sqrt(5)
 // sqrt(R_flex / (rho A)) / R^2; the damper has the spring's form, so zeta_2 = omega_2 b / (2 k)).
 // A non-uniform ring: the stiffest turning on the lightest particle, the most damped ratio.
 double ovalling_damping_ratio(const Model& model);
+// The heavy-damping limit alone, for a ring whose ovalling mode has damping ratio zeta_2.
+double heavy_damping_step(double ovalling_ratio);
 double default_time_step(const Model& model);
 
 struct RunOptions {

@@ -271,5 +271,25 @@ TEST(Nonuniform, ReadStrictlyAndWrittenBack) {
     expect_error(R"({"payloads": [{"at": 0.5}]})", "mass_kg");
 }
 
+
+TEST(Nonuniform, DefaultStepReadsTheMeanDampingTime) {
+    // Half the ring damped a tenth as much: its turnings' damping times tau = b / k average
+    // 0.55 of the strip's, and the light-damping rule holds dt at 1/8 of that mean.
+    PhysicalConstants c;
+    c.segments = {{0.0, 0.5, 1.0, 0.1, 1.0}};
+    const Model half = make_model(c, 64);
+    const Eigen::ArrayXd tau = half.joint_b_bend.array() / half.joint_k_bend.array();
+    const Model strip = make_model(PhysicalConstants{}, 64);
+    const double strip_tau = strip.b_bend / strip.k_bend;
+    EXPECT_NEAR(tau.mean(), 0.55 * strip_tau, 0.02 * strip_tau);
+    EXPECT_DOUBLE_EQ(default_time_step(half), kBendingDampingShare * tau.mean());
+    // A servo four times as stiff over a tenth (ring-paper-servo-battery): its own turnings have
+    // a quarter of the strip's tau, the mean 0.93 of it, inside the share: the default step.
+    PhysicalConstants servo;
+    servo.segments = {{0.45, 0.55, 4.0, 1.0, 1.0}};
+    servo.payloads = {{0.5, 0.002}};
+    EXPECT_EQ(default_time_step(make_model(servo, 64)), kDefaultTimeStep_s);
+}
+
 }  // namespace
 }  // namespace ringjump

@@ -336,23 +336,29 @@ TEST(Simulate, DefaultStepFollowsTheDampingOfTheFastestModes) {
     const Model ground = make_model(light, 64);
     const double omega = std::sqrt(ground.k_ground / ground.particle_mass_kg);
     const double zeta = 0.5 * ground.b_ground / std::sqrt(ground.k_ground * ground.particle_mass_kg);
-    ASSERT_GT(zeta, kResolvedPhase);
-    ASSERT_LT(zeta / omega, kDefaultTimeStep_s);
-    EXPECT_DOUBLE_EQ(default_time_step(ground), zeta / omega);
+    ASSERT_GT(kGroundDampingShare * zeta, kGroundBouncePhase);
+    ASSERT_LT(kGroundDampingShare * zeta / omega, kDefaultTimeStep_s);
+    EXPECT_DOUBLE_EQ(default_time_step(ground), kGroundDampingShare * zeta / omega);
+    // b_ground = 10: zeta = 10 / (2 sqrt(1e6 * 7.19e-5)) = 0.59, omega = 1.18e5 rad/s: 3.0e-6 s.
+    EXPECT_NEAR(default_time_step(ground), 3.0e-6, 0.05e-6);
     light.ground_damping_Ns_per_m = 0;
-    EXPECT_DOUBLE_EQ(default_time_step(make_model(light, 64)), kResolvedPhase / omega);
+    EXPECT_DOUBLE_EQ(default_time_step(make_model(light, 64)), kGroundBouncePhase / omega);
     // Bending: the zig-zag mode, omega_max = 4 sqrt(k_bend / m) / l, damping ratio
     // omega_max b_bend / (2 k_bend); undamped, it is resolved at kUndampedBendingPhase.
     const Model bending = testing::undamped_model();
     const double omega_max =
         4 * std::sqrt(bending.k_bend / bending.particle_mass_kg) / bending.edge_length_m;
     EXPECT_DOUBLE_EQ(default_time_step(bending), kUndampedBendingPhase / omega_max);
+    // Lightly damped: backward Euler's numerical damping is dt / tau of the physical in every
+    // bending mode, tau = b_bend / k_bend, held at kBendingDampingShare.
     PhysicalConstants lightly_damped;
     set_constant(lightly_damped, "b_bend", 2e-6);  // a tenth of the paper's
     const Model lightly = make_model(lightly_damped, 64);
-    const double zigzag_ratio = 0.5 * omega_max * lightly.b_bend / lightly.k_bend;
-    ASSERT_GT(zigzag_ratio, kUndampedBendingPhase);
-    EXPECT_DOUBLE_EQ(default_time_step(lightly), zigzag_ratio / omega_max);
+    const double tau = lightly.b_bend / lightly.k_bend;
+    ASSERT_GT(kBendingDampingShare * tau, kUndampedBendingPhase / omega_max);
+    EXPECT_DOUBLE_EQ(default_time_step(lightly), kBendingDampingShare * tau);
+    // The paper's ring: dt / tau = 1.5e-5 / (2e-5 / 0.1417) = 0.106, inside the share.
+    EXPECT_NEAR(kDefaultTimeStep_s * paper_model().k_bend / paper_model().b_bend, 0.106, 1e-3);
 }
 
 TEST(Simulate, DefaultStepShortensForAHeavilyDampedRing) {
@@ -368,9 +374,28 @@ TEST(Simulate, DefaultStepShortensForAHeavilyDampedRing) {
     EXPECT_NEAR(ovalling_damping_ratio(model), zeta_2, 1e-9 * zeta_2);
     EXPECT_NEAR(ovalling_damping_ratio(make_model(heavy, 128)), zeta_2, 1e-3 * zeta_2);
     EXPECT_NEAR(ovalling_damping_ratio(paper_model()), 0.5 * omega_2 * 2e-5 / 0.1417, 1e-3);
-    EXPECT_LT(ovalling_damping_ratio(paper_model()), kDampedRatio);
-    EXPECT_DOUBLE_EQ(default_time_step(model),
-                     kDefaultTimeStep_s / (1 + kDampedStepGain * (zeta_2 - kDampedRatio)));
+    EXPECT_LT(ovalling_damping_ratio(paper_model()), kDampedRampStart);
+    // b_bend = 1e-3 is beyond the ramp: kDampedStepFactor of the default.
+    EXPECT_DOUBLE_EQ(default_time_step(model), kDampedStepFactor * kDefaultTimeStep_s);
+}
+
+TEST(Simulate, HeavyDampingStepIsALinearRampThenTheGain) {
+    const double full = kDefaultTimeStep_s, floor = kDampedStepFactor * kDefaultTimeStep_s;
+    EXPECT_DOUBLE_EQ(heavy_damping_step(0.0), full);
+    EXPECT_DOUBLE_EQ(heavy_damping_step(kDampedRampStart), full);
+    EXPECT_DOUBLE_EQ(heavy_damping_step(kDampedRatio), floor);
+    // Halfway up the ramp, halfway down the step: linear in zeta_2.
+    EXPECT_NEAR(heavy_damping_step(0.5 * (kDampedRampStart + kDampedRatio)), 0.5 * (full + floor), 1e-18);
+    // Continuous at both ends of the ramp.
+    EXPECT_NEAR(heavy_damping_step(kDampedRampStart + 1e-9), full, 1e-12);
+    EXPECT_NEAR(heavy_damping_step(kDampedRatio + 1e-9), floor, 1e-12);
+    // Far beyond, the gain's 1 / (1 + 3 (zeta_2 - 0.1)) is the smaller: at zeta_2 = 3, 1.5e-5 / 9.7.
+    EXPECT_DOUBLE_EQ(heavy_damping_step(3.0), full / (1 + kDampedStepGain * (3.0 - kDampedRatio)));
+    EXPECT_NEAR(heavy_damping_step(3.0), 1.546e-6, 1e-9);
+    // The gain takes over where it meets the floor: 1 + 3 (zeta_2 - 0.1) = 5.
+    const double meet = kDampedRatio + (1 / kDampedStepFactor - 1) / kDampedStepGain;
+    EXPECT_NEAR(heavy_damping_step(meet - 1e-6), floor, 1e-11);
+    EXPECT_LT(heavy_damping_step(meet + 1e-3), floor);
 }
 
 // The default step against a run at a tenth of it, for a ring far from the paper's damping: the
@@ -383,6 +408,7 @@ double default_step_error(const std::string& shape, int level, const std::string
     const Outcome at_default = simulate(scene, RunOptions{});
     RunOptions fine;
     fine.dt_s = default_time_step(scene.model) / 10;
+    fine.max_time_s = 1.0;  // every scene's apex is sooner; keeps an elastic ground's reference within the step limit
     const Outcome reference = simulate(scene, fine);
     EXPECT_EQ(at_default.status, RunStatus::ok);
     EXPECT_EQ(reference.status, RunStatus::ok);
@@ -394,6 +420,18 @@ TEST(Simulate, DefaultStepIsAccurateOnAHeavilyDampedRing) {
     EXPECT_LT(default_step_error("cap", 3, "b_bend", 1e-3), 1e-3);
 }
 
+TEST(Simulate, DefaultStepIsAccurateAtTheTopOfTheHeavyDampingRamp) {
+    // b_bend = 1.6e-4 (zeta_2 = 0.13): under the gain alone (1.36e-5 s) the cap at level 1 was
+    // 2.6e-3 off, its first-order error 220 times dt.
+    EXPECT_LT(default_step_error("cap", 1, "b_bend", 1.6e-4), 1e-3);
+}
+
+TEST(Simulate, DefaultStepIsAccurateOnALightlyDampedRing) {
+    // b_bend = 4e-6 (a fifth of the paper's): with the numerical damping at half the physical
+    // (1.4e-5 s) the cap at level 2 was 1.3e-3 off.
+    EXPECT_LT(default_step_error("cap", 2, "b_bend", 4e-6), 1e-3);
+}
+
 TEST(Simulate, DefaultStepIsAccurateOnAnUndampedRing) {
     // b_bend = 0: at the zig-zag resolved at omega_max dt = 0.18 the cap at level 2 was 5.6e-3 off.
     EXPECT_LT(default_step_error("cap", 2, "b_bend", 0), 1e-3);
@@ -401,8 +439,14 @@ TEST(Simulate, DefaultStepIsAccurateOnAnUndampedRing) {
 
 TEST(Simulate, DefaultStepIsAccurateOnALightlyDampedGround) {
     // An underdamped ground (b_ground = 10, zeta about 0.6): at the plain default step the
-    // cup at level 3 was 1.9e-3 off.
+    // cup at level 3 was 1.9e-3 off, at omega dt = zeta (5e-6 s) 1.1e-3.
     EXPECT_LT(default_step_error("cup", 3, "b_ground", 10), 1e-3);
+}
+
+TEST(Simulate, DefaultStepIsAccurateOnANearlyElasticGround) {
+    // b_ground = 1 (zeta = 0.06): at the bounce resolved at omega dt = 0.18 (1.5e-6 s) the cup
+    // at level 3 was 2.9e-3 off.
+    EXPECT_LT(default_step_error("cup", 3, "b_ground", 1), 1e-3);
 }
 
 TEST(Simulate, ARingThatCannotJumpStopsWithoutTakingOff) {

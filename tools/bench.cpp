@@ -222,9 +222,10 @@ void time_targets(std::ostream& md, const std::vector<Summary>& summaries, const
 
 // The damping table: the default settings' error with the bending and ground dampers far from
 // the paper's, each scene against its own converged reference (the default step over 8,
-// checked against over 4: first order, so their difference estimates the coarser one's error).
-// An undamped ground takes a hundred times the steps (its bounce is resolved, and the ring
-// chatters on it before it leaves), so that row is measured on the first scene only.
+// checked against over 4: first order, so their difference estimates the coarser one's error),
+// on a grid dense enough to show the bands where the error of a step grows (b_bend from 0 to
+// 1e-3, b_ground from 0 to 1e4). An undamped ground takes seventy times the steps (its bounce
+// is resolved); its runs are timed once.
 struct DampingRow {
     std::string constant;
     double value = 0, dt_s = 0;
@@ -235,8 +236,10 @@ struct DampingRow {
 
 std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const SceneConstants& base) {
     const std::vector<std::pair<std::string, std::vector<double>>> sweeps = {
-        {"b_bend", {0, 2e-7, 2e-6, 6e-6, 2e-5, 1e-4, 1.5e-4, 3e-4, 1e-3}},
-        {"b_ground", {0, 10, 100, 1e3, 1e4}}};
+        {"b_bend", {0, 2e-7, 1e-6, 2e-6, 3e-6, 4e-6, 5.2e-6, 6.9e-6, 9e-6, 1.2e-5, 1.6e-5, 2e-5,
+                    2.7e-5, 3.6e-5, 4.8e-5, 6.3e-5, 8.3e-5, 9e-5, 1.05e-4, 1.15e-4, 1.25e-4,
+                    1.45e-4, 1.6e-4, 1.9e-4, 2.5e-4, 3.3e-4, 4.4e-4, 5.8e-4, 7.6e-4, 1e-3}},
+        {"b_ground", {0, 1, 3, 10, 20, 30, 50, 100, 300, 1e3, 3e3, 1e4}}};
     std::vector<DampingRow> rows;
     for (const auto& [constant, values] : sweeps)
         for (const double value : values) {
@@ -245,9 +248,7 @@ std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const 
             DampingRow row;
             row.constant = constant;
             row.value = value;
-            const bool costly = constant == "b_ground" && value == 0;
-            const std::vector<SceneId> measured =
-                costly ? std::vector<SceneId>{scenes.front()} : scenes;
+            const std::vector<SceneId>& measured = scenes;
             for (const SceneId& id : measured) {
                 SceneRequest request;
                 request.shape = id.shape;
@@ -256,10 +257,14 @@ std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const 
                 const Scene scene = make_scene(request, c);
                 const double dt = default_time_step(scene.model);
                 row.dt_s = dt;
-                const Timed t = timed_run(scene, RunOptions{}, 3);
+                // A run at a step below 1e-6 s is timed once: it is long enough to time.
+                const Timed t = timed_run(scene, RunOptions{}, dt < 1e-6 ? 1 : 3);
                 RunOptions fine, finer;
                 fine.dt_s = dt / 4;
                 finer.dt_s = dt / 8;
+                // Every scene's apex comes within a second; an elastic ground's finest reference
+                // would pass the step limit over the default 2 s.
+                fine.max_time_s = finer.max_time_s = 1.0;
                 const double h4 = simulate(scene, fine).apex_height_m;
                 const double h8 = simulate(scene, finer).apex_height_m;
                 const double error = std::abs(t.outcome.apex_height_m - h8) / h8;
@@ -278,16 +283,19 @@ void write_damping_table(std::ostream& md, const std::vector<DampingRow>& rows,
                          const std::vector<SceneId>& scenes) {
     md << "\n## Every damping at the defaults\n\n"
        << "The default settings (implicit, N = 64, the default step for the model, "
-          "`default_time_step`: " << kDefaultTimeStep_s << " s, or at most max(zeta, "
-       << kUndampedBendingPhase << ") / omega_max for the ring's fastest bending mode and max(zeta, "
-       << kResolvedPhase << ") / omega for a particle on the ground, zeta each one's damping "
-          "ratio, and the default over 1 + " << kDampedStepGain << " (zeta_2 - " << kDampedRatio
-       << ") where the ring's ovalling mode has a damping ratio zeta_2 above " << kDampedRatio
+          "`default_time_step`: " << kDefaultTimeStep_s << " s, or at most max("
+       << kBendingDampingShare << " tau, " << kUndampedBendingPhase
+       << " / omega_max) for the ring's bending (tau = b_bend / k_bend, omega_max its fastest "
+          "mode), max(" << kGroundDampingShare << " zeta, " << kGroundBouncePhase
+       << ") / omega for a particle on the ground (zeta its damping ratio), and, where the "
+          "ring's ovalling mode has a damping ratio zeta_2 above " << kDampedRampStart
+       << ", down linearly to " << kDampedStepFactor << " of the default at zeta_2 = "
+       << kDampedRatio << " (beyond, the default over 1 + " << kDampedStepGain << " (zeta_2 - "
+       << kDampedRatio << ") where smaller)"
        << ") with one damper far from the paper's, the other at the paper's value, on ";
     for (const SceneId& id : scenes) md << id.label() << " ";
     md << "against each scene's own reference at the step over 8 (its own error estimated "
-          "from the step over 4; an undamped ground, b_ground = 0, on the first scene only: its "
-          "runs take a hundred times the steps).\n\n"
+          "from the step over 4).\n\n"
        << "| constant | value | step [s] | largest error | on | reference's own error | mean time [ms] |\n"
        << "| --- | --- | --- | --- | --- | --- | --- |\n";
     for (const DampingRow& r : rows)
@@ -301,12 +309,22 @@ void write_damping_table(std::ostream& md, const std::vector<DampingRow>& rows,
         if (r.worst_error > 1e-3)
             above << (above.tellp() > 0 ? "; " : "") << r.constant << " = " << r.value << ": "
                   << r.worst_error << " on " << r.worst_scene << " at " << format_dt(r.dt_s) << " s";
+    double largest = 0;
+    const DampingRow* worst = nullptr;
+    for (const DampingRow& r : rows)
+        if (r.worst_error >= largest) {
+            largest = r.worst_error;
+            worst = &r;
+        }
+    if (worst)
+        md << "\nThe largest error in the table: " << worst->worst_error << ", " << worst->constant
+           << " = " << worst->value << " on " << worst->worst_scene << " at "
+           << format_dt(worst->dt_s) << " s (target 1e-3).\n";
     if (above.tellp() > 0)
         md << "\nAbove 1e-3: " << above.str() << ". The scheme is first order, and its error at a "
-              "given step scatters from scene to scene and from constant to constant (by about 2 "
-              "over this table's scenes) as contacts start and end at other points of a step; "
-              "the step rule follows the damping's time scales, not that scatter, so where it "
-              "leaves the step near the default the largest error over 12 scenes can pass 1e-3.\n";
+              "given step scatters from scene to scene and from constant to constant as contacts "
+              "start and end at other points of a step; the step rule follows the damping's time "
+              "scales, not that scatter.\n";
 }
 
 // The same scenes run by a ringjump program of an earlier commit (--baseline), each the fastest
