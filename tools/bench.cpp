@@ -1,6 +1,7 @@
 // `ringjump bench`: run time against error (the work-precision study), and `--stress`, the
 // stability stress suite. Timings are taken one run at a time on one core.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -265,12 +266,20 @@ std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const 
                 // Every scene's apex comes within a second; an elastic ground's finest reference
                 // would pass the step limit over the default 2 s.
                 fine.max_time_s = finer.max_time_s = 1.0;
+                // And a step 1 % off the reference's: where a near-tie of contact events makes
+                // the apex wander with the step (the cup at level 2 on a lightly damped ring),
+                // the step over 4 can agree with the reference by chance; a nudged step shows it.
+                RunOptions nudged = finer;
+                nudged.dt_s = 0.99 * dt / 8;
                 const double h4 = simulate(scene, fine).apex_height_m;
                 const double h8 = simulate(scene, finer).apex_height_m;
+                const double h8_nudged = simulate(scene, nudged).apex_height_m;
                 const double error = std::abs(t.outcome.apex_height_m - h8) / h8;
                 if (error >= row.worst_error) row.worst_scene = id.label();
                 row.worst_error = std::max(row.worst_error, error);
-                row.worst_reference_error = std::max(row.worst_reference_error, std::abs(h4 - h8) / h8);
+                row.worst_reference_error =
+                    std::max({row.worst_reference_error, std::abs(h4 - h8) / h8,
+                              std::abs(h8_nudged - h8) / h8});
                 row.mean_ms += 1e3 * t.seconds / static_cast<double>(measured.size());
             }
             rows.push_back(row);
@@ -295,7 +304,9 @@ void write_damping_table(std::ostream& md, const std::vector<DampingRow>& rows,
        << ") with one damper far from the paper's, the other at the paper's value, on ";
     for (const SceneId& id : scenes) md << id.label() << " ";
     md << "against each scene's own reference at the step over 8 (its own error estimated "
-          "from the step over 4).\n\n"
+          "from the step over 4 and from a step 1 % shorter than the reference's, the larger "
+          "difference: a near-tie of contact events makes an apex wander with the step, and the "
+          "nudged step shows it).\n\n"
        << "| constant | value | step [s] | largest error | on | reference's own error | mean time [ms] |\n"
        << "| --- | --- | --- | --- | --- | --- | --- |\n";
     for (const DampingRow& r : rows)
