@@ -442,9 +442,11 @@ double ovalling_damping_ratio(const Model& model) {
 double heavy_damping_step(double ovalling_ratio) {
     // Down from the default to kDampedStepFactor of it across the ramp, linearly in zeta_2; the
     // old gain beyond, where it is the smaller.
-    const double ramp = std::clamp((ovalling_ratio - kDampedRampStart) / (kDampedRatio - kDampedRampStart), 0.0, 1.0);
+    const double ramp = std::clamp(
+        (ovalling_ratio - kDampedRampStart) / (kDampedRatio - kDampedRampStart), 0.0, 1.0);
     const double step = kDefaultTimeStep_s * (1 - (1 - kDampedStepFactor) * ramp);
-    const double beyond = kDefaultTimeStep_s / (1 + kDampedStepGain * std::max(ovalling_ratio - kDampedRatio, 0.0));
+    const double beyond =
+        kDefaultTimeStep_s / (1 + kDampedStepGain * std::max(ovalling_ratio - kDampedRatio, 0.0));
     return std::min(step, beyond);
 }
 
@@ -465,7 +467,8 @@ double default_time_step(const Model& model) {
     dt = std::min(dt, std::max(kBendingDampingShare * bending.mean_damping_time_s,
                                kUndampedBendingPhase / omega_max));
     dt = std::min(dt, heavy_damping_step(ovalling_damping_ratio(model)));
-    dt = std::min(dt, std::max(kGroundDampingShare * ground_ratio, kGroundBouncePhase) / omega_ground);
+    dt = std::min(dt,
+                  std::max(kGroundDampingShare * ground_ratio, kGroundBouncePhase) / omega_ground);
     return dt;
 }
 

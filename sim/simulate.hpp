@@ -49,10 +49,11 @@ constexpr double kDefaultTimeStep_s = 1.5e-5;
 //   omega_max dt = kUndampedBendingPhase (1.1e-6 s at N = 64: the undamped ring's contacts excite
 //   it, and coarser steps were 5.6e-3 off on the cap at level 2).
 // - The ground: a particle on its Voigt element (omega, zeta) at omega dt <=
-//   kGroundDampingShare zeta (numerical damping a third of the physical), or, nearly undamped,
-//   its bounce resolved at omega dt = kGroundBouncePhase (2.1e-7 s at b_ground = 0: an elastic
-//   ground's bounces had first-order errors of 2000 times dt at b_ground = 1, and 5e-3 at the
-//   old 1.5e-6 s); 3e-6 s at b_ground = 10, the default from b_ground = 50.
+//   kGroundDampingShare zeta (numerical damping three tenths of the physical), or, nearly
+//   undamped, its bounce resolved at omega dt = kGroundBouncePhase (2.1e-7 s at b_ground = 0; at
+//   the old omega dt = 0.18, 1.5e-6 s, the cup at level 3 was 3e-3 off at b_ground = 1 and 7e-3
+//   at 0, a first-order error of 2000 times dt); 3e-6 s at b_ground = 10, the default from
+//   b_ground = 50.
 // - Heavily damped bending (damping ratio zeta_2 of the ring's slowest bending mode, the
 //   ovalling of a free ring, above kDampedRampStart): the error of the push-off grows there by
 //   about five (the first-order error of the cap at level 1 goes from 45 to 100-220 times dt
@@ -60,8 +61,8 @@ constexpr double kDefaultTimeStep_s = 1.5e-5;
 //   kDampedStepFactor of it at kDampedRatio, and beyond as 1 / (1 + kDampedStepGain
 //   (zeta_2 - kDampedRatio)) where that is the smaller (b_bend above 1.7e-3 for the paper's ring).
 // At the paper's constants none binds. The damping table of results/work-precision.md measures
-// each; the constants were set from a dense sweep of b_bend (24 values, 0 to 1e-3) on the 12
-// scenes, the largest error of each against a reference at an eighth of the step.
+// each; the constants were set from dense sweeps (b_bend: 30 values from 0 to 1e-3; b_ground:
+// 12 from 0 to 1e4) on the 12 scenes, each against a reference at an eighth of the step.
 inline constexpr double kGroundDampingShare = 0.6;
 inline constexpr double kGroundBouncePhase = 0.025;
 inline constexpr double kUndampedBendingPhase = 0.04;
