@@ -235,12 +235,17 @@ struct DampingRow {
     double mean_ms = 0;
 };
 
-std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const SceneConstants& base) {
-    const std::vector<std::pair<std::string, std::vector<double>>> sweeps = {
+std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const SceneConstants& base,
+                                      bool quick) {
+    // --quick: a few values, and no undamped ground (its row alone takes minutes a scene).
+    const std::vector<std::pair<std::string, std::vector<double>>> quick_sweeps = {
+        {"b_bend", {0, 2e-5, 1.6e-4, 1e-3}}, {"b_ground", {10, 1e3}}};
+    const std::vector<std::pair<std::string, std::vector<double>>> full_sweeps = {
         {"b_bend", {0, 2e-7, 1e-6, 2e-6, 3e-6, 4e-6, 5.2e-6, 6.9e-6, 9e-6, 1.2e-5, 1.6e-5, 2e-5,
                     2.7e-5, 3.6e-5, 4.8e-5, 6.3e-5, 8.3e-5, 9e-5, 1.05e-4, 1.15e-4, 1.25e-4,
                     1.45e-4, 1.6e-4, 1.9e-4, 2.5e-4, 3.3e-4, 4.4e-4, 5.8e-4, 7.6e-4, 1e-3}},
         {"b_ground", {0, 1, 3, 10, 20, 30, 50, 100, 300, 1e3, 3e3, 1e4}}};
+    const auto& sweeps = quick ? quick_sweeps : full_sweeps;
     std::vector<DampingRow> rows;
     for (const auto& [constant, values] : sweeps)
         for (const double value : values) {
@@ -628,7 +633,7 @@ int work_precision(const BenchOptions& options) {
         // about 2, and the worst is not always at level 3.
         const std::vector<SceneId> damping_scenes =
             options.quick ? std::vector<SceneId>{scenes.front()} : scenes;
-        const std::vector<DampingRow> damping = damping_table(damping_scenes, constants);
+        const std::vector<DampingRow> damping = damping_table(damping_scenes, constants, options.quick);
         std::cerr << "\n";
         write_damping_table(md, damping, damping_scenes);
     }
