@@ -413,12 +413,12 @@ namespace {
 // modes of the whole ring; a short stiff segment's own modes carry little of it: the servo of
 // ring-paper-servo-battery, at a quarter of the damping time, is within 4e-4 at the default step)
 // and the most damped turning's (each the scalar for a uniform ring).
-struct BendingExtremes {
+struct BendingScales {
     double k_bend = 0, mass_kg = 0;
     double mean_damping_time_s = 0, most_damping_time_s = 0;
 };
 
-BendingExtremes bending_extremes(const Model& model) {
+BendingScales bending_scales(const Model& model) {
     if (model.uniform) {
         const double damping_time_s = model.b_bend / model.k_bend;
         return {model.k_bend, model.particle_mass_kg, damping_time_s, damping_time_s};
@@ -431,7 +431,7 @@ BendingExtremes bending_extremes(const Model& model) {
 }  // namespace
 
 double ovalling_damping_ratio(const Model& model) {
-    const BendingExtremes bending = bending_extremes(model);
+    const BendingScales bending = bending_scales(model);
     // R_flex = k_bend l and rho A = m / l, so sqrt(R_flex / (rho A)) = l sqrt(k_bend / m).
     const double l = model.edge_length_m, radius = 0.5 * model.circumference_m / kPi;
     const double omega_2 =
@@ -454,7 +454,7 @@ double default_time_step(const Model& model) {
     // The fastest bending mode, the zig-zag of normal displacements, has stiffness
     // 16 k_bend / l^2 per particle (model.cpp); a non-uniform ring's stiffest on its lightest
     // particle.
-    const BendingExtremes bending = bending_extremes(model);
+    const BendingScales bending = bending_scales(model);
     const double m = bending.mass_kg;
     const double omega_max = 4.0 * std::sqrt(bending.k_bend / m) / model.edge_length_m;
     // A particle on the ground's Voigt element: omega = sqrt(k / m), damping ratio

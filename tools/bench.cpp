@@ -254,8 +254,7 @@ std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const 
             DampingRow row;
             row.constant = constant;
             row.value = value;
-            const std::vector<SceneId>& measured = scenes;
-            for (const SceneId& id : measured) {
+            for (const SceneId& id : scenes) {
                 SceneRequest request;
                 request.shape = id.shape;
                 request.level = id.level;
@@ -285,7 +284,7 @@ std::vector<DampingRow> damping_table(const std::vector<SceneId>& scenes, const 
                 row.worst_reference_error =
                     std::max({row.worst_reference_error, std::abs(h4 - h8) / h8,
                               std::abs(h8_nudged - h8) / h8});
-                row.mean_ms += 1e3 * t.seconds / static_cast<double>(measured.size());
+                row.mean_ms += 1e3 * t.seconds / static_cast<double>(scenes.size());
             }
             rows.push_back(row);
             std::cerr << "." << std::flush;
@@ -325,14 +324,11 @@ void write_damping_table(std::ostream& md, const std::vector<DampingRow>& rows,
         if (r.worst_error > 1e-3)
             above << (above.tellp() > 0 ? "; " : "") << r.constant << " = " << r.value << ": "
                   << r.worst_error << " on " << r.worst_scene << " at " << format_dt(r.dt_s) << " s";
-    double largest = 0;
-    const DampingRow* worst = nullptr;
-    for (const DampingRow& r : rows)
-        if (r.worst_error >= largest) {
-            largest = r.worst_error;
-            worst = &r;
-        }
-    if (worst)
+    // The last of equals (the paper's constants appear in both sweeps).
+    const auto worst = std::max_element(rows.rbegin(), rows.rend(), [](const DampingRow& a, const DampingRow& b) {
+        return a.worst_error < b.worst_error;
+    });
+    if (worst != rows.rend())
         md << "\nThe largest error in the table: " << worst->worst_error << ", " << worst->constant
            << " = " << worst->value << " on " << worst->worst_scene << " at "
            << format_dt(worst->dt_s) << " s (target 1e-3).\n";
