@@ -11,12 +11,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-# The fuzz build (tools/fuzz, into build-fuzz/): libFuzzer programs of the readers, with every
+# The fuzz build (tools/dev/fuzz, into build-fuzz/): libFuzzer programs of the readers, with every
 # object instrumented for coverage, ASan and UBSan (an undefined behaviour aborts: a finding).
 option(RINGJUMP_FUZZ "Build the libFuzzer targets of tests/fuzz (needs clang)" OFF)
 if(RINGJUMP_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "RINGJUMP_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++); see tools/fuzz")
+    message(FATAL_ERROR "RINGJUMP_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++); see tools/dev/fuzz")
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer -g)
@@ -33,7 +33,7 @@ find_package(OpenMP REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 # MPI, optional: with it the batches of optimize, calibrate, predict and sensitivity spread over
-# the ranks of mpirun or srun (optim/batch.hpp); without it the program is as it always was.
+# the ranks of mpirun or srun (optim/parallel/batch.hpp); without it the program is as it always was.
 find_package(MPI COMPONENTS CXX)
 option(RINGJUMP_MPI "Spread batches over MPI ranks (needs MPI's C++ bindings)" ${MPI_CXX_FOUND})
 if(RINGJUMP_MPI AND NOT MPI_CXX_FOUND)
@@ -63,10 +63,10 @@ foreach(problem_file ${problem_files})
   get_filename_component(problem_name ${problem_file} NAME_WE)
   string(APPEND EMBEDDED_PROBLEMS "        {\"${problem_name}\", R\"json(${problem_text})json\"},\n")
 endforeach()
-configure_file(sim/embedded_problems.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp @ONLY)
+configure_file(sim/io/embedded_problems.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${problem_files})
 
-# The version and the commit built (sim/version.hpp), written at every build, rewritten only
+# The version and the commit built (sim/model/version.hpp), written at every build, rewritten only
 # when either changed.
 add_custom_target(ringjump_version_info
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
@@ -75,62 +75,60 @@ add_custom_target(ringjump_version_info
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
   COMMENT "version ${PROJECT_VERSION} and the commit")
 
-# Every header is included as <ringjump/NAME.hpp>, the way an installed copy is (the install
-# puts the public ones in include/ringjump/). In the build tree, include/ringjump/ holds one
-# forwarding header for each header of sim/ and optim/.
+# Every header is included by its layer, as <ringjump/sim/forces/bending.hpp>, the way an
+# installed copy is (the install puts sim/ and optim/ under include/ringjump/). In the build tree
+# include/ringjump is a link to the source tree, so that the same spelling works there.
 set(RINGJUMP_INCLUDE_DIR ${CMAKE_CURRENT_BINARY_DIR}/include)
-file(GLOB part_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.hpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/optim/*.hpp)
-foreach(header ${part_headers})
-  get_filename_component(header_name ${header} NAME)
-  file(CONFIGURE OUTPUT ${RINGJUMP_INCLUDE_DIR}/ringjump/${header_name}
-    CONTENT "// Forwards to the source tree's header (CMakeLists.txt).\n#include \"${header}\"\n")
-endforeach()
+file(MAKE_DIRECTORY ${RINGJUMP_INCLUDE_DIR})
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${RINGJUMP_INCLUDE_DIR}/ringjump SYMBOLIC)
 
+# The simulator, room by room from the bottom (README, "The map of the house").
 add_library(ringjump_sim
-  sim/model.cpp
-  sim/geometry.cpp
-  sim/cyclic_band.cpp
-  sim/bending.cpp
-  sim/ground.cpp
-  sim/constraints.cpp
-  sim/integrator.cpp
-  sim/contact_law.cpp
-  sim/velocity_stage.cpp
-  sim/self_contact.cpp
-  sim/ledger.cpp
-  sim/explicit_integrator.cpp
-  sim/profile.cpp
-  sim/polygons.cpp
-  sim/outline.cpp
-  sim/shapes.cpp
-  sim/simulate.cpp
-  sim/problem.cpp
-  sim/scene.cpp
-  sim/stress.cpp
-  sim/threads.cpp
-  sim/constants_file.cpp
-  sim/ring.cpp
+  sim/model/model.cpp
+  sim/model/geometry.cpp
+  sim/model/cyclic_band.cpp
+  sim/model/ledger.cpp
+  sim/forces/bending.cpp
+  sim/forces/ground.cpp
+  sim/forces/contact_law.cpp
+  sim/forces/constraints.cpp
+  sim/forces/self_contact.cpp
+  sim/step/velocity_stage.cpp
+  sim/step/integrator.cpp
+  sim/step/explicit_integrator.cpp
+  sim/shapes/profile.cpp
+  sim/shapes/polygons.cpp
+  sim/shapes/outline.cpp
+  sim/shapes/threads.cpp
+  sim/shapes/shapes.cpp
+  sim/run/simulate.cpp
+  sim/io/problem.cpp
+  sim/io/ring.cpp
+  sim/io/constants_file.cpp
+  sim/io/shape_files.cpp
+  sim/io/reports.cpp
+  sim/io/scene.cpp
+  sim/scenes/stress.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_problems.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 add_dependencies(ringjump_sim ringjump_version_info)
 target_include_directories(ringjump_sim PUBLIC $<BUILD_INTERFACE:${RINGJUMP_INCLUDE_DIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/sim)
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ringjump_sim PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE Ceres::ceres OpenMP::OpenMP_CXX ringjump_warnings)
 
 # The optimiser: shape objective, NLopt and CMA-ES search, problem files.
 add_library(ringjump_optim
-  optim/objective.cpp
-  optim/cmaes.cpp
-  optim/search.cpp
-  optim/optimize_problem.cpp
-  optim/calibration.cpp
-  optim/sensitivity_methods.cpp
-  optim/sensitivity.cpp
-  optim/posterior.cpp
-  optim/batch.cpp)
-target_include_directories(ringjump_optim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/optim)
+  optim/parallel/batch.cpp
+  optim/calibrate/calibration.cpp
+  optim/calibrate/posterior.cpp
+  optim/search/objective.cpp
+  optim/search/cmaes.cpp
+  optim/search/search.cpp
+  optim/search/optimize_problem.cpp
+  optim/search/thread_fit.cpp
+  optim/sensitivity/sensitivity_methods.cpp
+  optim/sensitivity/sensitivity.cpp)
 target_link_libraries(ringjump_optim PUBLIC ringjump_sim PRIVATE NLopt::nlopt_cxx Ceres::ceres OpenMP::OpenMP_CXX
   ringjump_warnings)
 if(RINGJUMP_MPI)
@@ -138,13 +136,13 @@ if(RINGJUMP_MPI)
   target_link_libraries(ringjump_optim PRIVATE MPI::MPI_CXX)
 endif()
 
-add_executable(ringjump tools/ringjump.cpp tools/reproduce.cpp tools/bench.cpp tools/optimize.cpp
-  tools/calibrate.cpp tools/render.cpp tools/figures.cpp tools/fit_threads.cpp
-  tools/sensitivity.cpp tools/constants_choice.cpp tools/predict.cpp)
+add_executable(ringjump tools/cli/ringjump.cpp tools/cli/reproduce.cpp tools/cli/bench.cpp tools/cli/optimize.cpp
+  tools/cli/calibrate.cpp tools/cli/render.cpp tools/cli/figures.cpp tools/cli/fit_threads.cpp
+  tools/cli/sensitivity.cpp tools/cli/constants_choice.cpp tools/cli/predict.cpp)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
-# The figure scripts the program runs, beside it as they are installed (tools/figures.cpp).
-set(figure_scripts tools/render.py tools/plot_calibration.py tools/plot_reproduction.py
-  tools/plot_sensitivity.py tools/plot_work_precision.py)
+# The figure scripts the program runs, beside it as they are installed (tools/cli/figures.cpp).
+set(figure_scripts tools/plots/render.py tools/plots/plot_calibration.py tools/plots/plot_reproduction.py
+  tools/plots/plot_sensitivity.py tools/plots/plot_work_precision.py)
 foreach(script ${figure_scripts})
   get_filename_component(script_name ${script} NAME)
   configure_file(${script} ${CMAKE_CURRENT_BINARY_DIR}/share/ringjump/${script_name} COPYONLY)
@@ -168,14 +166,11 @@ add_library(ringjump::sim ALIAS ringjump_sim)
 add_library(ringjump::optim ALIAS ringjump_optim)
 install(TARGETS ringjump_sim ringjump_optim ringjump_warnings EXPORT ringjumpTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES
-  sim/model.hpp sim/errors.hpp sim/points.hpp sim/state.hpp sim/ledger.hpp sim/contact_law.hpp sim/profile.hpp sim/shapes.hpp sim/simulate.hpp
-  sim/problem.hpp sim/threads.hpp sim/integrator.hpp sim/bending.hpp sim/ground.hpp sim/constraints.hpp
-  sim/cyclic_band.hpp sim/geometry.hpp sim/velocity_stage.hpp sim/self_contact.hpp sim/version.hpp
-  sim/constants_file.hpp sim/scene.hpp sim/ring.hpp sim/outline.hpp
-  optim/objective.hpp optim/search.hpp optim/optimize_problem.hpp optim/calibration.hpp
-  optim/sensitivity.hpp optim/posterior.hpp optim/batch.hpp
-  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump)
+# The headers by room, as the sources include them (<ringjump/sim/forces/bending.hpp>).
+install(DIRECTORY sim/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump/sim
+  FILES_MATCHING PATTERN "*.hpp")
+install(DIRECTORY optim/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ringjump/optim
+  FILES_MATCHING PATTERN "*.hpp")
 install(EXPORT ringjumpTargets NAMESPACE ringjump:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringjump)
 configure_package_config_file(cmake/ringjumpConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfig.cmake
@@ -195,6 +190,6 @@ target_link_libraries(ringjump_python PRIVATE ringjump_sim ringjump_optim OpenMP
 if(RINGJUMP_TESTS)
   enable_testing()
   add_subdirectory(tests)
-  add_executable(ringjump_benchmarks tools/bench_kernels.cpp)
+  add_executable(ringjump_benchmarks tools/bench/bench_kernels.cpp)
   target_link_libraries(ringjump_benchmarks PRIVATE ringjump_sim benchmark::benchmark ringjump_warnings)
 endif()

@@ -13,8 +13,8 @@ from setuptools.command.build_ext import build_ext
 
 ROOT = os.path.dirname(os.path.abspath(__file__))
 BUILD = os.path.join(ROOT, "build-pip")
-FIGURE_SCRIPTS = ["tools/render.py", "tools/plot_calibration.py", "tools/plot_reproduction.py",
-                  "tools/plot_sensitivity.py", "tools/plot_work_precision.py"]
+FIGURE_SCRIPTS = ["tools/plots/render.py", "tools/plots/plot_calibration.py", "tools/plots/plot_reproduction.py",
+                  "tools/plots/plot_sensitivity.py", "tools/plots/plot_work_precision.py"]
 
 
 def cmake_version():

@@ -1,4 +1,4 @@
-# Writes OUT, the definitions of sim/version.hpp: VERSION (CMake's project version) and the
+# Writes OUT, the definitions of sim/model/version.hpp: VERSION (CMake's project version) and the
 # commit of SOURCE_DIR ("unknown" outside a git checkout, "-dirty" after uncommitted changes).
 # Run at every build (cmake -P), it rewrites OUT only when either changed.
 set(commit "unknown")
@@ -15,7 +15,7 @@ if(GIT_FOUND AND EXISTS "${SOURCE_DIR}/.git")
     endif()
   endif()
 endif()
-set(text "// Made by cmake/version.cmake at build time.\n#include \"version.hpp\"\n\nnamespace ringjump {\nconst char* version() { return \"${VERSION}\"; }\nconst char* build_commit() { return \"${commit}\"; }\n}  // namespace ringjump\n")
+set(text "// Made by cmake/version.cmake at build time.\n#include <ringjump/sim/model/version.hpp>\n\nnamespace ringjump {\nconst char* version() { return \"${VERSION}\"; }\nconst char* build_commit() { return \"${commit}\"; }\n}  // namespace ringjump\n")
 if(EXISTS "${OUT}")
   file(READ "${OUT}" old)
 endif()

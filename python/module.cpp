@@ -13,24 +13,25 @@
 #include <string>
 #include <vector>
 
-#include <ringjump/calibration.hpp>
-#include <ringjump/constants_file.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/json_reader.hpp>
-#include <ringjump/limits.hpp>
-#include <ringjump/model.hpp>
-#include <ringjump/objective.hpp>
-#include <ringjump/optimize_problem.hpp>
-#include <ringjump/outline.hpp>
-#include <ringjump/output.hpp>
-#include <ringjump/posterior.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/search.hpp>
-#include <ringjump/sensitivity.hpp>
-#include <ringjump/shapes.hpp>
-#include <ringjump/simulate.hpp>
-#include <ringjump/version.hpp>
+#include <ringjump/optim/calibrate/calibration.hpp>
+#include <ringjump/sim/io/constants_file.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/io/json_reader.hpp>
+#include <ringjump/sim/model/limits.hpp>
+#include <ringjump/sim/model/model.hpp>
+#include <ringjump/optim/search/objective.hpp>
+#include <ringjump/optim/search/optimize_problem.hpp>
+#include <ringjump/sim/shapes/outline.hpp>
+#include <ringjump/sim/io/output.hpp>
+#include <ringjump/optim/calibrate/posterior.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/optim/search/search.hpp>
+#include <ringjump/optim/sensitivity/sensitivity.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
+#include <ringjump/sim/run/simulate.hpp>
+#include <ringjump/sim/model/version.hpp>
+#include <ringjump/sim/io/reports.hpp>
 
 namespace py = pybind11;
 using namespace ringjump;
@@ -255,7 +256,7 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
             TracedRing ring = ring_from_outline(model, clean_outline(raw, metres, "the array"),
                                                 outline.smooth_m, "the array");
             job.scene = {model, std::move(ring.position)};
-            job.scene.resample = resample_json(ring.report);
+            job.scene.resample = ring.report;
         } else {
             if (outline.smooth_m) throw InputError("smooth: applies to a resampled outline (resample=True)");
             if (a.shape(0) < 8) throw InputError("a ring needs at least 8 particles");
@@ -291,7 +292,7 @@ py::dict result(const Job& job) {
     if (job.outcome.status != RunStatus::ok)
         throw std::runtime_error("unstable: " + job.outcome.message);
     py::dict d = to_python(outcome_json(job.outcome));
-    if (!job.scene.resample.is_null()) d["resample"] = to_python(job.scene.resample);
+    if (job.scene.resample) d["resample"] = to_python(resample_json(*job.scene.resample));
     if (job.record) {
         const std::size_t n = job.recording.series.size();
         py::dict series;

@@ -32,6 +32,11 @@ target_compile_definitions(ringjump_tests PRIVATE
   RINGJUMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(ringjump_tests DISCOVERY_TIMEOUT 60)
 
+# The house's layer rules (tests/layer_check.py): no include upward, no module cycle, each
+# library only in its rooms.
+add_test(NAME layers COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layer_check.py
+  ${PROJECT_SOURCE_DIR})
+
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:ringjump>)
 set_tests_properties(cli PROPERTIES TIMEOUT 900)
 

@@ -5,8 +5,8 @@
 #include <stdexcept>
 #include <string>
 
-#include <ringjump/batch.hpp>
-#include <ringjump/errors.hpp>
+#include <ringjump/optim/parallel/batch.hpp>
+#include <ringjump/sim/model/errors.hpp>
 
 namespace batch = ringjump::batch;
 

@@ -3,9 +3,9 @@
 
 #include <cmath>
 
-#include <ringjump/model.hpp>
-#include <ringjump/shapes.hpp>
-#include <ringjump/state.hpp>
+#include <ringjump/sim/model/model.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
+#include <ringjump/sim/model/state.hpp>
 
 namespace ringjump::testing {
 

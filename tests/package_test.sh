@@ -11,7 +11,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cmake --install "$build" --prefix "$work/installed" >/dev/null
 mv "$work/installed" "$work/prefix"
-[[ -f $work/prefix/include/ringjump/simulate.hpp && -f $work/prefix/include/ringjump/version.hpp ]]
+[[ -f $work/prefix/include/ringjump/sim/run/simulate.hpp && -f $work/prefix/include/ringjump/sim/model/version.hpp ]]
 [[ ! -e $work/prefix/include/simulate.hpp ]]
 cp -r "$source/tests/package" "$work/user-src"
 cmake -S "$work/user-src" -B "$work/user" -G Ninja -DCMAKE_BUILD_TYPE=Release \

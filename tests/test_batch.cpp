@@ -1,4 +1,4 @@
-// The batch of optim/batch.hpp on one rank (the library, Python, a program not started by
+// The batch of optim/parallel/batch.hpp on one rank (the library, Python, a program not started by
 // mpirun): the plain OpenMP loop, results in item order, an item's exception as it was thrown;
 // and the byte encoding that carries results between ranks, bitwise. Two ranks: tests/mpi_test.sh.
 
@@ -10,8 +10,8 @@
 #include <limits>
 #include <stdexcept>
 
-#include <ringjump/batch.hpp>
-#include <ringjump/errors.hpp>
+#include <ringjump/optim/parallel/batch.hpp>
+#include <ringjump/sim/model/errors.hpp>
 
 namespace ringjump {
 namespace {

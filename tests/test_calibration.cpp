@@ -12,9 +12,9 @@
 #include <iostream>
 #include <random>
 
-#include <ringjump/calibration.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/scene.hpp>
+#include <ringjump/optim/calibrate/calibration.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/io/scene.hpp>
 
 namespace ringjump::optim {
 namespace {

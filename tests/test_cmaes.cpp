@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include <ringjump/cmaes.hpp>
+#include <ringjump/optim/search/cmaes.hpp>
 
 using ringjump::optim::BatchCost;
 using ringjump::optim::cmaes_minimize;

@@ -1,10 +1,10 @@
-// The ground's law at one particle, alone (sim/contact_law.hpp): a mode's effective mass and
+// The ground's law at one particle, alone (sim/forces/contact_law.hpp): a mode's effective mass and
 // target velocity against the Voigt element's impulse as stated, and each switch of the judge.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include <ringjump/contact_law.hpp>
+#include <ringjump/sim/forces/contact_law.hpp>
 
 #include "helpers.hpp"
 

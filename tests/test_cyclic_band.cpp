@@ -2,7 +2,7 @@
 
 #include <Eigen/Dense>
 
-#include <ringjump/cyclic_band.hpp>
+#include <ringjump/sim/model/cyclic_band.hpp>
 
 namespace ringjump {
 namespace {

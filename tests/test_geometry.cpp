@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include <ringjump/geometry.hpp>
+#include <ringjump/sim/model/geometry.hpp>
 
 #include "helpers.hpp"
 

@@ -7,11 +7,11 @@
 
 #include <cmath>
 
-#include <ringjump/geometry.hpp>
-#include <ringjump/integrator.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/shapes.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/step/integrator.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
 
 #include "helpers.hpp"
 

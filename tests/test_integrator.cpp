@@ -3,9 +3,9 @@
 #include <cmath>
 #include <iostream>
 
-#include <ringjump/constraints.hpp>
-#include <ringjump/geometry.hpp>
-#include <ringjump/integrator.hpp>
+#include <ringjump/sim/forces/constraints.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/step/integrator.hpp>
 
 #include "helpers.hpp"
 

@@ -5,16 +5,16 @@
 
 #include <cmath>
 
-#include <ringjump/bending.hpp>
-#include <ringjump/constraints.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/geometry.hpp>
-#include <ringjump/integrator.hpp>
-#include <ringjump/objective.hpp>
-#include <ringjump/ring.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/shapes.hpp>
-#include <ringjump/simulate.hpp>
+#include <ringjump/sim/forces/bending.hpp>
+#include <ringjump/sim/forces/constraints.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/step/integrator.hpp>
+#include <ringjump/optim/search/objective.hpp>
+#include <ringjump/sim/io/ring.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
+#include <ringjump/sim/run/simulate.hpp>
 
 namespace ringjump {
 namespace {

@@ -8,10 +8,10 @@
 #include <filesystem>
 #include <random>
 
-#include <ringjump/errors.hpp>
-#include <ringjump/objective.hpp>
-#include <ringjump/optimize_problem.hpp>
-#include <ringjump/search.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/optim/search/objective.hpp>
+#include <ringjump/optim/search/optimize_problem.hpp>
+#include <ringjump/optim/search/search.hpp>
 
 namespace ringjump::optim {
 namespace {

@@ -1,4 +1,4 @@
-// Traced outlines (sim/outline.hpp): resampled to particles at equal arc length whatever their
+// Traced outlines (sim/shapes/outline.hpp): resampled to particles at equal arc length whatever their
 // units, direction and spacing; the distance reported against cases solved by hand; smoothing
 // against its closed form; fast on a million points; bad outlines refused with what and where.
 
@@ -11,14 +11,16 @@
 #include <functional>
 #include <iomanip>
 
-#include <ringjump/bending.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/geometry.hpp>
-#include <ringjump/outline.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/simulate.hpp>
+#include <ringjump/sim/forces/bending.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/shapes/outline.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/run/simulate.hpp>
 
 #include "helpers.hpp"
+#include <ringjump/sim/io/reports.hpp>
+#include <ringjump/sim/io/shape_files.hpp>
 
 namespace ringjump {
 namespace {
@@ -290,9 +292,9 @@ TEST(Outline, ScenesTakeOutlinesOnlyWhenAsked) {
     request.resample = true;
     const Scene scene = make_scene(request, PhysicalConstants{});
     EXPECT_EQ(scene.model.particles, 64);
-    EXPECT_EQ(scene.resample["direction"], "clockwise, turned round");
-    EXPECT_EQ(scene.resample["points_in"], 200);
-    EXPECT_NEAR(scene.resample["stored_energy_J"].get<double>(), bending_energy(scene.model, scene.initial_position), 1e-15);
+    EXPECT_EQ(resample_json(*scene.resample)["direction"], "clockwise, turned round");
+    EXPECT_EQ(resample_json(*scene.resample)["points_in"], 200);
+    EXPECT_NEAR(resample_json(*scene.resample)["stored_energy_J"].get<double>(), bending_energy(scene.model, scene.initial_position), 1e-15);
     request.particles = 128;
     EXPECT_EQ(make_scene(request, PhysicalConstants{}).initial_position.cols(), 128);
     request.units = "inch";

@@ -7,12 +7,12 @@
 #include <filesystem>
 #include <fstream>
 
-#include <ringjump/constants_file.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/optimize_problem.hpp>
-#include <ringjump/posterior.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/sensitivity.hpp>
+#include <ringjump/sim/io/constants_file.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/optim/search/optimize_problem.hpp>
+#include <ringjump/optim/calibrate/posterior.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/optim/sensitivity/sensitivity.hpp>
 
 namespace ringjump {
 namespace {

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <sstream>
 
-#include <ringjump/problem.hpp>
+#include <ringjump/sim/io/problem.hpp>
 
 namespace ringjump {
 namespace {

@@ -1,14 +1,14 @@
-// The ring description (sim/ring.hpp): the paper's ring unchanged, the rigidity from the strip's
+// The ring description (sim/io/ring.hpp): the paper's ring unchanged, the rigidity from the strip's
 // material, strict reading, and the model's scaling laws tested by similarity.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include <ringjump/constants_file.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/ring.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/simulate.hpp>
+#include <ringjump/sim/io/constants_file.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/io/ring.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/run/simulate.hpp>
 
 namespace ringjump {
 namespace {

@@ -11,22 +11,23 @@
 #include <fstream>
 #include <sstream>
 
-#include <ringjump/calibration.hpp>
-#include <ringjump/csv.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/geometry.hpp>
-#include <ringjump/json_reader.hpp>
-#include <ringjump/limits.hpp>
-#include <ringjump/optimize_problem.hpp>
-#include <ringjump/output.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/search.hpp>
-#include <ringjump/sensitivity.hpp>
-#include <ringjump/shapes.hpp>
-#include <ringjump/simulate.hpp>
+#include <ringjump/optim/calibrate/calibration.hpp>
+#include <ringjump/sim/io/csv.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/io/json_reader.hpp>
+#include <ringjump/sim/model/limits.hpp>
+#include <ringjump/optim/search/optimize_problem.hpp>
+#include <ringjump/sim/io/output.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/optim/search/search.hpp>
+#include <ringjump/optim/sensitivity/sensitivity.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
+#include <ringjump/sim/run/simulate.hpp>
 
 #include "helpers.hpp"
+#include <ringjump/sim/io/shape_files.hpp>
 
 namespace ringjump {
 namespace {

@@ -1,16 +1,16 @@
-// Self-contact in the dynamics (sim/self_contact.hpp): the law against a case solved by hand,
+// Self-contact in the dynamics (sim/forces/self_contact.hpp): the law against a case solved by hand,
 // the pairs it finds, two lobes driven into each other, the energy balance, and that it leaves
 // the paper's scenes alone.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include <ringjump/geometry.hpp>
-#include <ringjump/integrator.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/self_contact.hpp>
-#include <ringjump/shapes.hpp>
-#include <ringjump/simulate.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/step/integrator.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/forces/self_contact.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
+#include <ringjump/sim/run/simulate.hpp>
 
 #include "helpers.hpp"
 

@@ -13,10 +13,10 @@
 #include <random>
 #include <sstream>
 
-#include <ringjump/errors.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/sensitivity.hpp>
-#include <ringjump/sensitivity_methods.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/optim/sensitivity/sensitivity.hpp>
+#include <ringjump/optim/sensitivity/sensitivity_methods.hpp>
 
 namespace ringjump::optim {
 namespace {

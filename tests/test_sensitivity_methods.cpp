@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include <ringjump/sensitivity_methods.hpp>
+#include <ringjump/optim/sensitivity/sensitivity_methods.hpp>
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;

@@ -1,16 +1,16 @@
 #include <gtest/gtest.h>
 
-#include <ringjump/simulate.hpp>
+#include <ringjump/sim/run/simulate.hpp>
 
 #include <cmath>
 #include <random>
 
-#include <ringjump/constraints.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/geometry.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/shapes.hpp>
+#include <ringjump/sim/forces/constraints.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
 
 #include "helpers.hpp"
 

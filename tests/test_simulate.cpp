@@ -2,12 +2,12 @@
 
 #include <cmath>
 
-#include <ringjump/errors.hpp>
-#include <ringjump/geometry.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/simulate.hpp>
-#include <ringjump/stress.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/run/simulate.hpp>
+#include <ringjump/sim/scenes/stress.hpp>
 
 #include "helpers.hpp"
 

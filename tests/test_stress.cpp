@@ -3,7 +3,7 @@
 
 #include <map>
 
-#include <ringjump/stress.hpp>
+#include <ringjump/sim/scenes/stress.hpp>
 
 #include "helpers.hpp"
 

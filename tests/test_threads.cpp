@@ -1,17 +1,18 @@
-// Thread-held shapes (sim/threads.hpp): the equilibrium checked as physics, force by force.
+// Thread-held shapes (sim/shapes/threads.hpp): the equilibrium checked as physics, force by force.
 #include <gtest/gtest.h>
 
 #include <Eigen/QR>
 #include <cmath>
 
-#include <ringjump/bending.hpp>
-#include <ringjump/errors.hpp>
-#include <ringjump/geometry.hpp>
-#include <ringjump/ground.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/shapes.hpp>
-#include <ringjump/threads.hpp>
+#include <ringjump/sim/forces/bending.hpp>
+#include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/forces/ground.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
+#include <ringjump/sim/shapes/threads.hpp>
+#include <ringjump/optim/search/thread_fit.hpp>
 
 namespace ringjump {
 namespace {

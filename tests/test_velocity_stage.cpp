@@ -2,12 +2,12 @@
 
 #include <Eigen/Dense>
 
-#include <ringjump/bending.hpp>
-#include <ringjump/geometry.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/shapes.hpp>
-#include <ringjump/velocity_stage.hpp>
+#include <ringjump/sim/forces/bending.hpp>
+#include <ringjump/sim/model/geometry.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
+#include <ringjump/sim/step/velocity_stage.hpp>
 
 #include "helpers.hpp"
 

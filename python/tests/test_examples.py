@@ -47,7 +47,7 @@ def test_the_sobol_figure_draws_the_second_order_indices(tmp_path):
     root = os.path.dirname(os.path.dirname(EXAMPLES))
     analysis = os.path.join(root, "results", "sensitivity", "study-dish-sobol.json")
     png = tmp_path / "sobol.png"
-    done = subprocess.run([sys.executable, os.path.join(root, "tools", "plot_sensitivity.py"),
+    done = subprocess.run([sys.executable, os.path.join(root, "tools", "plots", "plot_sensitivity.py"),
                            analysis, str(png)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert png.stat().st_size > 20000

@@ -1,6 +1,6 @@
-// Fuzz target: calibration data files (optim/calibration.cpp read_data_file): a CSV file, or a
+// Fuzz target: calibration data files (optim/calibrate/calibration.cpp read_data_file): a CSV file, or a
 // JSON one (with its ring) when the input starts with '{'.
-#include <ringjump/calibration.hpp>
+#include <ringjump/optim/calibrate/calibration.hpp>
 
 #include "fuzz_target.hpp"
 

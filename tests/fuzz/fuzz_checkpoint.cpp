@@ -1,10 +1,10 @@
-// Fuzz target: optimiser checkpoints (optim/search.cpp, read when search() resumes), for the
+// Fuzz target: optimiser checkpoints (optim/search/search.cpp, read when search() resumes), for the
 // small problem tests/fuzz/checkpoint-problem.json whose checkpoints make the seed corpus. A
 // time limit far below one evaluation makes the search stop as soon as the checkpoint's records
 // run out: the input is read and replayed, and only the final re-evaluation of the best point
 // is simulated.
-#include <ringjump/optimize_problem.hpp>
-#include <ringjump/search.hpp>
+#include <ringjump/optim/search/optimize_problem.hpp>
+#include <ringjump/optim/search/search.hpp>
 
 #include "fuzz_target.hpp"
 

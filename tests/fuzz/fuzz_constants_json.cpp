@@ -1,9 +1,9 @@
-// Fuzz target: constants files (sim/constants_file.cpp read_constants_file), then what every
+// Fuzz target: constants files (sim/io/constants_file.cpp read_constants_file), then what every
 // command does with one: the constants applied, a few posterior draws, and the file written and
 // read back.
 #include <nlohmann/json.hpp>
-#include <ringjump/constants_file.hpp>
-#include <ringjump/posterior.hpp>
+#include <ringjump/sim/io/constants_file.hpp>
+#include <ringjump/optim/calibrate/posterior.hpp>
 
 #include "fuzz_target.hpp"
 

@@ -1,6 +1,6 @@
-// Fuzz target: optimisation problem files (optim/optimize_problem.cpp read_optimize_document,
+// Fuzz target: optimisation problem files (optim/search/optimize_problem.cpp read_optimize_document,
 // parse_optimize_problem), the checkpoint fingerprint and the search settings' check.
-#include <ringjump/optimize_problem.hpp>
+#include <ringjump/optim/search/optimize_problem.hpp>
 
 #include "fuzz_target.hpp"
 

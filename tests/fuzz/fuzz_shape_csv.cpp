@@ -1,11 +1,12 @@
-// Fuzz target: files of particle coordinates (sim/shapes.cpp read_shape_csv), then the check
+// Fuzz target: files of particle coordinates (sim/shapes/shapes.cpp read_shape_csv), then the check
 // and projection of the traced shape (prepare_traced_shape) for a buildable particle count, and
 // the same points as an outline resampled to 64 particles (outline.hpp, ring_from_outline).
-#include <ringjump/outline.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/shapes.hpp>
+#include <ringjump/sim/shapes/outline.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
 
 #include "fuzz_target.hpp"
+#include <ringjump/sim/io/shape_files.hpp>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     return ringjump::fuzz::check_reader(data, size, [](const std::uint8_t* d, std::size_t n) {

@@ -1,8 +1,8 @@
-// Fuzz target: shape problem files (sim/problem.cpp load_shape_problem), then the shape they
+// Fuzz target: shape problem files (sim/io/problem.cpp load_shape_problem), then the shape they
 // describe built at level 3 on its ring (make_scene) when its particle count is a buildable one.
-#include <ringjump/problem.hpp>
-#include <ringjump/ring.hpp>
-#include <ringjump/scene.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/ring.hpp>
+#include <ringjump/sim/io/scene.hpp>
 
 #include "fuzz_target.hpp"
 

@@ -1,10 +1,10 @@
 // Fuzz target: the shard files of a sharded study, as `ringjump merge` reads them
-// (optim/sensitivity.cpp merge_rows), then the analysis merge runs on the rows it returns. The
+// (optim/sensitivity/sensitivity.cpp merge_rows), then the analysis merge runs on the rows it returns. The
 // input is one or more files, split at the byte 0x1e (ASCII's record separator), so that the
 // fuzzer also mixes the parts of a study.
 #include <vector>
 
-#include <ringjump/sensitivity.hpp>
+#include <ringjump/optim/sensitivity/sensitivity.hpp>
 
 #include "fuzz_target.hpp"
 

@@ -1,6 +1,6 @@
-// Fuzz target: sensitivity study files (optim/sensitivity.cpp load_study), then the study's
+// Fuzz target: sensitivity study files (optim/sensitivity/sensitivity.cpp load_study), then the study's
 // design and base values when the design is of a size a study would run.
-#include <ringjump/sensitivity.hpp>
+#include <ringjump/optim/sensitivity/sensitivity.hpp>
 
 #include "fuzz_target.hpp"
 

@@ -12,7 +12,7 @@
 #include <typeinfo>
 #include <unistd.h>
 
-#include <ringjump/errors.hpp>
+#include <ringjump/sim/model/errors.hpp>
 
 namespace ringjump::fuzz {
 

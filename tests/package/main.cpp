@@ -2,12 +2,12 @@
 // optimisation problem's objective; prints both apex heights (m) and the version on one line.
 #include <cstdio>
 
-#include <ringjump/objective.hpp>
-#include <ringjump/optimize_problem.hpp>
-#include <ringjump/problem.hpp>
-#include <ringjump/scene.hpp>
-#include <ringjump/simulate.hpp>
-#include <ringjump/version.hpp>
+#include <ringjump/optim/search/objective.hpp>
+#include <ringjump/optim/search/optimize_problem.hpp>
+#include <ringjump/sim/io/problem.hpp>
+#include <ringjump/sim/io/scene.hpp>
+#include <ringjump/sim/run/simulate.hpp>
+#include <ringjump/sim/model/version.hpp>
 
 int main() {
     ringjump::SceneRequest request;
