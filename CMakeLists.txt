@@ -96,11 +96,13 @@ add_library(ringjump_sim
   sim/step/velocity_stage.cpp
   sim/step/integrator.cpp
   sim/step/explicit_integrator.cpp
+  sim/step/step_policy.cpp
   sim/shapes/profile.cpp
   sim/shapes/polygons.cpp
   sim/shapes/outline.cpp
   sim/shapes/threads.cpp
   sim/shapes/shapes.cpp
+  sim/run/stop_rules.cpp
   sim/run/simulate.cpp
   sim/io/problem.cpp
   sim/io/ring.cpp

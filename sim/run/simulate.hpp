@@ -8,8 +8,10 @@
 #include <vector>
 
 #include <ringjump/sim/step/integrator.hpp>
+#include <ringjump/sim/step/step_policy.hpp>
 #include <ringjump/sim/model/model.hpp>
 #include <ringjump/sim/model/state.hpp>
+#include <ringjump/sim/run/stop_rules.hpp>
 #include <ringjump/sim/shapes/outline.hpp>
 #include <ringjump/sim/shapes/threads.hpp>
 
@@ -34,52 +36,6 @@ enum class IntegratorKind {
     explicit_,  // the paper-style explicit baseline (explicit_integrator.hpp)
 };
 const char* integrator_name(IntegratorKind kind);
-
-// The default integrator's step at the paper's constants: within 1e-3 of the converged apex on
-// the paper's 12 scenes (results/work-precision.md).
-constexpr double kDefaultTimeStep_s = 1.5e-5;
-
-// The default integrator's step for a model: kDefaultTimeStep_s, or less where the model's
-// damping is far from the paper's, each limit continuous in the constants (so that a fit or a
-// study that moves a constant moves the step smoothly):
-// - Lightly damped bending: backward Euler adds to a bending mode of frequency omega a
-//   numerical damping ratio of about omega dt / 2, against the physical omega tau / 2
-//   (tau = b_bend / k_bend, the damper having the spring's form): the share dt / tau is the same
-//   in every mode, and is kept below kBendingDampingShare (the paper's constants have 0.106); a
-//   non-uniform ring's mean tau over its turnings.
-//   A nearly undamped ring is resolved instead, its zig-zag (the fastest mode, omega_max) at
-//   omega_max dt = kUndampedBendingPhase (1.1e-6 s at N = 64: the undamped ring's contacts excite
-//   it, and coarser steps were 5.6e-3 off on the cap at level 2).
-// - The ground: a particle on its Voigt element (omega, zeta) at omega dt <=
-//   kGroundDampingShare zeta (numerical damping three tenths of the physical), or, nearly
-//   undamped, its bounce resolved at omega dt = kGroundBouncePhase (2.1e-7 s at b_ground = 0; at
-//   the old omega dt = 0.18, 1.5e-6 s, the cup at level 3 was 3e-3 off at b_ground = 1 and 7e-3
-//   at 0, a first-order error of 2000 times dt); 3e-6 s at b_ground = 10, the default from
-//   b_ground = 50.
-// - Heavily damped bending (damping ratio zeta_2 of the ring's slowest bending mode, the
-//   ovalling of a free ring, above kDampedRampStart): the error of the push-off grows there by
-//   about five (the first-order error of the cap at level 1 goes from 45 to 100-220 times dt
-//   between zeta_2 = 0.09 and 0.13), so the step falls linearly in zeta_2 from the default to
-//   kDampedStepFactor of it at kDampedRatio, and beyond as 1 / (1 + kDampedStepGain
-//   (zeta_2 - kDampedRatio)) where that is the smaller (b_bend above 1.7e-3 for the paper's ring).
-// At the paper's constants none binds. The damping table of results/work-precision.md measures
-// each; the constants were set from dense sweeps (b_bend: 30 values from 0 to 1e-3; b_ground:
-// 12 from 0 to 1e4) on the 12 scenes, each against a reference at an eighth of the step.
-inline constexpr double kGroundDampingShare = 0.6;
-inline constexpr double kGroundBouncePhase = 0.025;
-inline constexpr double kUndampedBendingPhase = 0.04;
-inline constexpr double kBendingDampingShare = 0.125;
-inline constexpr double kDampedRampStart = 0.08;
-inline constexpr double kDampedRatio = 0.1;
-inline constexpr double kDampedStepFactor = 0.2;
-inline constexpr double kDampedStepGain = 3.0;
-// The damping ratio of the ring's ovalling mode (n = 2 of a free ring: omega_2 = 6 / sqrt(5)
-// sqrt(R_flex / (rho A)) / R^2; the damper has the spring's form, so zeta_2 = omega_2 b / (2 k)).
-// A non-uniform ring: the stiffest turning on the lightest particle, the most damped ratio.
-double ovalling_damping_ratio(const Model& model);
-// The heavy-damping limit alone, for a ring whose ovalling mode has damping ratio zeta_2.
-double heavy_damping_step(double ovalling_ratio);
-double default_time_step(const Model& model);
 
 struct RunOptions {
     IntegratorKind integrator = IntegratorKind::implicit;
@@ -109,9 +65,6 @@ struct RunOptions {
     // (with self_contact off) only to time the feature against nothing (bench).
     bool watch_self_clearance = true;
 };
-
-inline constexpr double kLookAheadStepFactor = 4;
-inline constexpr double kLookAheadMargin_m = 2e-3;
 
 enum class RunStatus { ok, unstable };
 
