@@ -25,13 +25,8 @@ std::string PhysicalConstants::validate() const {
     std::ostringstream out;
     check(out, diameter_m > 0, "diameter_m", diameter_m, "positive");
     check(out, mass_kg > 0, "mass_kg", mass_kg, "positive");
-    check(out, flexural_rigidity_Nm2 > 0, "flexural_rigidity_Nm2", flexural_rigidity_Nm2,
-          "positive");
-    check(out, bend_damping_Nm2s >= 0, "bend_damping_Nm2s", bend_damping_Nm2s, "non-negative");
-    check(out, ground_stiffness_N_per_m > 0, "k_ground", ground_stiffness_N_per_m, "positive");
-    check(out, ground_damping_Ns_per_m >= 0, "b_ground", ground_damping_Ns_per_m, "non-negative");
-    check(out, mu_static >= 0, "mu_static", mu_static, "non-negative");
-    check(out, mu_kinetic >= 0, "mu_kinetic", mu_kinetic, "non-negative");
+    for (const UserConstant& row : user_constants())
+        check(out, row.valid(row.value(*this)), row.name, row.value(*this), row.rule().c_str());
     check(out, mu_kinetic <= mu_static, "mu_kinetic", mu_kinetic,
           "at most mu_static (kinetic friction cannot exceed static)");
     check(out, gravity_m_per_s2 > 0, "gravity_m_per_s2", gravity_m_per_s2, "positive");
@@ -91,37 +86,69 @@ PhysicalConstants with_paper_bending(PhysicalConstants constants, double k_bend_
     return constants;
 }
 
+const std::vector<UserConstant>& user_constants() {
+    static const std::vector<UserConstant> table = {
+        {"k_bend", "N m/rad", &PhysicalConstants::flexural_rigidity_Nm2, kPaperEdge_m, 0, true,
+         "bending stiffness at N = 64 (R_flex / l)"},
+        {"b_bend", "N m s/rad", &PhysicalConstants::bend_damping_Nm2s, kPaperEdge_m, 0, false,
+         "bending damping at N = 64"},
+        {"k_ground", "N/m", &PhysicalConstants::ground_stiffness_N_per_m, 1, 0, true,
+         "ground stiffness per particle at N = 64"},
+        {"b_ground", "N s/m", &PhysicalConstants::ground_damping_Ns_per_m, 1, 0, false,
+         "ground damping per particle at N = 64"},
+        {"mu_static", "", &PhysicalConstants::mu_static, 1, 0, false, "static friction coefficient"},
+        {"mu_kinetic", "", &PhysicalConstants::mu_kinetic, 1, 0, false,
+         "kinetic friction coefficient (at most mu_static)"},
+    };
+    return table;
+}
+
+std::string UserConstant::flag() const {
+    std::string flag = std::string("--") + name;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    return flag;
+}
+
+std::string UserConstant::rule() const {
+    if (minimum == 0) return minimum_open ? "positive" : "non-negative";
+    std::ostringstream out;
+    out << (minimum_open ? "above " : "at least ") << minimum;
+    return out.str();
+}
+
+bool UserConstant::valid(double v) const {
+    return std::isfinite(v) && (minimum_open ? v > minimum : v >= minimum);
+}
+
+const UserConstant& user_constant(const std::string& name) {
+    for (const UserConstant& row : user_constants())
+        if (name == row.name) return row;
+    std::string known;
+    for (const UserConstant& row : user_constants()) known += (known.empty() ? "" : ", ") + std::string(row.name);
+    throw InputError("unknown constant '" + name + "' (" + known + ")");
+}
+
 const std::vector<std::string>& constant_names() {
-    static const std::vector<std::string> names = {"k_bend",   "b_bend",    "k_ground",
-                                                   "b_ground", "mu_static", "mu_kinetic"};
+    static const std::vector<std::string> names = [] {
+        std::vector<std::string> out;
+        for (const UserConstant& row : user_constants()) out.emplace_back(row.name);
+        return out;
+    }();
     return names;
 }
 
 bool is_constant_name(const std::string& name) {
-    for (const std::string& n : constant_names())
-        if (n == name) return true;
+    for (const UserConstant& row : user_constants())
+        if (name == row.name) return true;
     return false;
 }
 
 double constant_value(const PhysicalConstants& c, const std::string& name) {
-    if (name == "k_bend") return c.flexural_rigidity_Nm2 / kPaperEdge_m;
-    if (name == "b_bend") return c.bend_damping_Nm2s / kPaperEdge_m;
-    if (name == "k_ground") return c.ground_stiffness_N_per_m;
-    if (name == "b_ground") return c.ground_damping_Ns_per_m;
-    if (name == "mu_static") return c.mu_static;
-    if (name == "mu_kinetic") return c.mu_kinetic;
-    throw InputError("unknown constant '" + name +
-                     "' (k_bend, b_bend, k_ground, b_ground, mu_static, mu_kinetic)");
+    return user_constant(name).value(c);
 }
 
 void set_constant(PhysicalConstants& c, const std::string& name, double value) {
-    if (name == "k_bend") c = with_paper_bending(c, value, constant_value(c, "b_bend"));
-    else if (name == "b_bend") c = with_paper_bending(c, constant_value(c, "k_bend"), value);
-    else if (name == "k_ground") c.ground_stiffness_N_per_m = value;
-    else if (name == "b_ground") c.ground_damping_Ns_per_m = value;
-    else if (name == "mu_static") c.mu_static = value;
-    else if (name == "mu_kinetic") c.mu_kinetic = value;
-    else (void)constant_value(c, name);  // the error for an unknown name
+    user_constant(name).set(c, value);
 }
 
 Model make_model(const PhysicalConstants& constants, int particles) {

@@ -73,8 +73,31 @@ struct PhysicalConstants {
 PhysicalConstants with_paper_bending(PhysicalConstants constants, double k_bend_at_64,
                                      double b_bend_at_64);
 
-// The constants a user names (command line, Python, calibration, studies): k_bend, b_bend,
-// k_ground, b_ground (on the paper's particle, as the paper gives them), mu_static, mu_kinetic.
+// The table of the constants a user names, one row each, as MuJoCo lists its options once: the
+// command line's flags (--k-bend), constants files, the Python keywords, studies, calibration,
+// the validation's messages and the README's table (`ringjump constants`) all read it here, so a
+// new constant is one row (plus its law). Values are in the paper's terms: k_bend, b_bend,
+// k_ground and b_ground on the paper's particle (kPaperEdge_m), as the paper gives them.
+struct UserConstant {
+    const char* name;         // its key in files and Python; the flag is --name with - for _
+    const char* unit;         // of the value as given
+    double PhysicalConstants::*field;  // where it lives
+    double field_per_value;   // field = value * field_per_value
+    double minimum;           // valid: value > minimum (open) or >= minimum
+    bool minimum_open;
+    const char* description;
+    [[nodiscard]] double value(const PhysicalConstants& c) const { return c.*field / field_per_value; }
+    void set(PhysicalConstants& c, double v) const { c.*field = v * field_per_value; }
+    [[nodiscard]] double default_value() const { return value(PhysicalConstants{}); }
+    [[nodiscard]] std::string flag() const;      // --k-bend
+    [[nodiscard]] std::string rule() const;      // "positive", "non-negative"
+    [[nodiscard]] bool valid(double v) const;    // finite and within the range
+};
+const std::vector<UserConstant>& user_constants();
+// The row of `name`; InputError listing the names for any other.
+const UserConstant& user_constant(const std::string& name);
+
+// The names of the table's rows, in order: k_bend, b_bend, k_ground, b_ground, mu_static, mu_kinetic.
 const std::vector<std::string>& constant_names();
 bool is_constant_name(const std::string& name);
 // Reads or sets one by name; InputError for any other name.
