@@ -27,6 +27,7 @@
 #include <ringjump/sim/model/version.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include <ringjump/sim/io/reports.hpp>
 #include <ringjump/sim/io/shape_files.hpp>
 
@@ -35,6 +36,9 @@ namespace {
 using ringjump::InputError;
 using Json = nlohmann::ordered_json;
 using ringjump::outcome_json;
+using ringjump::commands::add_outline_options;
+using ringjump::commands::ConstantOptions;
+using ringjump::commands::RingOptions;
 
 constexpr int kExitInternal = 1;
 constexpr int kExitBadInput = 2;
@@ -52,114 +56,6 @@ int report(int code, const std::string& what) {
     std::cerr << "ringjump: error: " << what << "\n";
     return code;
 }
-
-// Constants a user may override, in the paper's units (k_bend, b_bend at N = 64), over a
-// constants file's.
-struct ConstantOptions {
-    std::optional<double> k_bend, b_bend, k_ground, b_ground, mu_static, mu_kinetic;
-    std::string file;
-
-    void add_to(CLI::App& app) {
-        add_file_to(app);
-        app.add_option("--k-bend", k_bend, "bending stiffness at N = 64 [N m/rad] (paper 0.1417)");
-        app.add_option("--b-bend", b_bend, "bending damping at N = 64 [N m s/rad] (paper 2e-5)");
-        app.add_option("--k-ground", k_ground, "ground stiffness per particle at N = 64 [N/m] (1e6)");
-        app.add_option("--b-ground", b_ground, "ground damping per particle at N = 64 [N s/m] (1e3)");
-        app.add_option("--mu-static", mu_static, "static friction coefficient (0.5)");
-        app.add_option("--mu-kinetic", mu_kinetic, "kinetic friction coefficient (0.3)");
-    }
-    void add_file_to(CLI::App& app) {
-        app.add_option("--constants", file,
-                       "a constants file (calibrate --save, or by hand); explicit flags win");
-    }
-
-    [[nodiscard]] ringjump::commands::ConstantsChoice choice() const {
-        ringjump::commands::ConstantsChoice c;
-        c.file = file;
-        const std::pair<const char*, const std::optional<double>&> given[] = {
-            {"k_bend", k_bend},       {"b_bend", b_bend},       {"k_ground", k_ground},
-            {"b_ground", b_ground},   {"mu_static", mu_static}, {"mu_kinetic", mu_kinetic}};
-        for (const auto& [name, value] : given)
-            if (value) c.flags[name] = *value;
-        return c;
-    }
-};
-
-// The ring on the command line (ring.hpp): a preset or a ring file, and parts over it.
-struct RingOptions {
-    std::string ring;
-    ringjump::RingDescription parts;
-
-    void add_to(CLI::App& app) {
-        app.add_option("--ring", ring,
-                       "the ring: a preset (paper), an example (ring-stainless-150mm, ring-paper-servo-battery) "
-                       "or a ring file (.json, or any file with a \"ring\" section); the parts below win");
-        app.add_option("--diameter", parts.diameter_m, "ring diameter [m] (paper 0.1)");
-        app.add_option("--mass", parts.mass_kg, "ring mass [kg] (paper 0.0046)");
-        app.add_option("--flexural-rigidity", parts.flexural_rigidity_Nm2,
-                       "R_flex = E I of the strip [N m^2] (paper 6.95e-4)");
-        app.add_option("--youngs-modulus", parts.youngs_modulus_Pa,
-                       "instead of R_flex, with --width and --thickness: E [Pa] (R_flex = E w t^3 / 12)");
-        app.add_option("--width", parts.width_m, "strip width [m] (with --youngs-modulus)");
-        app.add_option("--thickness", parts.thickness_m,
-                       "strip thickness [m]: its surface strain and self-contact gap (paper 1.5e-4)");
-        app.add_option("--yield-strain", parts.yield_strain, "the strain at which the strip yields (6.8e-3)");
-        app.add_option("--yield-stress", parts.yield_stress_Pa,
-                       "instead of the strain, with --youngs-modulus: the yield stress [Pa]");
-        app.add_option("--segment", segments,
-                       "a stretch unlike the strip, FROM:TO:RIGIDITY:MASS: arc positions (fractions of "
-                       "the circumference from particle 0, counter-clockwise) and the factors on the "
-                       "strip's rigidity and mass per length there (may be repeated; damping_factor in a ring file)");
-        app.add_option("--payload", payloads,
-                       "a point mass AT:KG at an arc position (a fraction of the circumference; may be repeated)");
-    }
-    // The command line's ring: InputError for a bad preset name or ring file.
-    [[nodiscard]] ringjump::RingDescription description() const {
-        const ringjump::RingDescription base = ring.empty() ? ringjump::RingDescription{}
-                                                            : ringjump::read_ring_argument(ring);
-        ringjump::RingDescription given = parts;
-        if (!segments.empty()) {
-            given.segments.emplace();
-            for (const std::string& text : segments) {
-                const std::vector<double> v = fields("--segment", text, 4, "FROM:TO:RIGIDITY:MASS");
-                given.segments->push_back({v[0], v[1], v[2], 1.0, v[3]});
-            }
-        }
-        if (!payloads.empty()) {
-            given.payloads.emplace();
-            for (const std::string& text : payloads) {
-                const std::vector<double> v = fields("--payload", text, 2, "AT:KG");
-                given.payloads->push_back({v[0], v[1]});
-            }
-        }
-        return ringjump::ring_over(base, given);
-    }
-
-private:
-    std::vector<std::string> segments, payloads;
-
-    // "a:b:c" as `count` numbers, or InputError saying the form.
-    static std::vector<double> fields(const char* flag, const std::string& text, std::size_t count,
-                                      const char* form) {
-        std::vector<double> out;
-        std::size_t start = 0;
-        while (true) {
-            const std::size_t end = text.find(':', start);
-            const std::string item = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
-            const std::optional<double> value = ringjump::parse_finite_number(item);
-            if (!value)
-                throw ringjump::InputError(std::string(flag) + " " + text + ": '" + item +
-                                           "' is not a number (expected " + form + ")");
-            out.push_back(*value);
-            if (end == std::string::npos) break;
-            start = end + 1;
-        }
-        if (out.size() != count)
-            throw ringjump::InputError(std::string(flag) + " " + text + ": expected " + form + ", " +
-                                       std::to_string(count) + " numbers separated by ':'");
-        return out;
-    }
-};
 
 struct SimulateOptions {
     ringjump::SceneRequest scene;
@@ -214,20 +110,6 @@ void print_resample(const Json& r) {
               << std::setprecision(6) << r["scale"].get<double>() << std::setprecision(4)
               << "; particles at most " << r["max_distance_m"].get<double>() * 1e3
               << " mm from the outline; stored energy " << r["stored_energy_J"].get<double>() << " J\n";
-}
-
-// --resample, --units, --smooth: how a file of coordinates is taken (every command that takes one).
-void add_outline_options(CLI::App& command, ringjump::SceneRequest& scene) {
-    command.add_flag("--resample", scene.resample,
-                     "take a .csv shape as an outline: any closed trace of 8 or more points, any "
-                     "spacing, either direction; N particles (--particles, default 64) at equal arc "
-                     "length, scaled to the circumference pi d if within 2 %");
-    command.add_option("--units", scene.units, "units of a .csv shape's coordinates")
-        ->check(CLI::IsMember({"m", "mm"}))
-        ->capture_default_str();
-    command.add_option("--smooth", scene.smooth_m,
-                       "with --resample: smooth a noisy trace over arc length with a Gaussian of this "
-                       "width (standard deviation) [m], before scaling and resampling");
 }
 
 // The options as typed, checked before anything is built (the library's checks name no option).
