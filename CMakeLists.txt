@@ -136,9 +136,9 @@ if(RINGJUMP_MPI)
   target_link_libraries(ringjump_optim PRIVATE MPI::MPI_CXX)
 endif()
 
-add_executable(ringjump tools/cli/ringjump.cpp tools/cli/options.cpp tools/cli/reproduce.cpp tools/cli/bench.cpp tools/cli/optimize.cpp
-  tools/cli/calibrate.cpp tools/cli/render.cpp tools/cli/figures.cpp tools/cli/fit_threads.cpp
-  tools/cli/sensitivity.cpp tools/cli/constants_choice.cpp tools/cli/predict.cpp)
+add_executable(ringjump tools/cli/ringjump.cpp tools/cli/options.cpp tools/cli/simulate.cpp tools/cli/reproduce.cpp
+  tools/cli/bench.cpp tools/cli/optimize.cpp tools/cli/calibrate.cpp tools/cli/render.cpp tools/cli/figures.cpp
+  tools/cli/fit_threads.cpp tools/cli/sensitivity.cpp tools/cli/constants_choice.cpp tools/cli/predict.cpp)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)
 # The figure scripts the program runs, beside it as they are installed (tools/cli/figures.cpp).
 set(figure_scripts tools/plots/render.py tools/plots/plot_calibration.py tools/plots/plot_reproduction.py

@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -27,6 +28,7 @@
 #include <ringjump/sim/model/version.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 
 namespace ringjump::commands {
 
@@ -818,6 +820,30 @@ int bench(const BenchOptions& options) {
     prepare_output_folder(options.results_dir, "--results");
     if (options.stress) return stress_suite(options);
     return work_precision(options);
+}
+
+void setup_bench(CLI::App& app) {
+    auto o = std::make_shared<BenchOptions>();
+    CLI::App* command = app.add_subcommand(
+        "bench", "run time against error over the paper's scenes (or --stress: the stability suite)");
+    const auto ring = add_constants_file_and_ring(*command, o->constants.file);
+    command->add_option("--scenes", o->scenes, "SHAPE:LEVEL,... (default: the 12 paper scenes)");
+    command->add_option("--results", o->results_dir, "output folder")->capture_default_str();
+    command->add_flag("--quick", o->quick, "a few settings only (a smoke test)");
+    command->add_flag("--stress", o->stress, "the stability stress suite");
+    command->add_flag("--self-contact-cost", o->self_contact_cost,
+                      "time the scenes with and without self-contact (prints; writes nothing)");
+    command->add_option("--runs", o->stress_runs, "random cases of the stress suite")
+        ->capture_default_str();
+    command->add_option("--seed", o->seed, "seed of the stress suite")->capture_default_str();
+    command->add_option("--baseline", o->baseline,
+                        "a ringjump program of an earlier commit, timed on the same scenes");
+    examples(*command, {"bench --quick", "bench --scenes dish:3,cap:1 --results bench-out",
+                        "bench --stress --runs 30"});
+    on_run(*command, [o, ring] {
+        o->constants.ring = ring->description();
+        return bench(*o);
+    });
 }
 
 }  // namespace ringjump::commands

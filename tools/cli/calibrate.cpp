@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -24,6 +25,7 @@
 #include <ringjump/sim/model/version.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 
 namespace ringjump::commands {
 
@@ -515,6 +517,49 @@ int calibrate(const CalibrateOptions& o) {
         print_summary(data, fit, cv);
     if (!o.save.empty() && !o.json) std::cout << "saved the fit to " << o.save << " (use it with --constants)\n";
     return 0;
+}
+
+void setup_calibrate(CLI::App& app) {
+    auto o = std::make_shared<CalibrateOptions>();
+    auto ring = std::make_shared<RingOptions>();
+    CLI::App* command = app.add_subcommand(
+        "calibrate", "fit the model's constants (and the presets' dent widths) to measured heights");
+    command->add_option("--data", o->data,
+                        "CSV: shape, level or stored_energy_J, height_mm, [sigma_mm]; or JSON: "
+                        "{\"ring\": {...}, \"measurements\": [{\"shape\": ..., \"level\": ..., "
+                        "\"height_mm\": ...}]} (default: the paper's Table I)");
+    ring->add_to(*command);
+    command->add_option("--params", o->parameters,
+                        "comma-separated: k_bend, b_bend, k_ground, b_ground, mu_static, "
+                        "mu_kinetic, SHAPE.width (default b_bend and the four presets' .width)");
+    command->add_option("--prior", o->priors,
+                        "NAME=WIDTH,...: a Gaussian prior on ln NAME about its start (the paper's) "
+                        "value, WIDTH the std dev of ln NAME (1: a factor e); NAME must be fitted");
+    command->add_option("--loss", o->loss, "none, huber, cauchy or soft_l1 (scale one sigma)")
+        ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}))
+        ->capture_default_str();
+    command->add_option("--relative-step", o->relative_step,
+                        "central-difference step, relative")->capture_default_str();
+    command->add_option("--max-iterations", o->max_iterations, "Ceres iterations")
+        ->capture_default_str();
+    command->add_option("--particles", o->particles, "particle count")->capture_default_str();
+    command->add_option("--dt", o->dt_s,
+                        "time step [s] (default: each model's own, 1.5e-5 at the paper's constants, less for a nearly undamped or a heavily damped ring)");
+    command->add_option("--threads", o->threads, "OpenMP threads (0: all cores)");
+    command->add_flag("--no-cv", o->no_cv, "skip the cross-validation refits");
+    command->add_flag("--json", o->json, "print one JSON object instead of the summary");
+    command->add_flag("--quiet", o->quiet, "no progress lines");
+    command->add_option("--save", o->save,
+                        "write the fit as a constants file (FIT.json) for --constants elsewhere");
+    command->add_option("--results", o->results_dir,
+                        "write calibration.md and calibration.json here (with a step scan)");
+    examples(*command, {"calibrate --save fit.json", "calibrate --data my-heights.csv --params b_bend,k_ground",
+                        "calibrate --params b_bend,b_ground --prior b_ground=1",
+                        "calibrate --results results --quiet"});
+    on_run(*command, [o, ring] {
+        o->ring = ring->description();
+        return calibrate(*o);
+    });
 }
 
 }  // namespace ringjump::commands

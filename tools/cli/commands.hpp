@@ -1,4 +1,4 @@
-// The subcommands of the ringjump program beyond `simulate`, each a function of its options.
+// The subcommands of the ringjump program: each one's setup, and those beyond `simulate` as functions.
 #pragma once
 
 #include <cstdint>
@@ -14,7 +14,25 @@
 #include <ringjump/sim/io/scene.hpp>
 #include <ringjump/sim/run/simulate.hpp>
 
+namespace CLI {
+class App;
+}
+
 namespace ringjump::commands {
+
+// Each adds its subcommand to the program (ringjump.cpp): the options, the help's examples, and
+// the callback that runs the command and keeps its exit code (options.hpp, on_run).
+void setup_simulate(CLI::App& app);
+void setup_reproduce(CLI::App& app);
+void setup_fit_presets(CLI::App& app);
+void setup_bench(CLI::App& app);
+void setup_optimize(CLI::App& app);
+void setup_calibrate(CLI::App& app);
+void setup_render(CLI::App& app);
+void setup_fit_threads(CLI::App& app);
+void setup_sensitivity(CLI::App& app);
+void setup_predict(CLI::App& app);
+void setup_merge(CLI::App& app);
 
 // A resampled outline's notes (turned round, scaled: the scene's `resample`), said on stderr.
 inline void say_resample_notes(const Scene& scene) {

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include <ringjump/sim/model/errors.hpp>
@@ -16,6 +17,7 @@
 #include <ringjump/sim/shapes/threads.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include <ringjump/sim/io/reports.hpp>
 #include <ringjump/optim/search/thread_fit.hpp>
 
@@ -175,6 +177,39 @@ int fit_threads(const FitThreadsOptions& o) {
                       << "): " << t.length_m * 1e3 << " mm, " << t.tension_N << " N\n";
     }
     return 0;
+}
+
+void setup_fit_threads(CLI::App& app) {
+    auto o = std::make_shared<FitThreadsOptions>();
+    auto model = std::make_shared<ModelOptions>();
+    CLI::App* command = app.add_subcommand(
+        "fit-threads", "the thread layout whose held shape comes nearest a shape, both jumped");
+    command->add_option("--shape", o->scene.shape, "a preset or a shape file")->required();
+    add_scene_options(*command, o->scene);
+    command->add_option("--count", o->count, "threads, 2 to 6")
+        ->check(CLI::Range(2, 6))->capture_default_str();
+    command->add_option("--start", o->start,
+                        "a start layout u:ratio,u:ratio,... (may be repeated; tried first)");
+    command->add_option("--starts", o->starts,
+                        "starts in all: the given, then symmetric layouts, then random ones")
+        ->check(CLI::Range(1, 1000))->capture_default_str();
+    command->add_option("--seed", o->seed, "seed of the random starts")->capture_default_str();
+    command->add_option("--threads", o->threads, "threads over the starts (0: all cores)")
+        ->capture_default_str();
+    command->add_option("--iterations", o->iterations, "Ceres iterations per start")
+        ->capture_default_str();
+    command->add_option("--dt", o->dt_s, "time step of the two jumps [s]")->capture_default_str();
+    command->add_flag("--full", o->full, "the flight step by step");
+    command->add_option("--out", o->out, "write the layout as a shape file (.json)");
+    command->add_flag("--json", o->json, "print one JSON object");
+    model->add_to(*command);
+    examples(*command, {"fit-threads --shape dish --level 3 --count 4",
+                        "fit-threads --shape results/optimal-level3.json --out held.json"});
+    on_run(*command, [o, model] {
+        // The ring the held shape is for: the flags', over the shape file's own (as simulate).
+        o->constants = model->choice(o->scene.shape);
+        return fit_threads(*o);
+    });
 }
 
 }  // namespace ringjump::commands

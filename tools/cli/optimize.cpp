@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <memory>
 #include <sstream>
 
 #include <ringjump/optim/parallel/batch.hpp>
@@ -21,6 +22,7 @@
 #include <ringjump/sim/model/version.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 
 namespace ringjump::commands {
 
@@ -232,6 +234,47 @@ int optimize(const OptimizeOptions& o) {
         print_summary(problem, result, dish);
     }
     return 0;
+}
+
+void setup_optimize(CLI::App& app) {
+    auto o = std::make_shared<OptimizeOptions>();
+    CLI::App* command = app.add_subcommand(
+        "optimize", "search shapes at a fixed stored energy for the highest jump or the best "
+        "energy conversion (the main job)");
+    const auto ring = add_constants_file_and_ring(*command, o->constants.file);
+    command->add_option("--problem", o->problem,
+                        "problem file, or an embedded one: optimize-level1|2|3")
+        ->capture_default_str();
+    command->add_option("--objective", o->objective,
+                        "height, conversion or distance (sideways, at the apex; overrides the problem)")
+        ->check(CLI::IsMember({"height", "conversion", "distance"}));
+    command->add_option("--min-height", o->min_height_m,
+                        "distance: the apex a jump must reach [m] (the farthest jump at a height)");
+    command->add_option("--algorithm", o->global,
+                        "global stage: cmaes, crs2, direct-l, isres, esch or none");
+    command->add_option("--local", o->local, "local polish: bobyqa, cobyla, sbplx, neldermead or none");
+    command->add_option("--evals", o->evaluations, "evaluations per start, both stages");
+    command->add_option("--starts", o->starts, "independent seeded starts");
+    command->add_option("--seed", o->seed, "seed of the search");
+    command->add_option("--threads", o->threads, "OpenMP threads (0: all cores)");
+    command->add_option("--time-limit", o->time_limit_s, "stop after this wall time [s]");
+    command->add_option("--target", o->target, "stop a start once its best reaches this score");
+    command->add_option("--checkpoint", o->checkpoint,
+                        "save progress here; an existing file is resumed from");
+    command->add_option("--out", o->out, "write the best shape as a shape file (.json)");
+    command->add_option("--trace", o->trace, "write every evaluation (CSV)");
+    command->add_flag("--json", o->json, "print one JSON object instead of the summary");
+    command->add_flag("--quiet", o->quiet, "no progress bar");
+    command->add_option("--interrupt-after", o->interrupt_after,
+                        "testing: stop as an interrupt would after N new evaluations")
+        ->group("");
+    examples(*command, {"optimize", "optimize --objective conversion --json",
+                        "optimize --problem optimize-threads-level3 --out best.json "
+                        "--checkpoint run.ckpt"});
+    on_run(*command, [o, ring] {
+        o->constants.ring = ring->description();
+        return optimize(*o);
+    });
 }
 
 }  // namespace ringjump::commands

@@ -1,13 +1,18 @@
-// The command line's shared parts (options.hpp): options several subcommands take.
+// The command line's shared parts (options.hpp): options several subcommands take, and callbacks.
 
 #include "options.hpp"
 
+#include <utility>
+
 #include <ringjump/sim/io/csv.hpp>
+#include <ringjump/sim/io/problem.hpp>
 #include <ringjump/sim/model/errors.hpp>
 
 namespace ringjump::commands {
 
 namespace {
+
+int ran_code = 0;
 
 // "a:b:c" as `count` numbers, or InputError saying the form.
 std::vector<double> fields(const char* flag, const std::string& text, std::size_t count, const char* form) {
@@ -32,6 +37,29 @@ std::vector<double> fields(const char* flag, const std::string& text, std::size_
 
 }  // namespace
 
+void on_run(CLI::App& command, std::function<int()> run) {
+    command.callback([run = std::move(run)] { ran_code = run(); });
+}
+
+int exit_code() { return ran_code; }
+
+void examples(CLI::App& command, std::initializer_list<const char*> lines) {
+    std::string text = "Examples:";
+    for (const char* line : lines) text.append("\n  ringjump ").append(line);
+    command.footer(text);
+}
+
+void add_constants_file(CLI::App& command, std::string& file) {
+    command.add_option("--constants", file, "a constants file (calibrate --save, or by hand)");
+}
+
+std::shared_ptr<RingOptions> add_constants_file_and_ring(CLI::App& command, std::string& file) {
+    add_constants_file(command, file);
+    auto ring = std::make_shared<RingOptions>();
+    ring->add_to(command);
+    return ring;
+}
+
 void add_outline_options(CLI::App& command, SceneRequest& scene) {
     command.add_flag("--resample", scene.resample,
                      "take a .csv shape as an outline: any closed trace of 8 or more points, any "
@@ -43,6 +71,13 @@ void add_outline_options(CLI::App& command, SceneRequest& scene) {
     command.add_option("--smooth", scene.smooth_m,
                        "with --resample: smooth a noisy trace over arc length with a Gaussian of this "
                        "width (standard deviation) [m], before scaling and resampling");
+}
+
+void add_scene_options(CLI::App& command, SceneRequest& scene) {
+    command.add_option("--energy", scene.energy_J, "stored energy above the circle [J]");
+    command.add_option("--level", scene.level, "the paper's energy level 1, 2 or 3");
+    command.add_option("--particles", scene.particles, "particle count N");
+    add_outline_options(command, scene);
 }
 
 void ConstantOptions::add_to(CLI::App& app) {
@@ -112,6 +147,18 @@ RingDescription RingOptions::description() const {
         }
     }
     return ring_over(base, given);
+}
+
+void ModelOptions::add_to(CLI::App& command) {
+    constants.add_to(command);
+    ring.add_to(command);
+}
+
+ConstantsChoice ModelOptions::choice(const std::string& shape) const {
+    ConstantsChoice c = constants.choice();
+    c.ring = ring.description();
+    c.problem_ring = ring_of_shape(shape);
+    return c;
 }
 
 }  // namespace ringjump::commands

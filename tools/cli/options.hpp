@@ -1,7 +1,10 @@
-// The command line's shared parts: the options several subcommands take.
+// The command line's shared parts: exit codes, the options several subcommands take, and callbacks.
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <functional>
+#include <initializer_list>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,8 +16,28 @@
 
 namespace ringjump::commands {
 
+// The program's exit codes (ringjump.cpp says which is which).
+constexpr int kExitInternal = 1;
+constexpr int kExitBadInput = 2;
+constexpr int kExitUnstable = 3;
+constexpr int kExitOutput = 4;
+
+// The subcommand's callback runs the command and keeps its exit code for main (exit_code()).
+void on_run(CLI::App& command, std::function<int()> run);
+// The exit code of the subcommand that ran; 0 if none did.
+int exit_code();
+
+// Two or three examples at the end of a command's --help.
+void examples(CLI::App& command, std::initializer_list<const char*> lines);
+
+// --constants FILE alone, for a command that takes no flag per constant.
+void add_constants_file(CLI::App& command, std::string& file);
+
 // --resample, --units, --smooth: how a file of coordinates is taken (every command that takes one).
 void add_outline_options(CLI::App& command, SceneRequest& scene);
+
+// --energy, --level, --particles and the outline's options: the scene of a command beyond simulate.
+void add_scene_options(CLI::App& command, SceneRequest& scene);
 
 // Constants a user may override, in the paper's units (k_bend, b_bend at N = 64), over a
 // constants file's.
@@ -38,6 +61,19 @@ struct RingOptions {
 
 private:
     std::vector<std::string> segments, payloads;
+};
+
+// --constants FILE, then the ring's options, kept for the callback (it sets the constants' ring).
+std::shared_ptr<RingOptions> add_constants_file_and_ring(CLI::App& command, std::string& file);
+
+// The constants and the ring of a command on one shape (simulate, fit-threads).
+struct ModelOptions {
+    ConstantOptions constants;
+    RingOptions ring;
+
+    void add_to(CLI::App& command);
+    // The flags' ring over the shape file's own: InputError for a bad file or ring.
+    [[nodiscard]] ConstantsChoice choice(const std::string& shape) const;
 };
 
 }  // namespace ringjump::commands

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include <ringjump/optim/parallel/batch.hpp>
@@ -15,6 +16,7 @@
 #include <ringjump/sim/model/version.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 
 namespace ringjump::commands {
 
@@ -76,6 +78,27 @@ int predict(const PredictOptions& o) {
                 p.q95_m * 1e3);
     if (o.quantile) std::printf("quantile %g  %.1f mm\n", *o.quantile, *p.quantile_m * 1e3);
     return 0;
+}
+
+void setup_predict(CLI::App& app) {
+    auto o = std::make_shared<PredictOptions>();
+    CLI::App* command = app.add_subcommand(
+        "predict", "a shape's apex over a fit's posterior: mean, spread and quantiles");
+    command->add_option("--shape", o->scene.shape, "oval, cap, cup, peanut, dish or a shape file")
+        ->capture_default_str();
+    add_scene_options(*command, o->scene);
+    command->add_option("--constants", o->constants, "the fit's constants file (calibrate --save)")
+        ->required();
+    command->add_option("--samples", o->samples, "posterior samples")->capture_default_str();
+    command->add_option("--seed", o->seed, "seed of the samples")->capture_default_str();
+    command->add_option("--quantile", o->quantile, "also report this quantile (0 to 1)");
+    command->add_option("--dt", o->dt_s,
+                        "time step [s] (default: each draw's own, 1.5e-5 at the paper's constants, less for a nearly undamped or a heavily damped ring)");
+    command->add_option("--threads", o->threads, "OpenMP threads (0: all cores)");
+    command->add_flag("--json", o->json, "print the prediction as JSON");
+    examples(*command, {"predict --shape dish --level 3 --constants fit.json",
+                        "predict --shape best.json --constants fit.json --samples 1000 --quantile 0.1 --json"});
+    on_run(*command, [o] { return predict(*o); });
 }
 
 }  // namespace ringjump::commands

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <string>
 
 #include <ringjump/sim/model/errors.hpp>
@@ -17,6 +18,7 @@
 #include <ringjump/sim/run/simulate.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include <ringjump/sim/io/reports.hpp>
 #include <ringjump/sim/io/shape_files.hpp>
 
@@ -63,6 +65,32 @@ int render(const RenderOptions& o) {
                   << " mm; wrote strip.png, jump.gif, force.png, energies.png, shape.png and the "
                      "recording into " << o.out_dir << "\n";
     return 0;
+}
+
+void setup_render(CLI::App& app) {
+    auto o = std::make_shared<RenderOptions>();
+    CLI::App* command = app.add_subcommand(
+        "render", "simulate one jump and draw it: strip, animation, force, energies, shape");
+    const auto ring = add_constants_file_and_ring(*command, o->constants.file);
+    command->add_option("--shape", o->scene.shape,
+                        "oval, cap, cup, peanut, dish, a shape problem (.json) or coordinates (.csv)")
+        ->capture_default_str();
+    add_scene_options(*command, o->scene);
+    command->add_option("--out", o->out_dir, "folder for the figures and the recording")
+        ->capture_default_str();
+    command->add_option("--title", o->title, "title of the figures (default: the shape)");
+    command->add_option("--dt", o->dt_s, "time step [s]")->capture_default_str();
+    command->add_option("--record-every", o->record_every, "steps between recorded frames")
+        ->capture_default_str();
+    command->add_flag("--no-self-contact", o->no_self_contact,
+                      "no self-contact forces: the strip may pass through itself");
+    command->add_flag("--quiet", o->quiet, "no summary line");
+    examples(*command, {"render --shape dish --level 3 --out dish-render",
+                        "render --shape results/optimal-level3.json --out best"});
+    on_run(*command, [o, ring] {
+        o->constants.ring = ring->description();
+        return render(*o);
+    });
 }
 
 }  // namespace ringjump::commands

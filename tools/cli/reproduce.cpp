@@ -10,6 +10,7 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -25,6 +26,7 @@
 #include <ringjump/sim/model/version.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include <ringjump/sim/io/embedded_problems.hpp>
 
 namespace ringjump::commands {
@@ -348,6 +350,27 @@ int reproduce(const ReproduceOptions& options) {
     return 0;
 }
 
+void setup_reproduce(CLI::App& app) {
+    auto o = std::make_shared<ReproduceOptions>();
+    CLI::App* command = app.add_subcommand(
+        "reproduce", "the paper's 12 scenes beside its Tables I and II (OpenMP across scenes)");
+    command->add_flag("--json", o->json, "print one JSON object with a row per scene");
+    add_constants_file(*command, o->constants.file);
+    command->add_option("--results", o->results_dir,
+                        "folder for reproduction.md/.csv ('' to write nothing)")
+        ->capture_default_str();
+    command->add_option("--threads", o->threads, "OpenMP threads (0: all cores)");
+    command->add_option("--dt", o->dt_s, "time step [s]")->capture_default_str();
+    command->add_option("--bands", o->bands,
+                        "a fit's constants file: each scene's 90 % band over its posterior");
+    command->add_option("--samples", o->samples, "posterior draws for --bands")
+        ->capture_default_str();
+    command->add_option("--seed", o->seed, "seed of the draws")->capture_default_str();
+    examples(*command, {"reproduce", "reproduce --json --results ''",
+                        "reproduce --constants fit.json --bands fit.json"});
+    on_run(*command, [o] { return reproduce(*o); });
+}
+
 }  // namespace ringjump::commands
 
 namespace ringjump::commands {
@@ -477,6 +500,17 @@ int fit_presets(const FitPresetsOptions& options) {
     std::cout << "rewrote the presets in " << options.problems_dir
               << "/; rebuild to embed them, then run `ringjump reproduce`\n";
     return 0;
+}
+
+void setup_fit_presets(CLI::App& app) {
+    auto o = std::make_shared<FitPresetsOptions>();
+    CLI::App* command = app.add_subcommand(
+        "fit-presets", "apply the stated rule that fixes each preset's one free parameter, "
+                       "rewriting problems/*.json");
+    command->add_option("--problems", o->problems_dir, "the problems folder")->capture_default_str();
+    command->add_option("--threads", o->threads, "OpenMP threads (0: all cores)");
+    examples(*command, {"fit-presets --problems problems", "fit-presets --problems my-problems --threads 2"});
+    on_run(*command, [o] { return fit_presets(*o); });
 }
 
 }  // namespace ringjump::commands

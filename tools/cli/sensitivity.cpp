@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 
 #include <ringjump/optim/parallel/batch.hpp>
 #include <ringjump/sim/model/errors.hpp>
@@ -16,6 +17,7 @@
 #include <ringjump/optim/sensitivity/sensitivity.hpp>
 
 #include "commands.hpp"
+#include "options.hpp"
 
 namespace ringjump::commands {
 
@@ -142,6 +144,40 @@ int merge(const MergeOptions& o) {
     const std::vector<StudyRow> rows = merge_rows(o.files, study);
     prepare_output_folder(o.results_dir, "--results");
     return finish(study, rows, o.results_dir, o.json);
+}
+
+void setup_sensitivity(CLI::App& app) {
+    auto o = std::make_shared<SensitivityOptions>();
+    CLI::App* command = app.add_subcommand(
+        "sensitivity", "a sensitivity study of the apex height: sweeps, elasticities, Morris, Sobol");
+    const auto ring = add_constants_file_and_ring(*command, o->constants.file);
+    command->add_option("--study", o->study, "study file, or an embedded problems/study-*.json name")
+        ->required();
+    command->add_option("--shard", o->shard, "I/N: run part I of N and write it (join with merge)");
+    command->add_option("--export-design", o->export_design,
+                        "write the study's design to FILE (SALib's row order, numpy.savetxt's text) "
+                        "and run nothing");
+    command->add_option("--results", o->results_dir, "output folder")->capture_default_str();
+    command->add_option("--threads", o->threads, "OpenMP threads (0: all cores)");
+    command->add_flag("--json", o->json, "print the analysis as JSON");
+    command->add_flag("--quiet", o->quiet, "no progress bar");
+    examples(*command, {"sensitivity --study study-dish-sweep",
+                        "sensitivity --study study-dish-sobol --shard 1/4 --results shards",
+                        "sensitivity --study study-dish-sobol --export-design dish-sobol.txt"});
+    on_run(*command, [o, ring] {
+        o->constants.ring = ring->description();
+        return sensitivity(*o);
+    });
+}
+
+void setup_merge(CLI::App& app) {
+    auto o = std::make_shared<MergeOptions>();
+    CLI::App* command = app.add_subcommand("merge", "join the shards of a sensitivity study and analyse it");
+    command->add_option("files", o->files, "the shard files (.csv)")->required();
+    command->add_option("--results", o->results_dir, "output folder")->capture_default_str();
+    command->add_flag("--json", o->json, "print the analysis as JSON");
+    examples(*command, {"merge shards/study-dish-sobol.shard-*-of-4.csv --results study"});
+    on_run(*command, [o] { return merge(*o); });
 }
 
 }  // namespace ringjump::commands
