@@ -212,6 +212,33 @@ struct OutlineKeywords {
     std::optional<double> smooth_m;
 };
 
+// The scene of an (N, 2) array of coordinates, checked in the words of Python's keywords, then
+// built as a file of coordinates is.
+Scene array_scene(const py::object& shape, const SceneRequest& request, const PhysicalConstants& constants) {
+    const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(shape);
+    if (!a || a.ndim() != 2 || a.shape(1) != 2)
+        throw InputError("shape: expected a name, a file, a profile dict, or an (N, 2) array of coordinates");
+    if (request.level || request.energy_J)
+        throw InputError("an array of coordinates fixes its own stored energy; drop the energy/level");
+    (void)metres_per_unit(request.units, "units");  // before the size, as a file's
+    const py::ssize_t limit = request.resample ? kMaxOutlinePoints : kMaxParticles;
+    if (a.shape(0) > limit)
+        throw InputError("the array has " + std::to_string(a.shape(0)) + " points, above the limit of " +
+                         std::to_string(limit) + (request.resample ? "" : " particles (an outline: resample=True)"));
+    Points raw(2, a.shape(0));
+    for (py::ssize_t k = 0; k < a.shape(0); ++k) raw(0, k) = a.at(k, 0), raw(1, k) = a.at(k, 1);
+    if (!request.resample) {
+        // What a file's reader checks of its particles.
+        if (request.smooth_m) throw InputError("smooth: applies to a resampled outline (resample=True)");
+        if (a.shape(0) < 8) throw InputError("a ring needs at least 8 particles");
+        for (py::ssize_t k = 0; k < a.shape(0); ++k)
+            if (!std::isfinite(raw(0, k)) || !std::isfinite(raw(1, k)))
+                throw InputError("the array: particle " + std::to_string(k) +
+                                 " has a coordinate that is not a finite number");
+    }
+    return make_scene(raw, request, constants);
+}
+
 Job make_job(const py::object& shape, std::optional<int> level, std::optional<double> energy,
              std::optional<int> particles, std::optional<double> dt, bool full, bool record,
              bool self_contact, const OutlineKeywords& outline, const py::dict& constants) {
@@ -239,34 +266,8 @@ Job make_job(const py::object& shape, std::optional<int> level, std::optional<do
         request.shape_widths = call.shape_widths;
         job.scene = make_scene(request, call.physical);
     } else {
-        const PhysicalConstants c = constants_from(constants).physical;
-        const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(shape);
-        if (!a || a.ndim() != 2 || a.shape(1) != 2)
-            throw InputError("shape: expected a name, a file, a profile dict, or an (N, 2) array of coordinates");
-        if (level || energy) throw InputError("an array of coordinates fixes its own stored energy; drop the energy/level");
-        const double metres = metres_per_unit(outline.units, "units");
-        const py::ssize_t limit = outline.resample ? kMaxOutlinePoints : kMaxParticles;
-        if (a.shape(0) > limit)
-            throw InputError("the array has " + std::to_string(a.shape(0)) + " points, above the limit of " +
-                             std::to_string(limit) + (outline.resample ? "" : " particles (an outline: resample=True)"));
-        Points raw(2, a.shape(0));
-        for (py::ssize_t k = 0; k < a.shape(0); ++k) raw(0, k) = a.at(k, 0), raw(1, k) = a.at(k, 1);
-        if (outline.resample) {
-            const Model model = make_model(c, particles.value_or(64));
-            TracedRing ring = ring_from_outline(model, clean_outline(raw, metres, "the array"),
-                                                outline.smooth_m, "the array");
-            job.scene = {model, std::move(ring.position)};
-            job.scene.resample = ring.report;
-        } else {
-            if (outline.smooth_m) throw InputError("smooth: applies to a resampled outline (resample=True)");
-            if (a.shape(0) < 8) throw InputError("a ring needs at least 8 particles");
-            for (py::ssize_t k = 0; k < a.shape(0); ++k)
-                if (!std::isfinite(raw(0, k)) || !std::isfinite(raw(1, k)))
-                    throw InputError("the array: particle " + std::to_string(k) +
-                                     " has a coordinate that is not a finite number");
-            const Model model = make_model(c, static_cast<int>(raw.cols()));
-            job.scene = {model, prepare_traced_shape(model, raw * metres, "the array")};
-        }
+        request.shape = "the array";
+        job.scene = array_scene(shape, request, constants_from(constants).physical);
     }
     job.run.dt_s = dt;
     job.run.full = full || record;

@@ -96,24 +96,34 @@ Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants
     }
     if (request.energy_J || request.level)
         throw InputError("a file of coordinates fixes its own stored energy; drop the energy/level");
-    const double metres = metres_per_unit(request.units, "units");
+    // Bad units or particles are refused before the file is read.
+    (void)metres_per_unit(request.units, "units");
     if (request.resample) {
-        const Model model = make_model(constants, request.particles.value_or(64));
-        TracedRing ring = ring_from_outline(model, read_outline_csv(shape, request.units),
-                                            request.smooth_m, shape);
-        Scene scene{model, std::move(ring.position), {}};
-        scene.resample = ring.report;
-        return scene;
+        (void)make_model(constants, request.particles.value_or(64));
+        return make_scene(read_outline_points(shape), request, constants);
     }
     if (request.smooth_m)
         throw InputError("'" + shape + "': smoothing applies to a resampled outline (add --resample)");
-    const Points raw = read_shape_csv(shape) * metres;
+    const Points raw = read_shape_csv(shape);
     if (request.particles && *request.particles != raw.cols())
         throw InputError("particles " + std::to_string(*request.particles) + " but '" + shape +
                          "' has " + std::to_string(raw.cols()) +
                          " (an outline resampled to any count: --resample)");
+    return make_scene(raw, request, constants);
+}
+
+Scene make_scene(const Points& raw, const SceneRequest& request, const PhysicalConstants& constants) {
+    const double metres = metres_per_unit(request.units, "units");
+    if (request.resample) {
+        const Model model = make_model(constants, request.particles.value_or(64));
+        TracedRing ring = ring_from_outline(model, clean_outline(raw, metres, request.shape),
+                                            request.smooth_m, request.shape);
+        Scene scene{model, std::move(ring.position), {}};
+        scene.resample = ring.report;
+        return scene;
+    }
     const Model model = make_model(constants, static_cast<int>(raw.cols()));
-    return {model, prepare_traced_shape(model, raw, shape)};
+    return {model, prepare_traced_shape(model, raw * metres, request.shape)};
 }
 
 }  // namespace ringjump

@@ -45,5 +45,10 @@ Scene make_scene(const SceneRequest& request, const PhysicalConstants& constants
 // in messages.
 Scene make_scene(const ShapeProblem& problem, const SceneRequest& request,
                  const PhysicalConstants& constants);
+// The scene of coordinates already read (a file's, Python's (N, 2) array), in request.units and
+// named request.shape in messages: with request.resample an outline resampled to
+// request.particles (default 64), else the ring's particles themselves. What coordinates cannot
+// take (an energy, smooth_m without resample, too few points) the caller refuses, in its words.
+Scene make_scene(const Points& raw, const SceneRequest& request, const PhysicalConstants& constants);
 
 }  // namespace ringjump

@@ -55,11 +55,13 @@ Points read_shape_csv(const std::string& path) {
     return x;
 }
 
+Points read_outline_points(const std::string& path) {
+    return read_coordinates_csv(path, kMaxOutlinePoints, "the limit of " + std::to_string(kMaxOutlinePoints) + " points");
+}
+
 Outline read_outline_csv(const std::string& path, const std::string& units) {
     const double factor = metres_per_unit(units, path);
-    const Points raw = read_coordinates_csv(path, kMaxOutlinePoints,
-                                            "the limit of " + std::to_string(kMaxOutlinePoints) + " points");
-    return clean_outline(raw, factor, path);
+    return clean_outline(read_outline_points(path), factor, path);
 }
 
 void write_shape_csv(const std::string& path, const Points& x) {

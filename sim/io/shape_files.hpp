@@ -16,7 +16,8 @@ Points read_coordinates_csv(const std::string& path, int max_points, const std::
 Points read_shape_csv(const std::string& path);
 
 // Reads a file of outline coordinates (header x,y, as read_shape_csv, up to kMaxOutlinePoints
-// rows) and cleans it (clean_outline) in `units`.
+// rows) as they are; read_outline_csv also cleans them (clean_outline) in `units`.
+Points read_outline_points(const std::string& path);
 Outline read_outline_csv(const std::string& path, const std::string& units);
 
 void write_shape_csv(const std::string& path, const Points& x);
