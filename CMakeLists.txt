@@ -182,7 +182,8 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ringjumpConfig.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ringjump)
 
 # The Python module `ringjump`, in build/python (PYTHONPATH=build/python).
-pybind11_add_module(ringjump_python NO_EXTRAS python/module.cpp)
+pybind11_add_module(ringjump_python NO_EXTRAS python/module.cpp python/convert.cpp python/job.cpp
+  python/bind_simulate.cpp python/bind_optimize.cpp python/bind_sensitivity.cpp python/bind_calibrate.cpp)
 set_target_properties(ringjump_python PROPERTIES OUTPUT_NAME ringjump
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/python)
 target_link_libraries(ringjump_python PRIVATE ringjump_sim ringjump_optim OpenMP::OpenMP_CXX)
