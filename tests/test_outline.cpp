@@ -311,5 +311,32 @@ TEST(Outline, ScenesTakeOutlinesOnlyWhenAsked) {
     std::filesystem::remove(path);
 }
 
+// make_scene from coordinates already read (Python's array) builds the scene their file builds,
+// resampled or strict, and names them by request.shape.
+TEST(Outline, CoordinatesInMemoryMakeTheSceneOfTheirFile) {
+    const Points traced = ellipse(200, 57.5, 42.6, 0.3);  // in mm
+    const std::string path = write_csv("memory.csv", traced);
+    SceneRequest file;
+    file.shape = path;
+    file.units = "mm";
+    file.resample = true;
+    SceneRequest memory = file;
+    memory.shape = "the array";
+    const Scene resampled = make_scene(file, PhysicalConstants{});
+    const Scene from_memory = make_scene(traced, memory, PhysicalConstants{});
+    EXPECT_EQ((from_memory.initial_position - resampled.initial_position).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ(resample_json(*from_memory.resample), resample_json(*resampled.resample));
+    // Its particles, strict: the same particles back, in metres.
+    SceneRequest strict;
+    strict.shape = "the array";
+    const Scene particles = make_scene(resampled.initial_position, strict, PhysicalConstants{});
+    EXPECT_EQ(particles.model.particles, 64);
+    EXPECT_LT((particles.initial_position - resampled.initial_position).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_FALSE(particles.resample);
+    expect_input_error([&] { make_scene(clockwise(resampled.initial_position), strict, PhysicalConstants{}); },
+                       {"the array: the particles run clockwise"});
+    std::filesystem::remove(path);
+}
+
 }  // namespace
 }  // namespace ringjump
