@@ -43,6 +43,11 @@ LIBRARIES = {
 
 INCLUDE = re.compile(r'^\s*#\s*include\s*([<"])([^>"]+)[>"]')
 
+# No function of the libraries longer than this, unless the comment above it says it is a
+# numerical kernel and why it is kept whole.
+MAX_FUNCTION_LINES = 120
+FUNCTION_START = re.compile(r"^[A-Za-z][^;{}]*\(")
+
 
 def room_of(path):
     for room in sorted(ROOMS, key=len, reverse=True):
@@ -103,11 +108,44 @@ def main():
                     if name.startswith(library) and not any(path.startswith(r) for r in rooms):
                         breaches.append(f"{where}: includes {name}; only {', '.join(rooms)} may")
     breaches += cycles(depends)
+    breaches += long_functions(root)
     for breach in breaches:
         print(breach)
     modules = len({m for m in depends} | {t for ts in depends.values() for t in ts})
     print(f"layer check: {modules} modules, {len(breaches)} breaches")
     return 1 if breaches else 0
+
+
+def long_functions(root):
+    """Functions of sim/ and optim/ over MAX_FUNCTION_LINES lines (from the signature's first
+    line to the closing brace at column 0) without a 'numerical kernel' comment just above."""
+    found = []
+    for path in sorted(sources(root)):
+        if not path.startswith(("sim/", "optim/")) or not path.endswith(".cpp"):
+            continue
+        with open(os.path.join(root, path), encoding="utf-8") as text:
+            lines = text.read().split("\n")
+        i = 0
+        while i < len(lines):
+            if not FUNCTION_START.match(lines[i]) or lines[i].startswith(("namespace", "struct", "class", "using", "template", "#")):
+                i += 1
+                continue
+            opening = i
+            while opening < len(lines) and not lines[opening].rstrip().endswith("{") and ";" not in lines[opening]:
+                opening += 1
+            if opening >= len(lines) or ";" in lines[opening]:
+                i = opening + 1
+                continue
+            end = opening + 1
+            while end < len(lines) and lines[end] != "}":
+                end += 1
+            length = end - i + 1
+            above = " ".join(lines[max(0, i - 4):i])
+            if length > MAX_FUNCTION_LINES and "numerical kernel" not in above:
+                found.append(f"{path}:{i + 1}: a function of {length} lines (at most {MAX_FUNCTION_LINES}, "
+                             f"or a comment above saying it is a numerical kernel and why)")
+            i = end + 1
+    return found
 
 
 def cycles(depends):

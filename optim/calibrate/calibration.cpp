@@ -685,8 +685,9 @@ Identifiability identifiability(const ModelSetup& setup, const std::vector<Measu
     return identifiability_of(jacobian, parameters);
 }
 
-Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
-              const CalibrationSettings& settings, const std::vector<int>& held_out) {
+namespace {
+
+void check_settings(const ModelSetup& start, const CalibrationSettings& settings) {
     if (settings.parameters.empty()) throw InputError("no parameters to fit");
     if (!(settings.relative_step > 0 && settings.relative_step < 0.5))
         throw InputError("relative_step must be in (0, 0.5)");
@@ -696,54 +697,74 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
         if (!seen.insert(name).second) throw InputError("parameter " + name + " is listed twice");
         (void)parameter_value(start, name);
     }
-    std::vector<Measurement> fitted;
-    std::vector<int> fitted_rows;
+}
+
+// The rows the fit uses (all but the held-out ones) and their indices in the data.
+struct FittedRows {
+    std::vector<Measurement> rows;
+    std::vector<int> index;
+};
+
+FittedRows rows_to_fit(const std::vector<Measurement>& data, const std::vector<int>& held_out) {
+    FittedRows fitted;
     for (std::size_t r = 0; r < data.size(); ++r)
         if (std::find(held_out.begin(), held_out.end(), static_cast<int>(r)) == held_out.end()) {
-            fitted.push_back(data[r]);
-            fitted_rows.push_back(static_cast<int>(r));
+            fitted.rows.push_back(data[r]);
+            fitted.index.push_back(static_cast<int>(r));
         }
-    if (fitted.empty()) throw InputError("no measurements left to fit");
-    const std::map<std::string, Prior> priors = checked_priors(start, settings);
+    if (fitted.rows.empty()) throw InputError("no measurements left to fit");
+    return fitted;
+}
 
-    const LogParameters parameters(start, settings.parameters);
-    const std::size_t n = settings.parameters.size();
-    std::vector<double> x(n, 0.0);
-    ceres::Problem problem;
+// The least-squares problem in the log parameters x (ln p / p_start): the heights' residuals,
+// a residual per prior, the bounds.
+struct CalibrationProblem {
+    std::vector<double> x;
     std::vector<double*> blocks;
-    for (double& xi : x) blocks.push_back(&xi);
-    const ceres::ResidualBlockId data_block = problem.AddResidualBlock(
-        new HeightResiduals(parameters, fitted, std::log1p(settings.relative_step)), make_loss(settings.loss),
-        blocks);
-    Fit fit;
-    fit.names = settings.parameters;
-    fit.start = parameters.start_values;
-    fit.priors = priors;
+    ceres::Problem problem;
+    ceres::ResidualBlockId data_block = nullptr;
+    std::vector<double> prior_centre_log, prior_width, bound;
+};
+
+void build_problem(const LogParameters& parameters, const FittedRows& fitted,
+                   const CalibrationSettings& settings, const std::map<std::string, Prior>& priors,
+                   CalibrationProblem& p) {
+    const std::size_t n = settings.parameters.size();
+    p.x.assign(n, 0.0);
+    for (double& xi : p.x) p.blocks.push_back(&xi);
+    p.data_block = p.problem.AddResidualBlock(
+        new HeightResiduals(parameters, fitted.rows, std::log1p(settings.relative_step)),
+        make_loss(settings.loss), p.blocks);
     // A prior is one more residual on its parameter's block, in the same problem (no loss: it is
     // a belief, not a measurement that may be an outlier).
-    std::vector<double> prior_centre_log(n), prior_width(n, 0.0);
+    p.prior_centre_log.assign(n, 0.0);
+    p.prior_width.assign(n, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
         const auto it = priors.find(settings.parameters[i]);
         if (it == priors.end()) continue;
-        prior_centre_log[i] = std::log(*it->second.centre / parameters.start_values[i]);
-        prior_width[i] = it->second.width;
-        problem.AddResidualBlock(PriorResidual::Create(prior_centre_log[i], prior_width[i]), nullptr, blocks[i]);
+        p.prior_centre_log[i] = std::log(*it->second.centre / parameters.start_values[i]);
+        p.prior_width[i] = it->second.width;
+        p.problem.AddResidualBlock(PriorResidual::Create(p.prior_centre_log[i], p.prior_width[i]),
+                                   nullptr, p.blocks[i]);
     }
-    std::vector<double> bound(n);
+    p.bound.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         const std::string& name = settings.parameters[i];
-        bound[i] = std::log(is_width(name) ? std::sqrt(settings.bound_factor) : settings.bound_factor);
-        problem.SetParameterLowerBound(blocks[i], 0, -bound[i]);
-        problem.SetParameterUpperBound(blocks[i], 0, bound[i]);
+        p.bound[i] = std::log(is_width(name) ? std::sqrt(settings.bound_factor) : settings.bound_factor);
+        p.problem.SetParameterLowerBound(p.blocks[i], 0, -p.bound[i]);
+        p.problem.SetParameterUpperBound(p.blocks[i], 0, p.bound[i]);
         // A shape's width with none of its rows in the fit is not identifiable: held.
         if (is_width(name)) {
             const std::string shape = name.substr(0, name.size() - 6);
             bool used = false;
-            for (const Measurement& m : fitted) used |= m.shape == shape;
-            if (!used) problem.SetParameterBlockConstant(blocks[i]);
+            for (const Measurement& m : fitted.rows) used |= m.shape == shape;
+            if (!used) p.problem.SetParameterBlockConstant(p.blocks[i]);
         }
     }
+}
 
+void solve(const CalibrationSettings& settings, const LogParameters& parameters,
+           CalibrationProblem& p, Fit& fit) {
     ceres::Solver::Options options;
     options.linear_solver_type = ceres::DENSE_QR;
     options.max_num_iterations = settings.max_iterations;
@@ -762,7 +783,7 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
     Progress progress(fit.cost_history, settings.progress);
     options.callbacks.push_back(&progress);
     ceres::Solver::Summary summary;
-    ceres::Solve(options, &problem, &summary);
+    ceres::Solve(options, &p.problem, &summary);
     if (summary.termination_type == ceres::FAILURE || !summary.IsSolutionUsable())
         throw UnstableError("the fit failed: " + summary.message +
                                  " (no parameter set near the start simulates every row)");
@@ -772,91 +793,126 @@ Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
     fit.termination = summary.message;
     fit.termination_type = ceres::TerminationTypeToString(summary.termination_type);
     fit.summary = summary.BriefReport();
-    for (std::size_t i = 0; i < n; ++i) fit.values.push_back(parameters.start_values[i] * std::exp(x[i]));
+    for (std::size_t i = 0; i < p.x.size(); ++i)
+        fit.values.push_back(parameters.start_values[i] * std::exp(p.x[i]));
+}
 
-    // Covariance of the log parameters, by SVD so a rank-deficient Jacobian still gives the
-    // well-determined directions; the rank itself is reported from the Jacobian's singular
-    // values.
-    std::vector<const double*> free_blocks;
+// Which parameters were free, and which ended on a bound.
+std::vector<int> note_free_parameters(const CalibrationProblem& p, Fit& fit) {
+    const std::size_t n = p.x.size();
     std::vector<int> free_index;
-    for (std::size_t i = 0; i < n; ++i)
-        if (!problem.IsParameterBlockConstant(blocks[i])) {
-            free_blocks.push_back(blocks[i]);
-            free_index.push_back(static_cast<int>(i));
-        }
-    const auto N = static_cast<Eigen::Index>(n);
     fit.free.assign(n, false);
     fit.at_bound.assign(n, "");
     for (std::size_t i = 0; i < n; ++i) {
-        fit.free[i] = !problem.IsParameterBlockConstant(blocks[i]);
+        fit.free[i] = !p.problem.IsParameterBlockConstant(p.blocks[i]);
         if (!fit.free[i]) continue;
-        if (x[i] <= -bound[i] + kAtBoundLog) fit.at_bound[i] = "lower";
-        if (x[i] >= bound[i] - kAtBoundLog) fit.at_bound[i] = "upper";
+        free_index.push_back(static_cast<int>(i));
+        if (p.x[i] <= -p.bound[i] + kAtBoundLog) fit.at_bound[i] = "lower";
+        if (p.x[i] >= p.bound[i] - kAtBoundLog) fit.at_bound[i] = "upper";
     }
-    fit.log_std_dev.assign(n, 0.0);
-    fit.log_covariance = Eigen::MatrixXd::Zero(N, N);
-    fit.correlation = Eigen::MatrixXd::Identity(N, N);
-    // The data residuals' Jacobian alone, without the loss: what the heights determine.
+    return free_index;
+}
+
+// What the heights determine: the data residuals' Jacobian alone, without the loss, its rank
+// and the identifiability of the free parameters.
+void note_identifiability(CalibrationProblem& p, const CalibrationSettings& settings,
+                          const std::vector<int>& free_index, Fit& fit) {
     ceres::CRSMatrix crs;
     ceres::Problem::EvaluateOptions evaluate;
-    evaluate.parameter_blocks.assign(blocks.begin(), blocks.end());
-    evaluate.residual_blocks = {data_block};
+    evaluate.parameter_blocks.assign(p.blocks.begin(), p.blocks.end());
+    evaluate.residual_blocks = {p.data_block};
     evaluate.apply_loss_function = false;
     double cost = 0;
-    if (problem.Evaluate(evaluate, &cost, nullptr, nullptr, &crs)) {
-        const Eigen::MatrixXd jacobian = dense(crs);
-        Eigen::MatrixXd free_jacobian(jacobian.rows(), static_cast<Eigen::Index>(free_index.size()));
-        std::vector<std::string> free_names;
-        for (std::size_t k = 0; k < free_index.size(); ++k) {
-            free_jacobian.col(static_cast<Eigen::Index>(k)) = jacobian.col(free_index[k]);
-            free_names.push_back(settings.parameters[static_cast<std::size_t>(free_index[k])]);
-        }
-        fit.identifiability = identifiability_of(free_jacobian, free_names);
-        const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(free_jacobian).singularValues();
-        const double ratio = s.size() ? s.minCoeff() / s.maxCoeff() : 1;
-        int rank = 0;
-        for (Eigen::Index k = 0; k < s.size(); ++k) rank += s(k) > 1e-7 * s(0);
-        std::ostringstream note;
-        note << "Jacobian rank " << rank << " of " << free_index.size()
-             << "; smallest/largest singular value " << ratio;
-        fit.covariance_note = note.str();
+    if (!p.problem.Evaluate(evaluate, &cost, nullptr, nullptr, &crs)) return;
+    const Eigen::MatrixXd jacobian = dense(crs);
+    Eigen::MatrixXd free_jacobian(jacobian.rows(), static_cast<Eigen::Index>(free_index.size()));
+    std::vector<std::string> free_names;
+    for (std::size_t k = 0; k < free_index.size(); ++k) {
+        free_jacobian.col(static_cast<Eigen::Index>(k)) = jacobian.col(free_index[k]);
+        free_names.push_back(settings.parameters[static_cast<std::size_t>(free_index[k])]);
     }
+    fit.identifiability = identifiability_of(free_jacobian, free_names);
+    const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(free_jacobian).singularValues();
+    const double ratio = s.size() ? s.minCoeff() / s.maxCoeff() : 1;
+    int rank = 0;
+    for (Eigen::Index k = 0; k < s.size(); ++k) rank += s(k) > 1e-7 * s(0);
+    std::ostringstream note;
+    note << "Jacobian rank " << rank << " of " << free_index.size()
+         << "; smallest/largest singular value " << ratio;
+    fit.covariance_note = note.str();
+}
+
+// Covariance of the log parameters, by SVD so a rank-deficient Jacobian still gives the
+// well-determined directions.
+void estimate_covariance(CalibrationProblem& p, const std::vector<int>& free_index, Fit& fit) {
+    const auto N = static_cast<Eigen::Index>(p.x.size());
+    fit.log_std_dev.assign(p.x.size(), 0.0);
+    fit.log_covariance = Eigen::MatrixXd::Zero(N, N);
+    fit.correlation = Eigen::MatrixXd::Identity(N, N);
+    std::vector<const double*> free_blocks;
+    for (int i : free_index) free_blocks.push_back(p.blocks[static_cast<std::size_t>(i)]);
     ceres::Covariance::Options covariance_options;
     covariance_options.algorithm_type = ceres::DENSE_SVD;
     covariance_options.null_space_rank = -1;  // drop directions the data do not determine
     covariance_options.min_reciprocal_condition_number = 1e-12;
     ceres::Covariance covariance(covariance_options);
-    if (!free_blocks.empty() && covariance.Compute(free_blocks, &problem)) {
-        const int m = static_cast<int>(free_blocks.size());
-        Eigen::MatrixXd c(m, m);
-        for (int a = 0; a < m; ++a)
-            for (int b = 0; b < m; ++b) covariance.GetCovarianceBlock(free_blocks[a], free_blocks[b], &c(a, b));
-        for (int a = 0; a < m; ++a) fit.log_std_dev[free_index[a]] = std::sqrt(std::max(c(a, a), 0.0));
-        for (int a = 0; a < m; ++a)
-            for (int b = 0; b < m; ++b) fit.log_covariance(free_index[a], free_index[b]) = c(a, b);
-        for (int a = 0; a < m; ++a)
-            for (int b = 0; b < m; ++b) {
-                const double d = std::sqrt(c(a, a) * c(b, b));
-                fit.correlation(free_index[a], free_index[b]) = d > 0 ? c(a, b) / d : (a == b);
-            }
-        fit.covariance_ok = true;
-    }
+    if (free_blocks.empty() || !covariance.Compute(free_blocks, &p.problem)) return;
+    const int m = static_cast<int>(free_blocks.size());
+    Eigen::MatrixXd c(m, m);
+    for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b) covariance.GetCovarianceBlock(free_blocks[a], free_blocks[b], &c(a, b));
+    for (int a = 0; a < m; ++a) fit.log_std_dev[free_index[a]] = std::sqrt(std::max(c(a, a), 0.0));
+    for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b) fit.log_covariance(free_index[a], free_index[b]) = c(a, b);
+    for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b) {
+            const double d = std::sqrt(c(a, a) * c(b, b));
+            fit.correlation(free_index[a], free_index[b]) = d > 0 ? c(a, b) / d : (a == b);
+        }
+    fit.covariance_ok = true;
+}
 
+// Every row simulated at the fitted values, the errors and chi2 of the fitted rows.
+void score(const ModelSetup& start, const std::vector<Measurement>& data, const FittedRows& fitted,
+           const CalibrationProblem& p, std::size_t free_count, Fit& fit) {
     const auto heights = simulate_heights(apply(start, fit), data);
     for (std::size_t r = 0; r < data.size(); ++r) {
         if (!heights[r]) throw UnstableError(data[r].where + ": cannot be simulated at the fitted values");
         fit.simulated_m.push_back(*heights[r]);
     }
-    errors_over(data, fit.simulated_m, fitted_rows, fit.rms_relative_error, fit.max_relative_error);
-    for (std::size_t k = 0; k < fitted.size(); ++k) {
-        const double residual = (fit.simulated_m[static_cast<std::size_t>(fitted_rows[k])] - fitted[k].height_m) /
-                                fitted[k].sigma_m;
+    errors_over(data, fit.simulated_m, fitted.index, fit.rms_relative_error, fit.max_relative_error);
+    for (std::size_t k = 0; k < fitted.rows.size(); ++k) {
+        const double residual =
+            (fit.simulated_m[static_cast<std::size_t>(fitted.index[k])] - fitted.rows[k].height_m) /
+            fitted.rows[k].sigma_m;
         fit.chi2 += residual * residual;
     }
-    for (std::size_t i = 0; i < n; ++i)
-        if (prior_width[i] > 0) fit.chi2_prior += std::pow((x[i] - prior_centre_log[i]) / prior_width[i], 2);
-    fit.dof = static_cast<int>(fitted_rows.size()) - static_cast<int>(free_index.size());
+    for (std::size_t i = 0; i < p.x.size(); ++i)
+        if (p.prior_width[i] > 0)
+            fit.chi2_prior += std::pow((p.x[i] - p.prior_centre_log[i]) / p.prior_width[i], 2);
+    fit.dof = static_cast<int>(fitted.index.size()) - static_cast<int>(free_count);
     fit.chi2_per_dof = fit.dof > 0 ? fit.chi2 / fit.dof : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+Fit calibrate(const ModelSetup& start, const std::vector<Measurement>& data,
+              const CalibrationSettings& settings, const std::vector<int>& held_out) {
+    check_settings(start, settings);
+    const FittedRows fitted = rows_to_fit(data, held_out);
+    const std::map<std::string, Prior> priors = checked_priors(start, settings);
+    const LogParameters parameters(start, settings.parameters);
+    Fit fit;
+    fit.names = settings.parameters;
+    fit.start = parameters.start_values;
+    fit.priors = priors;
+    CalibrationProblem problem;
+    build_problem(parameters, fitted, settings, priors, problem);
+    solve(settings, parameters, problem, fit);
+    const std::vector<int> free_index = note_free_parameters(problem, fit);
+    note_identifiability(problem, settings, free_index, fit);
+    estimate_covariance(problem, free_index, fit);
+    score(start, data, fitted, problem, free_index.size(), fit);
     return fit;
 }
 

@@ -91,6 +91,8 @@ bool stagnated(const std::vector<double>& generation_best, int window) {
 
 }  // namespace
 
+// A numerical kernel, kept whole: one CMA-ES generation (sample, rank, update the mean, the
+// paths, the covariance and the step size) reads as the algorithm's published update.
 CmaesResult cmaes_minimize(const BatchCost& cost, const Eigen::VectorXd& lower,
                            const Eigen::VectorXd& upper, const Eigen::VectorXd& start,
                            const CmaesSettings& settings) {

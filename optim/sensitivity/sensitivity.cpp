@@ -176,16 +176,12 @@ std::optional<double> posterior_std_log(const ConstantsFile& file, const std::st
 }
 }  // namespace
 
-Study parse_study(const Json& document, const std::string& where, const RingDescription& given_ring) {
-    const JsonReader read{where};
-    read.object(document, "(top)");
-    Study s;
-    s.document = document;
-    s.name = std::filesystem::path(where).stem().string();
-    if (document.contains("method")) s.method = read.text(document.at("method"), "method");
-    if (document.contains("parameters") && document.contains("problem"))
-        read.fail("(top)", "give 'parameters' or a SALib 'problem', not both");
-    // The checks of one parameter, the same in both forms; `path` names it in messages.
+namespace {
+
+// The study's constants: its constants file (relative to the study's folder), then its ring
+// over the given ring. Returns the file read (empty when none), for the posterior's ranges.
+ConstantsFile read_study_constants(Study& s, const Json& document, const JsonReader& read,
+                                   const std::string& where, const RingDescription& given_ring) {
     ConstantsFile constants_file;
     if (document.contains("constants")) {
         const std::filesystem::path file = read.text(document.at("constants"), "constants");
@@ -200,24 +196,149 @@ Study parse_study(const Json& document, const std::string& where, const RingDesc
             read.fail("constants", e.what());
         }
     }
-    {
-        const RingDescription ring = ring_over(
-            document.contains("ring") ? parse_ring(document.at("ring"), where) : RingDescription{}, given_ring);
-        if (!ring.empty()) s.constants = apply_ring(ring, s.constants, where + ": ring");
-    }
-    auto add_parameter = [&](const StudyParameter& p, const std::string& path, const std::string& name_path) {
-        for (const StudyParameter& q : s.parameters)
-            if (q.name == p.name) read.fail(name_path, "'" + p.name + "' is listed twice");
+    const RingDescription ring = ring_over(
+        document.contains("ring") ? parse_ring(document.at("ring"), where) : RingDescription{}, given_ring);
+    if (!ring.empty()) s.constants = apply_ring(ring, s.constants, where + ": ring");
+    return constants_file;
+}
+
+// The checks of one parameter, the same in both forms; `path` names it in messages.
+void add_parameter(Study& s, const JsonReader& read, const StudyParameter& p, const std::string& path,
+                   const std::string& name_path) {
+    for (const StudyParameter& q : s.parameters)
+        if (q.name == p.name) read.fail(name_path, "'" + p.name + "' is listed twice");
+    const bool ranged = s.method != "local";
+    if (!(p.lower < p.upper)) read.fail(path, "lower must be below upper");
+    if (p.log_scale && !(p.lower > 0)) read.fail(path, "a log range needs lower > 0");
+    // The numerics have ranges of their own: a step that cannot run, a ring too small.
+    if (ranged && p.name == "particles" && !(p.lower >= 8 && p.upper <= kMaxParticles))
+        read.fail(path, "particles must stay from 8 to " + std::to_string(kMaxParticles));
+    if (ranged && p.name == "dt_s" && !(p.lower >= 1e-9 && p.upper <= 1e-3))
+        read.fail(path, "dt_s must stay from 1e-9 to 1e-3 s");
+    s.parameters.push_back(p);
+}
+
+// "parameters": [{name, lower, upper, log} or {name, sigmas}, ...].
+void read_parameters(Study& s, const Json& value, const JsonReader& read,
+                     const ConstantsFile& constants_file) {
+    const std::string key = "parameters";
+    if (!value.is_array() || value.empty()) read.fail(key, "expected a non-empty array");
+    if (value.size() > 100) read.fail(key, "more than 100 parameters");
+    for (std::size_t i = 0; i < value.size(); ++i) {
+        const std::string path = "parameters[" + std::to_string(i) + "]";
+        read.only_keys(value[i], path, {"name", "lower", "upper", "log", "sigmas"});
+        StudyParameter p;
+        p.name = read.text(read.member(value[i], path, "name"), path + ".name");
+        // A local study steps about the scene's own values: it needs no range.
         const bool ranged = s.method != "local";
-        if (!(p.lower < p.upper)) read.fail(path, "lower must be below upper");
-        if (p.log_scale && !(p.lower > 0)) read.fail(path, "a log range needs lower > 0");
-        // The numerics have ranges of their own: a step that cannot run, a ring too small.
-        if (ranged && p.name == "particles" && !(p.lower >= 8 && p.upper <= kMaxParticles))
-            read.fail(path, "particles must stay from 8 to " + std::to_string(kMaxParticles));
-        if (ranged && p.name == "dt_s" && !(p.lower >= 1e-9 && p.upper <= 1e-3))
-            read.fail(path, "dt_s must stay from 1e-9 to 1e-3 s");
-        s.parameters.push_back(p);
-    };
+        if (value[i].contains("sigmas")) {
+            if (value[i].contains("lower") || value[i].contains("upper") || value[i].contains("log"))
+                read.fail(path, "give 'sigmas' or a range (lower, upper, log), not both");
+            const double sigmas = read.number_in(value[i]["sigmas"], path + ".sigmas", 0.1, 5,
+                                                 "from 0.1 to 5 standard deviations");
+            const std::optional<double> sd = posterior_std_log(constants_file, p.name);
+            if (!sd)
+                read.fail(path + ".sigmas", "'" + p.name + "' has no posterior in " +
+                                                (s.constants_file.empty() ? std::string("the study (give \"constants\": FILE, or --constants FILE)")
+                                                                          : "'" + s.constants_file + "'"));
+            if (!(*sd > 0)) read.fail(path + ".sigmas", "'" + p.name + "' has no spread in its posterior");
+            const double centre = file_value(constants_file, p.name);
+            p.lower = centre * std::exp(-sigmas * *sd);
+            p.upper = centre * std::exp(sigmas * *sd);
+            p.log_scale = true;
+        } else {
+            p.lower = ranged ? read.number(read.member(value[i], path, "lower"), path + ".lower") : 0;
+            p.upper = ranged ? read.number(read.member(value[i], path, "upper"), path + ".upper") : 1;
+            if (value[i].contains("log")) p.log_scale = read.flag(value[i]["log"], path + ".log");
+        }
+        add_parameter(s, read, p, path, path + ".name");
+    }
+}
+
+void read_salib_problem(Study& s, const Json& value, const JsonReader& read) {
+    const std::string key = "problem";
+    // SALib's problem dict: {"num_vars": D, "names": [...], "bounds": [[lo, hi], ...]},
+    // each parameter uniform on its bounds. Groups and other distributions change what
+    // the design and the indices mean; they are refused rather than ignored.
+    read.only_keys(value, key, {"num_vars", "names", "bounds", "groups", "dists"});
+    if (value.contains("groups") && !value["groups"].is_null())
+        read.fail("problem.groups", "groups are not supported: each parameter is its own factor "
+                                    "(remove 'groups')");
+    const long n = read.whole_in(read.member(value, key, "num_vars"), "problem.num_vars", 1, 100);
+    const Json& names = read.array(read.member(value, key, "names"), "problem.names");
+    const Json& bounds = read.array(read.member(value, key, "bounds"), "problem.bounds");
+    if (static_cast<long>(names.size()) != n)
+        read.fail("problem.names", std::to_string(names.size()) + " names, but num_vars is " + std::to_string(n));
+    if (static_cast<long>(bounds.size()) != n)
+        read.fail("problem.bounds", std::to_string(bounds.size()) + " bounds, but num_vars is " + std::to_string(n));
+    if (value.contains("dists")) {
+        const Json& dists = read.array(value["dists"], "problem.dists");
+        if (static_cast<long>(dists.size()) != n)
+            read.fail("problem.dists", std::to_string(dists.size()) + " dists, but num_vars is " + std::to_string(n));
+        for (std::size_t i = 0; i < dists.size(); ++i) {
+            const std::string path = "problem.dists[" + std::to_string(i) + "]";
+            const std::string d = read.text(dists[i], path);
+            if (d != "unif")
+                read.fail(path, "'" + d + "': only uniform distributions ('unif') are supported");
+        }
+    }
+    for (std::size_t i = 0; i < names.size(); ++i) {
+        const std::string path = "problem.bounds[" + std::to_string(i) + "]";
+        StudyParameter p;
+        p.name = read.text(names[i], "problem.names[" + std::to_string(i) + "]");
+        const std::vector<double> range = read.numbers(bounds[i], path);
+        if (range.size() != 2) read.fail(path, "expected [lower, upper]");
+        p.lower = range[0];
+        p.upper = range[1];
+        add_parameter(s, read, p, path, "problem.names[" + std::to_string(i) + "]");
+    }
+}
+
+// The checks over the whole study once its keys are read, and its shape read once.
+void check_study(Study& s, const Json& document, const JsonReader& read, const std::string& where,
+                 const ConstantsFile& constants_file) {
+    if (s.parameters.empty()) read.fail("(top)", "missing key 'parameters' (or a SALib 'problem')");
+    const std::string parameters_key = document.contains("problem") ? "problem" : "parameters";
+    if (s.method != "sweep" && s.method != "local" && s.method != "morris" && s.method != "sobol")
+        read.fail("method", "'" + s.method + "' is not sweep, local, morris or sobol");
+    if (s.level && s.stored_energy_J) read.fail("(top)", "give a level or a stored_energy_J, not both");
+    if (!s.design_file.empty()) import_design(s, document, read, parameters_key);
+    if (design_rows(s) > kMaxStudyRows)
+        read.fail("(top)", "the design has " + std::to_string(design_rows(s)) +
+                               " runs, above the limit of " + std::to_string(kMaxStudyRows));
+    try {  // read once: every run of the study starts from it
+        s.shape_problem = is_preset(s.shape) ? preset_problem(s.shape) : load_shape_problem(s.shape);
+        if (const auto w = constants_file.shape_widths.find(s.shape); w != constants_file.shape_widths.end())
+            apply_fitted_width(s.shape_problem.spec, w->second, s.shape);
+    } catch (const InputError& e) {
+        read.fail("shape", e.what());
+    }
+    for (double h : s.relative_steps)
+        if (!(h > 0 && h < 1)) read.fail("relative_steps", "each in (0, 1)");
+    // Every name must be usable on this scene: try the base point.
+    try {
+        const Eigen::VectorXd base = base_values(s);
+        for (std::size_t i = 0; i < s.parameters.size(); ++i)
+            if (s.method == "local" && !(base(static_cast<Eigen::Index>(i)) > 0))
+                read.fail(parameters_key + "[" + std::to_string(i) + "]", "a local elasticity needs a positive base value");
+    } catch (const InputError& e) {
+        if (std::string(e.what()).rfind(where, 0) == 0) throw;
+        read.fail(parameters_key, e.what());
+    }
+}
+
+}  // namespace
+
+Study parse_study(const Json& document, const std::string& where, const RingDescription& given_ring) {
+    const JsonReader read{where};
+    read.object(document, "(top)");
+    Study s;
+    s.document = document;
+    s.name = std::filesystem::path(where).stem().string();
+    if (document.contains("method")) s.method = read.text(document.at("method"), "method");
+    if (document.contains("parameters") && document.contains("problem"))
+        read.fail("(top)", "give 'parameters' or a SALib 'problem', not both");
+    const ConstantsFile constants_file = read_study_constants(s, document, read, where, given_ring);
     for (const auto& [key, value] : document.items()) {
         if (key == "description") s.description = read.text(value, key);
         else if (key == "constants" || key == "ring") continue;  // read first: the ranges may come from it
@@ -248,104 +369,11 @@ Study parse_study(const Json& document, const std::string& where, const RingDesc
         }
         else if (key == "bootstrap") s.bootstrap = static_cast<int>(read.whole_in(value, key, 0, 100000));
         else if (key == "seed") s.seed = static_cast<std::uint64_t>(read.whole_in(value, key, 0, 1L << 52));
-        else if (key == "parameters") {
-            if (!value.is_array() || value.empty()) read.fail(key, "expected a non-empty array");
-            if (value.size() > 100) read.fail(key, "more than 100 parameters");
-            for (std::size_t i = 0; i < value.size(); ++i) {
-                const std::string path = "parameters[" + std::to_string(i) + "]";
-                read.only_keys(value[i], path, {"name", "lower", "upper", "log", "sigmas"});
-                StudyParameter p;
-                p.name = read.text(read.member(value[i], path, "name"), path + ".name");
-                // A local study steps about the scene's own values: it needs no range.
-                const bool ranged = s.method != "local";
-                if (value[i].contains("sigmas")) {
-                    if (value[i].contains("lower") || value[i].contains("upper") || value[i].contains("log"))
-                        read.fail(path, "give 'sigmas' or a range (lower, upper, log), not both");
-                    const double sigmas = read.number_in(value[i]["sigmas"], path + ".sigmas", 0.1, 5,
-                                                         "from 0.1 to 5 standard deviations");
-                    const std::optional<double> sd = posterior_std_log(constants_file, p.name);
-                    if (!sd)
-                        read.fail(path + ".sigmas", "'" + p.name + "' has no posterior in " +
-                                                        (s.constants_file.empty() ? std::string("the study (give \"constants\": FILE, or --constants FILE)")
-                                                                                  : "'" + s.constants_file + "'"));
-                    if (!(*sd > 0)) read.fail(path + ".sigmas", "'" + p.name + "' has no spread in its posterior");
-                    const double centre = file_value(constants_file, p.name);
-                    p.lower = centre * std::exp(-sigmas * *sd);
-                    p.upper = centre * std::exp(sigmas * *sd);
-                    p.log_scale = true;
-                } else {
-                    p.lower = ranged ? read.number(read.member(value[i], path, "lower"), path + ".lower") : 0;
-                    p.upper = ranged ? read.number(read.member(value[i], path, "upper"), path + ".upper") : 1;
-                    if (value[i].contains("log")) p.log_scale = read.flag(value[i]["log"], path + ".log");
-                }
-                add_parameter(p, path, path + ".name");
-            }
-        } else if (key == "problem") {
-            // SALib's problem dict: {"num_vars": D, "names": [...], "bounds": [[lo, hi], ...]},
-            // each parameter uniform on its bounds. Groups and other distributions change what
-            // the design and the indices mean; they are refused rather than ignored.
-            read.only_keys(value, key, {"num_vars", "names", "bounds", "groups", "dists"});
-            if (value.contains("groups") && !value["groups"].is_null())
-                read.fail("problem.groups", "groups are not supported: each parameter is its own factor "
-                                            "(remove 'groups')");
-            const long n = read.whole_in(read.member(value, key, "num_vars"), "problem.num_vars", 1, 100);
-            const Json& names = read.array(read.member(value, key, "names"), "problem.names");
-            const Json& bounds = read.array(read.member(value, key, "bounds"), "problem.bounds");
-            if (static_cast<long>(names.size()) != n)
-                read.fail("problem.names", std::to_string(names.size()) + " names, but num_vars is " + std::to_string(n));
-            if (static_cast<long>(bounds.size()) != n)
-                read.fail("problem.bounds", std::to_string(bounds.size()) + " bounds, but num_vars is " + std::to_string(n));
-            if (value.contains("dists")) {
-                const Json& dists = read.array(value["dists"], "problem.dists");
-                if (static_cast<long>(dists.size()) != n)
-                    read.fail("problem.dists", std::to_string(dists.size()) + " dists, but num_vars is " + std::to_string(n));
-                for (std::size_t i = 0; i < dists.size(); ++i) {
-                    const std::string path = "problem.dists[" + std::to_string(i) + "]";
-                    const std::string d = read.text(dists[i], path);
-                    if (d != "unif")
-                        read.fail(path, "'" + d + "': only uniform distributions ('unif') are supported");
-                }
-            }
-            for (std::size_t i = 0; i < names.size(); ++i) {
-                const std::string path = "problem.bounds[" + std::to_string(i) + "]";
-                StudyParameter p;
-                p.name = read.text(names[i], "problem.names[" + std::to_string(i) + "]");
-                const std::vector<double> range = read.numbers(bounds[i], path);
-                if (range.size() != 2) read.fail(path, "expected [lower, upper]");
-                p.lower = range[0];
-                p.upper = range[1];
-                add_parameter(p, path, "problem.names[" + std::to_string(i) + "]");
-            }
-        } else read.fail(key, "unknown key");
+        else if (key == "parameters") read_parameters(s, value, read, constants_file);
+        else if (key == "problem") read_salib_problem(s, value, read);
+        else read.fail(key, "unknown key");
     }
-    if (s.parameters.empty()) read.fail("(top)", "missing key 'parameters' (or a SALib 'problem')");
-    const std::string parameters_key = document.contains("problem") ? "problem" : "parameters";
-    if (s.method != "sweep" && s.method != "local" && s.method != "morris" && s.method != "sobol")
-        read.fail("method", "'" + s.method + "' is not sweep, local, morris or sobol");
-    if (s.level && s.stored_energy_J) read.fail("(top)", "give a level or a stored_energy_J, not both");
-    if (!s.design_file.empty()) import_design(s, document, read, parameters_key);
-    if (design_rows(s) > kMaxStudyRows)
-        read.fail("(top)", "the design has " + std::to_string(design_rows(s)) +
-                               " runs, above the limit of " + std::to_string(kMaxStudyRows));
-    try {  // read once: every run of the study starts from it
-        s.shape_problem = is_preset(s.shape) ? preset_problem(s.shape) : load_shape_problem(s.shape);
-        if (const auto w = constants_file.shape_widths.find(s.shape); w != constants_file.shape_widths.end())
-            apply_fitted_width(s.shape_problem.spec, w->second, s.shape);
-    } catch (const InputError& e) {
-        read.fail("shape", e.what());
-    }
-    for (double h : s.relative_steps)
-        if (!(h > 0 && h < 1)) read.fail("relative_steps", "each in (0, 1)");
-    // Every name must be usable on this scene: try the base point.
-    try {
-        const Eigen::VectorXd base = base_values(s);
-        for (std::size_t i = 0; i < s.parameters.size(); ++i)
-            if (s.method == "local" && !(base(static_cast<Eigen::Index>(i)) > 0))
-                read.fail(parameters_key + "[" + std::to_string(i) + "]", "a local elasticity needs a positive base value");
-    } catch (const InputError& e) {
-        if (std::string(e.what()).rfind(where, 0) == 0) throw;
-        read.fail(parameters_key, e.what());
-    }
+    check_study(s, document, read, where, constants_file);
     return s;
 }
 
@@ -653,6 +681,77 @@ void write_rows(const std::string& path, const Study& study, const std::vector<S
     write_file_atomically(path, out.str());  // a results file is whole or absent
 }
 
+namespace {
+
+// A shard file's header line against the study's header.
+void check_shard_header(const CsvRow& header_row, const std::vector<std::string>& header,
+                        const std::string& path) {
+    const std::vector<std::string>& got = header_row.fields;
+    for (std::size_t c = 0; c < std::max(got.size(), header.size()); ++c) {
+        const std::string g = c < got.size() ? trim_blanks(got[c]) : "(nothing)";
+        const std::string w = c < header.size() ? header[c] : "(nothing)";
+        if (g != w)
+            throw InputError(path + ":" + std::to_string(header_row.line) + ": column " + std::to_string(c + 1) +
+                             " is '" + g + "', expected '" + w + "' (the header of this study)");
+    }
+}
+
+// The part of a shard file: I of N (1 <= I <= N); {0, 0} for a file without a part line.
+struct ShardPart {
+    int shard = 0, count = 0;
+};
+
+// One row of a shard file, checked against the design (and the part it belongs to).
+StudyRow parse_shard_row(const CsvRow& line, const std::string& path, const std::vector<std::string>& header,
+                         const Eigen::MatrixXd& design, std::size_t k, const ShardPart& part) {
+    const bool has_shard = part.count > 0;
+    const int shard = part.shard, count = part.count;
+    const std::string where = path + ":" + std::to_string(line.line);
+    if (line.comment) throw InputError(where + ": a comment line among the rows");
+    const std::vector<std::string>& f = line.fields;
+    if (f.size() != header.size())
+        throw InputError(where + ": " + std::to_string(f.size()) + " fields, the header has " +
+                         std::to_string(header.size()) + " (a short or cut row)");
+    auto number = [&](std::size_t c) {
+        const auto v = parse_finite_number(f[c]);
+        if (!v) throw InputError(where + ": column " + header[c] + ": '" + f[c] + "' is not a finite number");
+        return *v;
+    };
+    StudyRow r;
+    const double index = number(0);
+    if (index != std::floor(index) || index < 0 || index >= static_cast<double>(design.rows()))
+        throw InputError(where + ": index " + f[0] + " is not a row of the design (0 to " +
+                         std::to_string(design.rows() - 1) + ")");
+    r.index = static_cast<long>(index);
+    if (has_shard && r.index % count != shard - 1)
+        throw InputError(where + ": row " + f[0] + " does not belong to part " + std::to_string(shard) +
+                         " of " + std::to_string(count) + " (rows r with r mod N = I - 1)");
+    r.values.resize(static_cast<Eigen::Index>(k));
+    for (std::size_t i = 0; i < k; ++i) {
+        r.values(static_cast<Eigen::Index>(i)) = number(1 + i);
+        if (r.values(static_cast<Eigen::Index>(i)) != design(r.index, static_cast<Eigen::Index>(i)))
+            throw InputError(where + ": column " + header[1 + i] + ": " + f[1 + i] +
+                             " is not the design's value for row " + f[0] + " (" +
+                             JsonReader::readable(design(r.index, static_cast<Eigen::Index>(i))) + ")");
+    }
+    const std::string ok = trim_blanks(f[1 + k]);
+    if (ok != "0" && ok != "1") throw InputError(where + ": column ok: '" + ok + "' is not 0 or 1");
+    r.outputs.ok = ok == "1";
+    r.outputs.apex_height_m = number(2 + k);
+    r.outputs.conversion = number(3 + k);
+    r.outputs.takeoff_time_s = number(4 + k);
+    r.outputs.peak_ground_force_N = number(5 + k);
+    r.outputs.ground_impulse_Ns = number(6 + k);
+    r.outputs.failure = f[7 + k];
+    if (r.outputs.ok && !(r.outputs.apex_height_m > 0))
+        throw InputError(where + ": column apex_height_m: a run marked ok needs a positive height");
+    if (!r.outputs.ok && r.outputs.failure.empty())
+        throw InputError(where + ": a failed run (ok 0) without its reason");
+    return r;
+}
+
+}  // namespace
+
 std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& study) {
     if (paths.empty()) throw InputError("merge: no files");
     std::map<long, StudyRow> rows;
@@ -718,60 +817,12 @@ std::vector<StudyRow> merge_rows(const std::vector<std::string>& paths, Study& s
         }
         if (lines.size() <= header_line || lines[header_line].comment)
             throw InputError(path + ":" + std::to_string(header_line + 1) + ": expected the header line");
-        const std::vector<std::string>& got = lines[header_line].fields;
-        for (std::size_t c = 0; c < std::max(got.size(), header.size()); ++c) {
-            const std::string g = c < got.size() ? trim_blanks(got[c]) : "(nothing)";
-            const std::string w = c < header.size() ? header[c] : "(nothing)";
-            if (g != w)
-                throw InputError(path + ":" + std::to_string(lines[header_line].line) + ": column " + std::to_string(c + 1) +
-                                 " is '" + g + "', expected '" + w + "' (the header of this study)");
-        }
+        check_shard_header(lines[header_line], header, path);
         const std::size_t k = study.parameters.size();
         for (std::size_t l = header_line + 1; l < lines.size(); ++l) {
-            const CsvRow& line = lines[l];
-            const std::string where = path + ":" + std::to_string(line.line);
-            if (line.comment) throw InputError(where + ": a comment line among the rows");
-            const std::vector<std::string>& f = line.fields;
-            if (f.size() != header.size())
-                throw InputError(where + ": " + std::to_string(f.size()) + " fields, the header has " +
-                                 std::to_string(header.size()) + " (a short or cut row)");
-            auto number = [&](std::size_t c) {
-                const auto v = parse_finite_number(f[c]);
-                if (!v) throw InputError(where + ": column " + header[c] + ": '" + f[c] + "' is not a finite number");
-                return *v;
-            };
-            StudyRow r;
-            const double index = number(0);
-            if (index != std::floor(index) || index < 0 || index >= static_cast<double>(design.rows()))
-                throw InputError(where + ": index " + f[0] + " is not a row of the design (0 to " +
-                                 std::to_string(design.rows() - 1) + ")");
-            r.index = static_cast<long>(index);
-            if (has_shard && r.index % count != shard - 1)
-                throw InputError(where + ": row " + f[0] + " does not belong to part " + std::to_string(shard) +
-                                 " of " + std::to_string(count) + " (rows r with r mod N = I - 1)");
-            r.values.resize(static_cast<Eigen::Index>(k));
-            for (std::size_t i = 0; i < k; ++i) {
-                r.values(static_cast<Eigen::Index>(i)) = number(1 + i);
-                if (r.values(static_cast<Eigen::Index>(i)) != design(r.index, static_cast<Eigen::Index>(i)))
-                    throw InputError(where + ": column " + header[1 + i] + ": " + f[1 + i] +
-                                     " is not the design's value for row " + f[0] + " (" +
-                                     JsonReader::readable(design(r.index, static_cast<Eigen::Index>(i))) + ")");
-            }
-            const std::string ok = trim_blanks(f[1 + k]);
-            if (ok != "0" && ok != "1") throw InputError(where + ": column ok: '" + ok + "' is not 0 or 1");
-            r.outputs.ok = ok == "1";
-            r.outputs.apex_height_m = number(2 + k);
-            r.outputs.conversion = number(3 + k);
-            r.outputs.takeoff_time_s = number(4 + k);
-            r.outputs.peak_ground_force_N = number(5 + k);
-            r.outputs.ground_impulse_Ns = number(6 + k);
-            r.outputs.failure = f[7 + k];
-            if (r.outputs.ok && !(r.outputs.apex_height_m > 0))
-                throw InputError(where + ": column apex_height_m: a run marked ok needs a positive height");
-            if (!r.outputs.ok && r.outputs.failure.empty())
-                throw InputError(where + ": a failed run (ok 0) without its reason");
+            const StudyRow r = parse_shard_row(lines[l], path, header, design, k, {shard, count});
             if (!rows.emplace(r.index, r).second)
-                throw InputError(where + ": row " + std::to_string(r.index) + " is in two parts");
+                throw InputError(path + ":" + std::to_string(lines[l].line) + ": row " + std::to_string(r.index) + " is in two parts");
         }
     }
     if (static_cast<long>(rows.size()) != design.rows()) {

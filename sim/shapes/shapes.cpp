@@ -200,19 +200,20 @@ ShapeLimits shape_limits(const ShapeSpec& spec, const Model& model) {
     return limits;
 }
 
-ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
-    const int n = model.particles;
-    if (!(spec.stored_energy_J > 0) || !std::isfinite(spec.stored_energy_J)) {
-        std::ostringstream out;
-        out << std::setprecision(6) << "stored energy " << spec.stored_energy_J << " J must be positive and finite";
-        throw InputError(out.str());
-    }
-    if (spec.profile.basis == CurvatureProfile::Basis::threads) {
-        if (const std::string problem = spec.profile.validate(); !problem.empty())
-            throw InputError(problem);
-        return build_thread_shape(model, spec);
-    }
+namespace {
+
+// The family's samples on one model: the profile, the particles held straight, the energy they
+// store, how many bend.
+struct Family {
     FamilySetup setup;
+    int free_count = 0;
+    double fixed_energy_J = 0;
+};
+
+Family family_of(const Model& model, const ShapeSpec& spec) {
+    const int n = model.particles;
+    Family family;
+    FamilySetup& setup = family.setup;
     setup.f = spec.profile.sample(n);
     setup.fixed.assign(n, 0);
     setup.cosine.resize(n);
@@ -227,113 +228,112 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
         const int first = centre - (count - 1) / 2;
         for (int k = 0; k < count; ++k) setup.fixed[wrap(first + k, n)] = 1;
     }
-    int free_count = 0;
-    double free_square = 0, fixed_energy = 0;
+    double free_square = 0;
     for (int j = 0; j < n; ++j) {
         if (setup.fixed[j]) {
-            fixed_energy += 0.5 * model.joint_k_bend(j) * model.rest_turning_rad * model.rest_turning_rad;
+            family.fixed_energy_J += 0.5 * model.joint_k_bend(j) * model.rest_turning_rad * model.rest_turning_rad;
         } else {
-            ++free_count;
+            ++family.free_count;
             free_square += setup.f[j] * setup.f[j];
         }
     }
-    if (free_count < 8) throw InputError("the flat runs leave fewer than 8 particles free to bend");
-    if (fixed_energy >= spec.stored_energy_J) {
+    if (family.free_count < 8) throw InputError("the flat runs leave fewer than 8 particles free to bend");
+    if (family.fixed_energy_J >= spec.stored_energy_J) {
         std::ostringstream out;
-        out << "the flat runs alone store " << fixed_energy << " J, more than the "
+        out << "the flat runs alone store " << family.fixed_energy_J << " J, more than the "
             << spec.stored_energy_J << " J asked for";
         throw InputError(out.str());
     }
     if (free_square == 0) throw InputError("the curvature profile is zero on every free particle");
+    return family;
+}
 
-    // Start from the linearised solution: the turning adds up to 2 pi when the free angles have
-    // zero mean, and to first order about the circle the ring closes when their n = 1 Fourier
-    // components vanish; then scale to the energy (theta is linear in the unknowns).
-    auto linear_start = [&](double target_J) {
-        double mean_f = 0, fc = 0, fs = 0, cc = 0, ss = 0;
-        for (int j = 0; j < n; ++j)
-            if (!setup.fixed[j]) mean_f += setup.f[j] / free_count;
-        for (int j = 0; j < n; ++j)
-            if (!setup.fixed[j]) {
-                fc += (setup.f[j] - mean_f) * setup.cosine[j];
-                fs += (setup.f[j] - mean_f) * setup.sine[j];
-                cc += setup.cosine[j] * setup.cosine[j];
-                ss += setup.sine[j] * setup.sine[j];
-            }
-        Unknowns guess{1.0, -mean_f, -fc / cc, -fs / ss};
-        double free_energy = 0;
-        const Eigen::VectorXd theta = family_theta(model, setup, guess);
-        for (int j = 0; j < n; ++j)
-            if (!setup.fixed[j]) free_energy += 0.5 * model.joint_k_bend(j) * theta(j) * theta(j);
-        const double scale = std::sqrt(std::max(target_J - fixed_energy, 0.0) / free_energy);
-        return Unknowns{scale, -mean_f * scale, -fc / cc * scale, -fs / ss * scale};
-    };
-    // Newton on (A, c0, c1, d1), Jacobian by central differences, with step halving.
-    auto solve = [&](Unknowns& z, double target_J) {
-        Eigen::Vector4d r = family_residual(model, setup, z, target_J);
-        for (int iteration = 0; iteration < 40 && r.cwiseAbs().maxCoeff() > 1e-15; ++iteration) {
-            Eigen::Matrix4d jacobian;
-            for (int i = 0; i < 4; ++i) {
-                const double h = 1e-7;
-                Unknowns plus = z, minus = z;
-                (&plus.amplitude)[i] += h;
-                (&minus.amplitude)[i] -= h;
-                jacobian.col(i) = (family_residual(model, setup, plus, target_J) -
-                                   family_residual(model, setup, minus, target_J)) /
-                                  (2 * h);
-            }
-            const Eigen::Vector4d step = jacobian.fullPivLu().solve(-r);
-            if (!step.allFinite()) break;
-            double fraction = 1.0;
-            bool improved = false;
-            for (int halving = 0; halving < 30; ++halving, fraction *= 0.5) {
-                Unknowns trial = z;
-                for (int i = 0; i < 4; ++i) (&trial.amplitude)[i] += fraction * step(i);
-                const Eigen::Vector4d trial_r = family_residual(model, setup, trial, target_J);
-                if (trial_r.norm() < r.norm()) {
-                    z = trial;
-                    r = trial_r;
-                    improved = true;
-                    break;
-                }
-            }
-            if (!improved) break;
+// The linearised solution: the turning adds up to 2 pi when the free angles have zero mean, and
+// to first order about the circle the ring closes when their n = 1 Fourier components vanish;
+// then scaled to the energy (theta is linear in the unknowns).
+Unknowns linear_start(const Model& model, const Family& family, double target_J) {
+    const int n = model.particles;
+    const FamilySetup& setup = family.setup;
+    double mean_f = 0, fc = 0, fs = 0, cc = 0, ss = 0;
+    for (int j = 0; j < n; ++j)
+        if (!setup.fixed[j]) mean_f += setup.f[j] / family.free_count;
+    for (int j = 0; j < n; ++j)
+        if (!setup.fixed[j]) {
+            fc += (setup.f[j] - mean_f) * setup.cosine[j];
+            fs += (setup.f[j] - mean_f) * setup.sine[j];
+            cc += setup.cosine[j] * setup.cosine[j];
+            ss += setup.sine[j] * setup.sine[j];
         }
-        return r;
-    };
-    ShapeResult result;
-    Unknowns z = linear_start(spec.stored_energy_J);
-    Eigen::Vector4d r = solve(z, spec.stored_energy_J);
-    if (r.cwiseAbs().maxCoeff() > 1e-12) {
-        // Far from the circle the linear start can be outside Newton's reach: follow the
-        // solution up from a small energy instead.
-        const int stages = 24;
-        const double base = fixed_energy;
-        for (int k = 1; k <= stages; ++k) {
-            const double target = base + (spec.stored_energy_J - base) * k / stages;
-            if (k == 1) {
-                z = linear_start(target);
-            } else {  // rescale the previous solution to the new energy as the next guess
-                const double previous = base + (spec.stored_energy_J - base) * (k - 1) / stages;
-                const double scale = std::sqrt((target - base) / (previous - base));
-                z = Unknowns{z.amplitude * scale, z.c0 * scale, z.c1 * scale, z.d1 * scale};
-            }
-            r = solve(z, target);
+    Unknowns guess{1.0, -mean_f, -fc / cc, -fs / ss};
+    double free_energy = 0;
+    const Eigen::VectorXd theta = family_theta(model, setup, guess);
+    for (int j = 0; j < n; ++j)
+        if (!setup.fixed[j]) free_energy += 0.5 * model.joint_k_bend(j) * theta(j) * theta(j);
+    const double scale = std::sqrt(std::max(target_J - family.fixed_energy_J, 0.0) / free_energy);
+    return Unknowns{scale, -mean_f * scale, -fc / cc * scale, -fs / ss * scale};
+}
+
+// Newton on (A, c0, c1, d1), Jacobian by central differences, with step halving. Returns the
+// residual left.
+Eigen::Vector4d newton(const Model& model, const FamilySetup& setup, Unknowns& z, double target_J) {
+    Eigen::Vector4d r = family_residual(model, setup, z, target_J);
+    for (int iteration = 0; iteration < 40 && r.cwiseAbs().maxCoeff() > 1e-15; ++iteration) {
+        Eigen::Matrix4d jacobian;
+        for (int i = 0; i < 4; ++i) {
+            const double h = 1e-7;
+            Unknowns plus = z, minus = z;
+            (&plus.amplitude)[i] += h;
+            (&minus.amplitude)[i] -= h;
+            jacobian.col(i) = (family_residual(model, setup, plus, target_J) -
+                               family_residual(model, setup, minus, target_J)) /
+                              (2 * h);
         }
+        const Eigen::Vector4d step = jacobian.fullPivLu().solve(-r);
+        if (!step.allFinite()) break;
+        double fraction = 1.0;
+        bool improved = false;
+        for (int halving = 0; halving < 30; ++halving, fraction *= 0.5) {
+            Unknowns trial = z;
+            for (int i = 0; i < 4; ++i) (&trial.amplitude)[i] += fraction * step(i);
+            const Eigen::Vector4d trial_r = family_residual(model, setup, trial, target_J);
+            if (trial_r.norm() < r.norm()) {
+                z = trial;
+                r = trial_r;
+                improved = true;
+                break;
+            }
+        }
+        if (!improved) break;
     }
-    result.amplitude = z.amplitude;
-    result.closure[0] = z.c0;
-    result.closure[1] = z.c1;
-    result.closure[2] = z.d1;
-    result.theta = family_theta(model, setup, z);
-    ShapeValidity& v = result.validity;
-    v.closure_gap_m = closure_gap(model, result.theta).norm();
-    v.energy_error = std::abs(r(0));
-    v.closed = v.closure_gap_m <= 1e-12 && v.energy_error <= 1e-9 && std::abs(r(1)) <= 1e-12 &&
-               z.amplitude > 0;
-    result.position = ring_from_bending_angles(model, result.theta);
-    if (!v.closed) return result;
+    return r;
+}
 
+// The unknowns at the stored energy: Newton from the linear start, or, far from the circle where
+// that start is outside Newton's reach, the solution followed up from a small energy.
+Eigen::Vector4d solve_family(const Model& model, const Family& family, double stored_energy_J,
+                             Unknowns& z) {
+    z = linear_start(model, family, stored_energy_J);
+    Eigen::Vector4d r = newton(model, family.setup, z, stored_energy_J);
+    if (r.cwiseAbs().maxCoeff() <= 1e-12) return r;
+    const int stages = 24;
+    const double base = family.fixed_energy_J;
+    for (int k = 1; k <= stages; ++k) {
+        const double target = base + (stored_energy_J - base) * k / stages;
+        if (k == 1) {
+            z = linear_start(model, family, target);
+        } else {  // rescale the previous solution to the new energy as the next guess
+            const double previous = base + (stored_energy_J - base) * (k - 1) / stages;
+            const double scale = std::sqrt((target - base) / (previous - base));
+            z = Unknowns{z.amplitude * scale, z.c0 * scale, z.c1 * scale, z.d1 * scale};
+        }
+        r = newton(model, family.setup, z, target);
+    }
+    return r;
+}
+
+// A closed shape's distances from the validity limits, and its resting orientation.
+void check_and_place(const Model& model, const ShapeSpec& spec, ShapeResult& result) {
+    ShapeValidity& v = result.validity;
     const ShapeLimits limits = shape_limits(spec, model);
     v.self_clearance_m =
         min_self_distance(result.position, self_neighbour_arc(limits.self_gap_m)) - limits.self_gap_m;
@@ -346,6 +346,37 @@ ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
         v.stand_offset_m = stand_offset(result.position, model.unequal_masses());
     }
     place_on_ground(result.position);
+}
+
+}  // namespace
+
+ShapeResult build_shape(const Model& model, const ShapeSpec& spec) {
+    if (!(spec.stored_energy_J > 0) || !std::isfinite(spec.stored_energy_J)) {
+        std::ostringstream out;
+        out << std::setprecision(6) << "stored energy " << spec.stored_energy_J << " J must be positive and finite";
+        throw InputError(out.str());
+    }
+    if (spec.profile.basis == CurvatureProfile::Basis::threads) {
+        if (const std::string problem = spec.profile.validate(); !problem.empty())
+            throw InputError(problem);
+        return build_thread_shape(model, spec);
+    }
+    const Family family = family_of(model, spec);
+    Unknowns z{};
+    const Eigen::Vector4d r = solve_family(model, family, spec.stored_energy_J, z);
+    ShapeResult result;
+    result.amplitude = z.amplitude;
+    result.closure[0] = z.c0;
+    result.closure[1] = z.c1;
+    result.closure[2] = z.d1;
+    result.theta = family_theta(model, family.setup, z);
+    ShapeValidity& v = result.validity;
+    v.closure_gap_m = closure_gap(model, result.theta).norm();
+    v.energy_error = std::abs(r(0));
+    v.closed = v.closure_gap_m <= 1e-12 && v.energy_error <= 1e-9 && std::abs(r(1)) <= 1e-12 &&
+               z.amplitude > 0;
+    result.position = ring_from_bending_angles(model, result.theta);
+    if (v.closed) check_and_place(model, spec, result);
     return result;
 }
 

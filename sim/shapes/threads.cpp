@@ -215,6 +215,8 @@ namespace {
 // The equilibrium with gravity and the ground (`resting`), or of the ring alone, free in space
 // (its rigid motions held by particle 0 and the height of particle 1), where there is no rolling
 // for the solver to crawl through: the continuation in the lengths runs on that.
+// A numerical kernel, kept whole: the Ceres problem, its augmented-Lagrangian rounds and their
+// stop tests share the multipliers and the solution, and read best as one loop.
 ThreadHold solve_equilibrium(const Model& model, const std::vector<ThreadTie>& ties,
                              const std::vector<double>& lengths_m, const ThreadHold* start,
                              bool resting, double tolerance_m) {
@@ -388,6 +390,8 @@ ThreadHold solve_thread_equilibrium(const Model& model, const std::vector<Thread
     return solve_equilibrium(model, ties, lengths_m, start, true, 1e-12);
 }
 
+// A numerical kernel, kept whole: the continuation in the common length factor and the
+// bracketed secant after it carry one bracket and one warm start between their stages.
 ThreadHold hold_at_energy(const Model& model, const std::vector<ThreadTie>& ties,
                           double stored_energy_J) {
     if (const std::string problem = validate_threads(ties); !problem.empty()) throw InputError(problem);
