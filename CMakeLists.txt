@@ -138,7 +138,7 @@ if(RINGJUMP_MPI)
   target_link_libraries(ringjump_optim PRIVATE MPI::MPI_CXX)
 endif()
 
-add_executable(ringjump tools/cli/ringjump.cpp tools/cli/options.cpp tools/cli/simulate.cpp tools/cli/reproduce.cpp
+add_executable(ringjump tools/cli/ringjump.cpp tools/cli/options.cpp tools/cli/constants.cpp tools/cli/simulate.cpp tools/cli/reproduce.cpp
   tools/cli/bench.cpp tools/cli/optimize.cpp tools/cli/calibrate.cpp tools/cli/render.cpp tools/cli/figures.cpp
   tools/cli/fit_threads.cpp tools/cli/sensitivity.cpp tools/cli/constants_choice.cpp tools/cli/predict.cpp)
 string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type_upper)

@@ -46,7 +46,8 @@ ring: the ring, as --ring: a preset ('paper'), a ring file (.json) or a dict of 
     ring's, as in a "ring" section: [{'from': 0.45, 'to': 0.55, 'rigidity_factor': 4,
     'mass_factor': 2}], [{'at': 0.5, 'mass_kg': 0.002}] (arc positions as fractions of the
     circumference from particle 0).
-Further keywords override constants: k_bend, b_bend (at N = 64), k_ground, b_ground, mu_static, mu_kinetic.
+Further keywords override constants, each a row of ringjump.constants(): )";
+const char* const simulate_doc_end = R"(.
 Raises InputError (a ValueError) with the command line's message for bad input, RuntimeError if unstable.)";
 
 const char* const simulate_many_doc = R"(Simulates a list of scenes in parallel (OpenMP, the GIL released) and returns their outcomes
@@ -235,15 +236,48 @@ py::dict shape_of(const py::dict& profile, std::optional<int> level, std::option
 
 }  // namespace
 
+// The constants' keywords as the table lists them (model.hpp, user_constants): name [unit].
+std::string constant_keywords() {
+    std::string out;
+    for (const UserConstant& row : user_constants()) {
+        if (!out.empty()) out += ", ";
+        out += row.name;
+        if (*row.unit) out += std::string(" [") + row.unit + "]";
+    }
+    return out;
+}
+
+// The table itself, a dict a row: name, flag, unit, default, valid, description.
+py::list constants_table() {
+    py::list rows;
+    for (const UserConstant& row : user_constants()) {
+        py::dict d;
+        d["name"] = row.name;
+        d["flag"] = row.flag();
+        d["unit"] = row.unit;
+        d["default"] = row.default_value();
+        d["valid"] = row.rule();
+        d["description"] = row.description;
+        rows.append(d);
+    }
+    return rows;
+}
+
 void bind_simulate(py::module_& m) {
+    // The docstring must outlive the module's definitions: pybind11 keeps the pointer.
+    static const std::string simulate_doc_full = simulate_doc + constant_keywords() + simulate_doc_end;
     m.def("simulate", &simulate_one, py::arg("shape"), py::kw_only(), py::arg("level") = py::none(),
           py::arg("energy") = py::none(), py::arg("particles") = py::none(), py::arg("dt") = py::none(),
           py::arg("full") = false, py::arg("record") = false, py::arg("self_contact") = true,
-          py::arg("resample") = false, py::arg("units") = "m", py::arg("smooth") = py::none(), simulate_doc);
+          py::arg("resample") = false, py::arg("units") = "m", py::arg("smooth") = py::none(), simulate_doc_full.c_str());
     m.def("simulate_many", &simulate_many, py::arg("scenes"), py::arg("threads") = 0,
           py::arg("errors") = "raise", simulate_many_doc);
     m.def("shape", &shape_of, py::arg("profile"), py::kw_only(), py::arg("level") = py::none(),
           py::arg("energy") = py::none(), py::arg("particles") = 64, shape_doc);
+    m.def("constants", &constants_table,
+          "The constants a user sets (the keywords of simulate() and the others, the keys of a constants "
+          "file, the flags of the command line): a list of dicts name, flag, unit, default, valid, "
+          "description.");
 }
 
 }  // namespace ringjump::python

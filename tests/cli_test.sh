@@ -44,6 +44,21 @@ with open(f"{work}/garbage.csv", "w") as f:
     f.write("x,y\n0,0\n0.001,abc\n")
 PY
 
+# The README's table of constants is the program's (ringjump constants --markdown).
+readme=$(dirname "$0")/../README.md
+"$ringjump" constants --markdown >"$work/constants.md"
+if python3 - "$readme" "$work/constants.md" <<'PY'
+import sys
+readme, table = (open(p).read() for p in sys.argv[1:3])
+start = readme.index("<!-- ringjump constants --markdown -->\n") + len("<!-- ringjump constants --markdown -->\n")
+sys.exit(readme[start:readme.index("<!-- end of ringjump constants -->")] != table)
+PY
+then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: README's constants table differs from 'ringjump constants --markdown'"; fi
+expect 0 'k_ground +--k-ground +N/m' constants
+# A flag per row of the table, with the table's validation.
+expect 2 "mu_static = -1 must be non-negative" simulate --shape oval --level 1 --mu-static -1 --mu-kinetic 0
+expect 2 "k_ground = 0 must be positive" simulate --shape oval --level 1 --k-ground 0
+
 expect 0 '"apex_height_m"' simulate --shape oval --energy 0.0793 --json
 for key in takeoff_time_s conversion conversion_paper stored_energy_J steps wall_time_s energy_residual; do
     expect 0 "\"$key\"" simulate --shape oval --level 1 --json

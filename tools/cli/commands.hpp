@@ -33,6 +33,7 @@ void setup_fit_threads(CLI::App& app);
 void setup_sensitivity(CLI::App& app);
 void setup_predict(CLI::App& app);
 void setup_merge(CLI::App& app);
+void setup_constants(CLI::App& app);
 
 // A resampled outline's notes (turned round, scaled: the scene's `resample`), said on stderr.
 inline void say_resample_notes(const Scene& scene) {
@@ -61,7 +62,7 @@ struct ReproduceOptions {
     bool json = false;
     std::string results_dir = "results";  // where reproduction.md and .csv are written
     int threads = 0;                      // 0: OpenMP's default
-    double dt_s = kDefaultTimeStep_s;
+    std::optional<double> dt_s;  // none: the model's default_time_step (sim/step/step_policy.hpp)
     ConstantsChoice constants;
     // A fit's constants file (calibrate --save): each scene's band over `samples` draws of its
     // posterior, beside the measured height; the table above stays at `constants`.
@@ -154,7 +155,7 @@ struct RenderOptions {
     SceneRequest scene;
     std::string out_dir = "render";
     std::string title;         // default: the shape's name
-    double dt_s = kDefaultTimeStep_s;
+    std::optional<double> dt_s;  // none: the model's default_time_step (sim/step/step_policy.hpp)
     int record_every = 20;
     bool quiet = false;
     bool no_self_contact = false;  // the strip may pass through itself
@@ -198,7 +199,7 @@ struct FitThreadsOptions {
     std::uint64_t seed = 1;   // of the random starts
     int threads = 0;          // OpenMP threads over the starts (0: the default)
     int iterations = 30;      // Levenberg-Marquardt iterations per start
-    double dt_s = kDefaultTimeStep_s;
+    std::optional<double> dt_s;  // none: the model's default_time_step (sim/step/step_policy.hpp)
     bool full = false;
     std::string out;          // write the layout as a shape file
     bool json = false;

@@ -2,11 +2,14 @@
 
 #include "options.hpp"
 
+#include <iomanip>
+#include <sstream>
 #include <utility>
 
 #include <ringjump/sim/io/csv.hpp>
 #include <ringjump/sim/io/problem.hpp>
 #include <ringjump/sim/model/errors.hpp>
+#include <ringjump/sim/model/model.hpp>
 
 namespace ringjump::commands {
 
@@ -82,12 +85,13 @@ void add_scene_options(CLI::App& command, SceneRequest& scene) {
 
 void ConstantOptions::add_to(CLI::App& app) {
     add_file_to(app);
-    app.add_option("--k-bend", k_bend, "bending stiffness at N = 64 [N m/rad] (paper 0.1417)");
-    app.add_option("--b-bend", b_bend, "bending damping at N = 64 [N m s/rad] (paper 2e-5)");
-    app.add_option("--k-ground", k_ground, "ground stiffness per particle at N = 64 [N/m] (1e6)");
-    app.add_option("--b-ground", b_ground, "ground damping per particle at N = 64 [N s/m] (1e3)");
-    app.add_option("--mu-static", mu_static, "static friction coefficient (0.5)");
-    app.add_option("--mu-kinetic", mu_kinetic, "kinetic friction coefficient (0.3)");
+    for (const UserConstant& row : user_constants()) {
+        std::ostringstream help;
+        help << row.description;
+        if (*row.unit) help << " [" << row.unit << "]";
+        help << " (" << std::setprecision(4) << row.default_value() << ")";
+        app.add_option(row.flag(), given[row.name], help.str());
+    }
 }
 
 void ConstantOptions::add_file_to(CLI::App& app) {
@@ -97,9 +101,6 @@ void ConstantOptions::add_file_to(CLI::App& app) {
 ConstantsChoice ConstantOptions::choice() const {
     ConstantsChoice c;
     c.file = file;
-    const std::pair<const char*, const std::optional<double>&> given[] = {
-        {"k_bend", k_bend},       {"b_bend", b_bend},       {"k_ground", k_ground},
-        {"b_ground", b_ground},   {"mu_static", mu_static}, {"mu_kinetic", mu_kinetic}};
     for (const auto& [name, value] : given)
         if (value) c.flags[name] = *value;
     return c;

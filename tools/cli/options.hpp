@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <initializer_list>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -40,9 +41,9 @@ void add_outline_options(CLI::App& command, SceneRequest& scene);
 void add_scene_options(CLI::App& command, SceneRequest& scene);
 
 // Constants a user may override, in the paper's units (k_bend, b_bend at N = 64), over a
-// constants file's.
+// constants file's: a flag per row of the constants' table (model.hpp, user_constants).
 struct ConstantOptions {
-    std::optional<double> k_bend, b_bend, k_ground, b_ground, mu_static, mu_kinetic;
+    std::map<std::string, std::optional<double>> given;  // by the row's name
     std::string file;
 
     void add_to(CLI::App& app);

@@ -67,6 +67,7 @@ int main(int argc, char** argv) {
     setup_sensitivity(app);
     setup_predict(app);
     setup_merge(app);
+    setup_constants(app);
     // Runs after the parse, before the chosen subcommand's callback.
     app.parse_complete_callback([&app] { check_ranks(app); });
 
