@@ -198,7 +198,7 @@ void setup_fit_threads(CLI::App& app) {
         ->capture_default_str();
     command->add_option("--iterations", o->iterations, "Ceres iterations per start")
         ->capture_default_str();
-    command->add_option("--dt", o->dt_s, "time step of the two jumps [s]")->capture_default_str();
+    command->add_option("--dt", o->dt_s, "time step of the two jumps [s] (default: the model's own, as simulate)");
     command->add_flag("--full", o->full, "the flight step by step");
     command->add_option("--out", o->out, "write the layout as a shape file (.json)");
     command->add_flag("--json", o->json, "print one JSON object");

@@ -79,7 +79,7 @@ void setup_render(CLI::App& app) {
     command->add_option("--out", o->out_dir, "folder for the figures and the recording")
         ->capture_default_str();
     command->add_option("--title", o->title, "title of the figures (default: the shape)");
-    command->add_option("--dt", o->dt_s, "time step [s]")->capture_default_str();
+    command->add_option("--dt", o->dt_s, "time step [s] (default: the model's own, as simulate)");
     command->add_option("--record-every", o->record_every, "steps between recorded frames")
         ->capture_default_str();
     command->add_flag("--no-self-contact", o->no_self_contact,

@@ -96,6 +96,12 @@ void write_bands(std::ostream& md, const std::vector<Row>& rows, const Reproduce
           "the height by default), which the band does not add.\n";
 }
 
+// The step of every scene: --dt, or the default step of the scenes' model (one for all twelve:
+// the same ring and constants, only the shapes differ).
+double resolved_step(const ReproduceOptions& options) {
+    return options.dt_s.value_or(default_time_step(make_model(options.constants.choose().physical, 64)));
+}
+
 Outcome simulate_preset(const ShapeProblem& problem, double energy_J, double dt_s,
                         const PhysicalConstants& constants = {}) {
     const Model model = make_model(constants, problem.particles);
@@ -186,7 +192,7 @@ std::string preset_rule(const std::string& shape) {
 
 void write_results(const std::vector<Row>& rows, const Checks& c, const ReproduceOptions& options) {
     const std::string& dir = options.results_dir;
-    const double dt_s = options.dt_s;
+    const double dt_s = resolved_step(options);
     const std::string constants = options.constants.describe();
     std::ostringstream csv;
     csv << "# made by: ringjump reproduce (" << provenance() << "; dt = " << dt_s << " s, N = 64; " << constants << ")\n"
@@ -288,7 +294,7 @@ int reproduce(const ReproduceOptions& options) {
         bands = read_constants_file(options.bands);
         if (!bands->posterior) throw InputError("--bands " + options.bands + ": the file has no posterior to draw from");
     }
-    std::vector<Row> rows = run_scenes(options.dt_s, capped_threads(options.threads), options.constants);
+    std::vector<Row> rows = run_scenes(resolved_step(options), capped_threads(options.threads), options.constants);
     if (bands) add_bands(rows, *bands, options);
     const Checks c = check(rows);
     if (options.json) {
@@ -360,7 +366,7 @@ void setup_reproduce(CLI::App& app) {
                         "folder for reproduction.md/.csv ('' to write nothing)")
         ->capture_default_str();
     command->add_option("--threads", o->threads, "OpenMP threads (0: all cores)");
-    command->add_option("--dt", o->dt_s, "time step [s]")->capture_default_str();
+    command->add_option("--dt", o->dt_s, "time step [s] (default: the model's own, as simulate)");
     command->add_option("--bands", o->bands,
                         "a fit's constants file: each scene's 90 % band over its posterior");
     command->add_option("--samples", o->samples, "posterior draws for --bands")
