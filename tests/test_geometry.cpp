@@ -67,5 +67,31 @@ TEST(Geometry, SpinRateOfARigidlyTurningRingIsItsTurningRate) {
     EXPECT_NEAR(spin_rate(state.position, drift), 0.0, 1e-12);
 }
 
+// The spin of a ring of unequal masses turning rigidly about its centre of gravity is its turning
+// rate: the angular momentum sum m r x v over the moment of inertia sum m r^2, both weighted by
+// the masses (an unweighted moment of inertia gives another number whenever the masses differ).
+TEST(Geometry, SpinRateOfUnequalMassesIsTheirRigidTurningRate) {
+    const int n = 24;
+    Points x(2, n);
+    Eigen::VectorXd masses(n);
+    for (int j = 0; j < n; ++j) {
+        const double a = 2 * kPi * j / n;
+        x.col(j) = Eigen::Vector2d(0.05 * std::sin(a), 0.05 - 0.03 * std::cos(a));  // an ellipse
+        masses(j) = j < n / 3 ? 5e-4 : 5e-5;  // a heavy third
+    }
+    const Eigen::Vector2d centre = centre_of_gravity(x, &masses);
+    const double omega = -3.0;
+    Points v(2, n);
+    for (int j = 0; j < n; ++j) {
+        const Eigen::Vector2d r = x.col(j) - centre;
+        v.col(j) = Eigen::Vector2d(0.4, 1.5) + omega * Eigen::Vector2d(-r.y(), r.x());
+    }
+    EXPECT_NEAR(spin_rate(x, v, &masses), omega, 1e-12);
+    // The centre's drift alone carries no spin.
+    Points drift(2, n);
+    drift.colwise() = Eigen::Vector2d(0.4, 1.5);
+    EXPECT_NEAR(spin_rate(x, drift, &masses), 0.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace ringjump

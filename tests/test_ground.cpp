@@ -13,6 +13,9 @@
 #include <ringjump/sim/io/scene.hpp>
 #include <ringjump/sim/shapes/shapes.hpp>
 
+#include <ringjump/sim/step/explicit_integrator.hpp>
+#include <ringjump/sim/shapes/shapes.hpp>
+
 #include "helpers.hpp"
 
 namespace ringjump {
@@ -285,6 +288,31 @@ TEST(Ground, ASlidingRingDeceleratesAtMuKineticGAndTheLedgerBooksItsFriction) {
     const double booked = state.ledger.dissipated.friction_J;
     EXPECT_GT(booked, 0);
     EXPECT_NEAR(booked, friction_from_laws, 0.02 * friction_from_laws);
+}
+
+// The explicit baseline's Voigt ground never pulls: on a particle leaving it faster than the
+// spring pushes, the damper is clamped to cancel the spring, no more. Its impulse on the ring, the
+// change of the centre of gravity's momentum against the same ring clear of the ground, is then
+// dt (k d + max(-b v, -k d)): zero for a fast rise, the spring less the damper for a slow one.
+TEST(Ground, TheExplicitBaselinesGroundNeverPulls) {
+    const Model model = testing::paper_model(64);
+    const double depth = 1e-6, dt = 1e-8;
+    auto rise = [&](double lift_m, double rising_m_per_s) {
+        RingState state{oval_shape(model, 0.0), Points::Zero(2, model.particles), 0.0};
+        state.position.row(1).array() += lift_m;
+        state.velocity.row(1).setConstant(rising_m_per_s);
+        ExplicitIntegrator integrator;
+        integrator.start(model, dt, state);
+        integrator.step(model, dt, state);
+        return state.velocity.row(1).mean();
+    };
+    for (const double rising : {1.0, 1e-4}) {
+        const double spring = model.k_ground * depth;  // on particle 0 alone, the circle's lowest
+        const double expected = dt * (spring + std::max(-model.b_ground * rising, -spring)) / model.total_mass();
+        const double gained = rise(-depth, rising) - rise(1e-3, rising);
+        EXPECT_GE(gained, -1e-12) << "rising at " << rising << " m/s";
+        EXPECT_NEAR(gained, expected, 1e-9 * std::abs(spring * dt / model.total_mass())) << "rising at " << rising;
+    }
 }
 
 }  // namespace

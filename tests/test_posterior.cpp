@@ -198,6 +198,11 @@ TEST(Predict, TheSameNumbersOnOneThreadAndTwo) {
     double sum = 0;
     for (double h : one.apex_m) sum += h;
     EXPECT_DOUBLE_EQ(one.mean_m, sum / 12);
+    // The spread is the samples' standard deviation, with Bessel's divisor n - 1 (an estimate of
+    // the posterior's from 12 draws; divisor n is 4 % low here).
+    double squares = 0;
+    for (double h : one.apex_m) squares += (h - one.mean_m) * (h - one.mean_m);
+    EXPECT_NEAR(one.std_m, std::sqrt(squares / 11), 1e-12 * one.std_m);
 }
 
 // A traced outline is read and resampled once; each draw jumps it with its own constants, as a

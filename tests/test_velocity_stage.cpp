@@ -209,5 +209,33 @@ TEST(VelocityStage, FrictionHoldsWithinTheConeAndSlidesOnItsEdge) {
     }
 }
 
+// A ring whose turnings differ: each damper acts with its own turning's b_j, the impulse
+// -dt J^T diag(b) J v+ (a damper at a turning taking its neighbour's b fails here: the stretch's
+// ends are where neighbours differ).
+TEST(VelocityStage, ANonUniformRingsDampersAreEachTurningsOwn) {
+    PhysicalConstants c;
+    c.segments = {{0.1, 0.3, 2.0, 6.0, 1.5}, {0.55, 0.6, 0.5, 0.2, 1.0}};
+    c.payloads = {{0.8, 0.001}};
+    const Model model = make_model(c, 64);
+    ASSERT_FALSE(model.uniform);
+    ASSERT_GT(model.joint_b_bend.maxCoeff(), 5 * model.joint_b_bend.minCoeff());
+    const RingState flying = testing::ring_in_flight(model, 0.05);
+    std::srand(7);
+    Points v = flying.velocity + 0.5 * Points::Random(2, 64);
+    BendingGeometry geometry;
+    geometry.compute(model, flying.position);
+    VelocityStage stage;
+    Points damper, contact;
+    const double dt = 2e-5;
+    apply_stage(stage, model, flying.position, geometry, dt, v, damper, contact);
+    const Eigen::MatrixXd j = turning_jacobian(flying.position);
+    const Eigen::VectorXd expected = -dt * j.transpose() * (model.joint_b_bend.asDiagonal() * (j * flat(v)));
+    EXPECT_LT((flat(damper) - expected).cwiseAbs().maxCoeff(), 1e-9 * expected.cwiseAbs().maxCoeff());
+    // Each damper dissipates: the power sum b_j rate_j^2 at the new rates is what the impulse does.
+    const Eigen::VectorXd rates = j * flat(v);
+    const double dissipated = dt * rates.dot(model.joint_b_bend.asDiagonal() * rates);
+    EXPECT_NEAR(-flat(damper).dot(flat(v)), dissipated, 1e-9 * dissipated);
+}
+
 }  // namespace
 }  // namespace ringjump
