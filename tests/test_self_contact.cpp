@@ -267,5 +267,28 @@ TEST(SelfContact, StableStepEstimateCountsThePairsLighterMass) {
                 1e-12 * estimate_stable_step(model));
 }
 
+// A fine ring's own curvature is no contact, however far the reach: a circle of 1024 particles
+// (edges 0.31 mm, twice the strip's thickness) has each particle 0.61 mm from the segment after
+// next, within a reach of 1 mm, but the strip between them is too short to fold back at that
+// distance (a half-turn of that diameter). A real fold at that distance, two strands 0.6 mm apart,
+// is still found.
+TEST(SelfContact, AFineRingsOwnCurvatureIsNoPair) {
+    const Model model = testing::paper_model(1024);
+    const Points circle = oval_shape(model, 0.0);
+    const double t = model.constants.strip_thickness_m;
+    EXPECT_TRUE(near_self_pairs(circle, t, 1e-3).empty());
+    // Two straight strands facing each other 0.6 mm apart, joined by half-circles far away.
+    const int n = 400;
+    Points hairpin(2, n);
+    const double length = 0.1, gap = 0.6e-3;
+    for (int j = 0; j < n / 2; ++j) {
+        hairpin.col(j) = Eigen::Vector2d(length * j / (n / 2), 0.0);
+        hairpin.col(n - 1 - j) = Eigen::Vector2d(length * j / (n / 2), gap);
+    }
+    const std::vector<SelfContactPair> pairs = near_self_pairs(hairpin, t, 1e-3);
+    ASSERT_FALSE(pairs.empty());
+    for (const SelfContactPair& pair : pairs) EXPECT_NEAR(pair.distance_m, gap, 1e-9);
+}
+
 }  // namespace
 }  // namespace ringjump

@@ -63,6 +63,13 @@ std::vector<SelfContactPair> near_self_pairs(const Points& x, double thickness_m
     }
     std::sort(entries.begin(), entries.end());
 
+    // Farther than the thickness, a pair is a fold only if the strip between them is long
+    // enough to turn back at that distance: else it is the strip's own curvature (a fine ring's
+    // particle and the segment after next, within a reach that grows with the particles' speed).
+    auto apart = [&](int p, int k, double distance) {
+        return neighbours.particle_apart(p, k) &&
+               (distance <= thickness_m || neighbours.particle_apart(p, k, self_neighbour_arc(distance)));
+    };
     std::vector<int> seen(n, -1);
     std::vector<SelfContactPair> found;  // of one particle
     for (int p = 0; p < n; ++p) {
@@ -78,7 +85,8 @@ std::vector<SelfContactPair> near_self_pairs(const Points& x, double thickness_m
                     if (seen[k] == p || !neighbours.particle_apart(p, k)) continue;
                     seen[k] = p;
                     const Closest c = closest_on_segment(x.col(p), x.col(k), x.col(wrap(k + 1, n)));
-                    if (c.distance < reach_m) found.push_back({p, k, c.weight, c.distance, c.normal});
+                    if (c.distance < reach_m && apart(p, k, c.distance))
+                        found.push_back({p, k, c.weight, c.distance, c.normal});
                 }
             }
         // One pair at a vertex: the segment whose closest point is its end gives way to the
@@ -86,8 +94,8 @@ std::vector<SelfContactPair> near_self_pairs(const Points& x, double thickness_m
         // other segment is as near, so it is among the found whenever this one is.)
         for (const SelfContactPair& pair : found) {
             const int next = wrap(pair.segment + 1, n), previous = wrap(pair.segment - 1, n);
-            if (pair.weight == 1.0 && neighbours.particle_apart(p, next)) continue;
-            if (pair.weight == 0.0 && neighbours.particle_apart(p, previous)) {
+            if (pair.weight == 1.0 && apart(p, next, pair.distance_m)) continue;
+            if (pair.weight == 0.0 && apart(p, previous, pair.distance_m)) {
                 const auto other = std::find_if(found.begin(), found.end(), [&](const SelfContactPair& o) {
                     return o.segment == previous;
                 });

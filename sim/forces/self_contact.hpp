@@ -49,7 +49,7 @@ struct SelfContactPair {
 };
 
 // Every pair of a particle and a segment apart from it (SelfNeighbours with the neighbour arc
-// of the thickness) closer than reach_m. Where a particle is nearest to a vertex it is one
+// of the thickness, or of the pair's distance where that is larger) closer than reach_m. Where a particle is nearest to a vertex it is one
 // pair, not one per segment meeting there: a pair whose closest point is the end of its
 // segment gives way to the next segment when that one is apart from the particle too. Not
 // quadratic: segments are binned in a grid of cells no smaller than reach_m.

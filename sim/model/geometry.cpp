@@ -170,13 +170,13 @@ SelfNeighbours::SelfNeighbours(const Points& x, double neighbour_arc_m)
     }
 }
 
-bool SelfNeighbours::edges_apart(int i, int j) const {
+bool SelfNeighbours::edges_apart(int i, int j, double neighbour_arc_m) const {
     if (i > j) std::swap(i, j);
     const int apart = j - i;
     if (apart <= 2 || n_ - apart <= 2) return false;
     // The arc between the two edges, either way round.
     const double between = std::min(arc_[j] - arc_[i + 1], length() - (arc_[j + 1] - arc_[i]));
-    return between >= neighbour_arc_m_;
+    return between >= neighbour_arc_m;
 }
 
 double min_self_distance(const Points& x, double neighbour_arc_m) {

@@ -76,11 +76,14 @@ std::optional<std::pair<int, int>> find_self_crossing(const Points& x);
 class SelfNeighbours {
 public:
     SelfNeighbours(const Points& x, double neighbour_arc_m);
-    [[nodiscard]] bool edges_apart(int i, int j) const;
+    [[nodiscard]] bool edges_apart(int i, int j) const { return edges_apart(i, j, neighbour_arc_m_); }
+    // The same at another arc (a pair judged at a distance larger than the gap).
+    [[nodiscard]] bool edges_apart(int i, int j, double neighbour_arc_m) const;
     // Particle p against edge k: apart when either edge ending at p is apart from k, so that
     // the pairs of a particle and an edge meet the same pairs of edges as min_self_distance.
-    [[nodiscard]] bool particle_apart(int p, int k) const {
-        return edges_apart(wrap(p - 1, n_), k) || edges_apart(p, k);
+    [[nodiscard]] bool particle_apart(int p, int k) const { return particle_apart(p, k, neighbour_arc_m_); }
+    [[nodiscard]] bool particle_apart(int p, int k, double neighbour_arc_m) const {
+        return edges_apart(wrap(p - 1, n_), k, neighbour_arc_m) || edges_apart(p, k, neighbour_arc_m);
     }
     [[nodiscard]] double length() const { return arc_[n_]; }
     [[nodiscard]] double longest_edge() const { return longest_; }
