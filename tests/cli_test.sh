@@ -58,6 +58,8 @@ expect 0 'k_ground +--k-ground +N/m' constants
 # A flag per row of the table, with the table's validation.
 expect 2 "mu_static = -1 must be non-negative" simulate --shape oval --level 1 --mu-static -1 --mu-kinetic 0
 expect 2 "k_ground = 0 must be positive" simulate --shape oval --level 1 --k-ground 0
+# A ring damped far past critical is refused at once at the default step, not run for a minute.
+expect 2 "too heavy for the default step: its ovalling mode is damped" simulate --shape dish --b-bend 1e-2
 
 expect 0 '"apex_height_m"' simulate --shape oval --energy 0.0793 --json
 for key in takeoff_time_s conversion conversion_paper stored_energy_J steps wall_time_s energy_residual; do

@@ -383,7 +383,10 @@ const char* integrator_name(IntegratorKind kind) {
 
 Outcome simulate(const Scene& scene, const RunOptions& options, Recording* recording) {
     RunOptions resolved = options;
-    if (!resolved.dt_s) resolved.dt_s = default_time_step(scene.model);
+    if (!resolved.dt_s) {
+        if (const std::string why = default_step_refusal(scene.model); !why.empty()) throw InputError(why);
+        resolved.dt_s = default_time_step(scene.model);
+    }
     validate(scene, resolved);
     if (resolved.integrator == IntegratorKind::explicit_)
         return run<ExplicitIntegrator>(scene, resolved, recording);

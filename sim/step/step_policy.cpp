@@ -3,6 +3,8 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 
 #include <ringjump/sim/model/geometry.hpp>
 
@@ -73,6 +75,18 @@ double default_time_step(const Model& model) {
     dt = std::min(dt,
                   std::max(kGroundDampingShare * ground_ratio, kGroundBouncePhase) / omega_ground);
     return dt;
+}
+
+std::string default_step_refusal(const Model& model) {
+    const double ratio = ovalling_damping_ratio(model);
+    if (ratio <= kMaxOvallingDampingRatio) return {};
+    std::ostringstream out;
+    out << std::setprecision(3) << "the ring's bending damping is too heavy for the default step: its "
+        << "ovalling mode is damped " << ratio << " times critical (at most " << kMaxOvallingDampingRatio
+        << ": b_bend up to " << constant_value(model.constants, "b_bend") * kMaxOvallingDampingRatio / ratio
+        << " N m s/rad at N = 64 on this ring); such a ring slumps rather than jumps. Give a smaller "
+           "b_bend, or a step of your own (--dt)";
+    return out.str();
 }
 
 }  // namespace ringjump

@@ -3,6 +3,8 @@
 // that moves a constant moves the step smoothly).
 #pragma once
 
+#include <string>
+
 #include <ringjump/sim/model/model.hpp>
 
 namespace ringjump {
@@ -45,5 +47,12 @@ double ovalling_damping_ratio(const Model& model);
 double heavy_damping_step(double ovalling_ratio);
 // The default integrator's step for `model`: kDefaultTimeStep_s, or less where a rule binds.
 double default_time_step(const Model& model);
+
+// The most damped ring the default step takes: its ovalling mode at kMaxOvallingDampingRatio
+// times critical damping. Beyond, the ring slumps rather than jumps, and the heavy-damping rule
+// would take a step so short that a run lasts minutes; such a ring is refused at once (a run
+// given its own step still runs). Why, or empty when the model is within the limit.
+inline constexpr double kMaxOvallingDampingRatio = 2.0;
+std::string default_step_refusal(const Model& model);
 
 }  // namespace ringjump
