@@ -3,10 +3,15 @@
 // a checkpoint that does not replay is refused and left as it was.
 
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -423,6 +428,110 @@ TEST(Output, IsWrittenWholeAndCheckedBeforehand) {
     write(dir / "file", "x");
     EXPECT_THROW(prepare_output_folder((dir / "file" / "inside").string(), "--results"), IoError);
     EXPECT_NO_THROW(prepare_output_file((dir / "new" / "trace.csv").string(), "--trace"));
+}
+
+// The IoError `f` must throw, its message.
+template <class F>
+std::string io_error(F&& f) {
+    try {
+        f();
+    } catch (const IoError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "no IoError";
+    return "";
+}
+
+TEST(Output, ARegularFileIsReplacedWholeByANewFile) {
+    const auto dir = scratch("output-regular");
+    const std::string path = write(dir / "out.txt", "old\n");
+    struct stat before{}, after{};
+    ::stat(path.c_str(), &before);
+    write(path + ".part", "a leftover");  // of a run that was stopped
+    write_file_atomically(path, "new\n");
+    ::stat(path.c_str(), &after);
+    EXPECT_EQ(read(path), "new\n");
+    EXPECT_NE(before.st_ino, after.st_ino);  // renamed over, never rewritten in place
+    EXPECT_FALSE(std::filesystem::exists(path + ".part"));
+}
+
+TEST(Output, ASymlinkKeepsItsLinkAndItsTargetIsReplaced) {
+    const auto dir = scratch("output-symlink");
+    write(dir / "target.txt", "old\n");
+    std::filesystem::create_symlink("target.txt", dir / "link.txt");
+    EXPECT_NO_THROW(prepare_output_file((dir / "link.txt").string(), "--out"));
+    write_file_atomically((dir / "link.txt").string(), "new\n");
+    EXPECT_TRUE(std::filesystem::is_symlink(dir / "link.txt"));
+    EXPECT_EQ(read((dir / "target.txt").string()), "new\n");
+    // A dangling link: its target is made, the link kept.
+    std::filesystem::create_symlink("made.txt", dir / "dangling.txt");
+    write_file_atomically((dir / "dangling.txt").string(), "made\n");
+    EXPECT_TRUE(std::filesystem::is_symlink(dir / "dangling.txt"));
+    EXPECT_EQ(read((dir / "made.txt").string()), "made\n");
+}
+
+TEST(Output, ADeviceIsWrittenThroughAndAFullOneIsAnIoErrorWithTheReason) {
+    const auto dir = scratch("output-device");
+    // Through links, so that a writer that renames over them replaces the links, not the devices.
+    std::filesystem::create_symlink("/dev/full", dir / "full");
+    std::filesystem::create_symlink("/dev/null", dir / "null");
+    const std::string full = (dir / "full").string(), null = (dir / "null").string();
+    EXPECT_NO_THROW(prepare_output_file(full, "--out"));  // writable: full only when written
+    const std::string message = io_error([&] { write_file_atomically(full, std::string(1 << 16, 'x')); });
+    EXPECT_NE(message.find("No space left on device"), std::string::npos) << message;
+    EXPECT_NE(message.find(full), std::string::npos) << message;
+    EXPECT_NO_THROW(write_file_atomically(null, "discarded\n"));
+    for (const std::string& link : {full, null}) {
+        EXPECT_TRUE(std::filesystem::is_symlink(link)) << link;
+        EXPECT_TRUE(std::filesystem::is_character_file(link)) << link;
+    }
+}
+
+TEST(Output, AFifoIsWrittenThroughAndOneNobodyReadsIsAnIoErrorAtOnce) {
+    const auto dir = scratch("output-fifo");
+    const std::string fifo = (dir / "fifo").string();
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    EXPECT_NO_THROW(prepare_output_file(fifo, "--out"));
+    const std::string message = io_error([&] { write_file_atomically(fifo, "lost\n"); });
+    EXPECT_NE(message.find("no process is reading"), std::string::npos) << message;
+    const int reader = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+    ASSERT_GE(reader, 0);
+    write_file_atomically(fifo, "through\n");
+    char got[64] = {};
+    EXPECT_EQ(::read(reader, got, sizeof got), 8);
+    EXPECT_EQ(std::string(got), "through\n");
+    ::close(reader);
+    EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+}
+
+TEST(Output, ASocketOrAFolderIsRefusedBeforeAndWhenWritten) {
+    const auto dir = scratch("output-socket");
+    const std::string socket_path = (dir / "socket").string();
+    const int s = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::strncpy(address.sun_path, socket_path.c_str(), sizeof address.sun_path - 1);
+    ASSERT_EQ(::bind(s, reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
+    EXPECT_NE(io_error([&] { prepare_output_file(socket_path, "--out"); }).find("socket"), std::string::npos);
+    EXPECT_NE(io_error([&] { write_file_atomically(socket_path, "x"); }).find("socket"), std::string::npos);
+    EXPECT_TRUE(std::filesystem::is_socket(socket_path));
+    ::close(s);
+    EXPECT_NE(io_error([&] { write_file_atomically(dir.string(), "x"); }).find("folder"), std::string::npos);
+}
+
+TEST(Output, AnOutputThatIsAnInputIsRefusedWhateverItsSpelling) {
+    const auto dir = scratch("output-input");
+    const std::string data = write(dir / "data.json", "{}");
+    std::filesystem::create_hard_link(data, dir / "hard.json");
+    std::filesystem::create_symlink("data.json", dir / "soft.json");
+    for (const auto& same : {(dir / "." / "data.json").string(), (dir / "hard.json").string(),
+                             (dir / "soft.json").string()})
+        expect_input_error([&] { refuse_output_onto_inputs({"--save", same}, {{"--ring", "paper"}, {"--data", data}}); },
+                           {"--save '" + same + "'", "--data '" + data + "'"});
+    const std::string other = write(dir / "other.json", "{}");
+    EXPECT_NO_THROW(refuse_output_onto_inputs({"--save", other}, {{"--data", data}}));
+    EXPECT_NO_THROW(refuse_output_onto_inputs({"--save", (dir / "new.json").string()}, {{"--data", data}}));
+    EXPECT_NO_THROW(refuse_output_onto_inputs({"--save", ""}, {{"--data", ""}}));
 }
 
 }  // namespace
