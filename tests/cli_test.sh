@@ -668,5 +668,35 @@ printf 'shape,level,height_mm,units\ndish,1,300,mm\n' > "$t/units.csv"
 expect 2 "units.csv:2: column units: 'mm' is for an outline" calibrate --data "$t/units.csv" --no-cv
 expect 0 "nominal" predict --shape "$t/issue.csv" --resample --units mm --particles 32 --dt 4e-5 --constants "$work/fit.json" --samples 2
 
+# Outputs never destroy an input or a device (issue 37): an output that is an input, however
+# spelt (./, a symlink, a hard link), is refused before any work (exit 2) and the input left as
+# it was; a device at an output is written through (a full one: exit 4 with the reason, the link
+# to it kept); a socket is refused before the work.
+same_kept() { if cmp -s "$1" "$2"; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: $1 was changed"; fi; }
+cp "$work/dish.csv" "$work/dish.before"
+expect 2 "--save '.*/\./dish.csv' is the same file as --data" calibrate --data "$work/dish.csv" --save "$work/./dish.csv" --no-cv
+same_kept "$work/dish.csv" "$work/dish.before"
+cp "$small" "$work/small.before"
+ln -s "$small" "$work/small-link.json"
+ln "$small" "$work/small-hard.json"
+expect 2 "--out '.*small-link.json' is the same file as --problem" optimize --problem "$small" --out "$work/small-link.json" --quiet
+expect 2 "--trace '.*small-hard.json' is the same file as --problem" optimize --problem "$small" --trace "$work/small-hard.json" --quiet
+expect 2 "--checkpoint '.*small-hard.json' is the same file as --problem" optimize --problem "$small" --checkpoint "$work/small-hard.json" --quiet
+cp "$work/ck.json" "$work/ck.before"
+expect 2 "--out '.*/\./ck.json' is the same file as --checkpoint" optimize --problem "$small" --checkpoint "$work/ck.json" --out "$work/./ck.json" --quiet
+same_kept "$small" "$work/small.before"
+same_kept "$work/ck.json" "$work/ck.before"
+cp "$work/study-lin.json" "$work/study-lin.before"
+expect 2 "--export-design .* is the same file as --study" sensitivity --study "$work/study-lin.json" --export-design "$work/study-lin.json"
+same_kept "$work/study-lin.json" "$work/study-lin.before"
+cp "$work/payload-shape.json" "$work/payload-shape.before"
+expect 2 "--out .* is the same file as --shape" fit-threads --shape "$work/payload-shape.json" --level 1 --out "$work/payload-shape.json"
+same_kept "$work/payload-shape.json" "$work/payload-shape.before"
+mkdir "$work/full" && ln -s /dev/full "$work/full/series.csv"
+expect 4 "series.csv': No space left on device" simulate --shape oval --level 1 --record "$work/full" --record-every 100
+if [[ -L "$work/full/series.csv" ]]; then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: the link to /dev/full was replaced"; fi
+python3 -c 'import socket, sys; socket.socket(socket.AF_UNIX).bind(sys.argv[1])' "$work/socket"
+expect 4 "--out '.*socket': is a socket" optimize --problem "$small" --out "$work/socket" --quiet
+
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -557,6 +557,7 @@ void setup_calibrate(CLI::App& app) {
                         "calibrate --params b_bend,b_ground --prior b_ground=1",
                         "calibrate --results results --quiet"});
     on_run(*command, [o, ring] {
+        refuse_output_onto_inputs({"--save", o->save}, {{"--data", o->data}, {"--ring", ring->ring}});
         o->ring = ring->description();
         return calibrate(*o);
     });

@@ -206,6 +206,8 @@ void setup_fit_threads(CLI::App& app) {
     examples(*command, {"fit-threads --shape dish --level 3 --count 4",
                         "fit-threads --shape results/optimal-level3.json --out held.json"});
     on_run(*command, [o, model] {
+        refuse_output_onto_inputs({"--out", o->out}, {{"--shape", o->scene.shape}, {"--ring", model->ring.ring},
+                                                      {"--constants", model->constants.file}});
         // The ring the held shape is for: the flags', over the shape file's own (as simulate).
         o->constants = model->choice(o->scene.shape);
         return fit_threads(*o);

@@ -272,6 +272,14 @@ void setup_optimize(CLI::App& app) {
                         "optimize --problem optimize-threads-level3 --out best.json "
                         "--checkpoint run.ckpt"});
     on_run(*command, [o, ring] {
+        // The checkpoint is read and rewritten: an input to --out and --trace, an output to the rest.
+        const std::vector<NamedPath> inputs{{"--problem", o->problem}, {"--ring", ring->ring},
+                                            {"--constants", o->constants.file}};
+        refuse_output_onto_inputs({"--checkpoint", o->checkpoint}, inputs);
+        for (const NamedPath& output : {NamedPath{"--out", o->out}, NamedPath{"--trace", o->trace}}) {
+            refuse_output_onto_inputs(output, inputs);
+            refuse_output_onto_inputs(output, {{"--checkpoint", o->checkpoint}});
+        }
         o->constants.ring = ring->description();
         return optimize(*o);
     });

@@ -165,6 +165,8 @@ void setup_sensitivity(CLI::App& app) {
                         "sensitivity --study study-dish-sobol --shard 1/4 --results shards",
                         "sensitivity --study study-dish-sobol --export-design dish-sobol.txt"});
     on_run(*command, [o, ring] {
+        refuse_output_onto_inputs({"--export-design", o->export_design},
+                                  {{"--study", o->study}, {"--ring", ring->ring}, {"--constants", o->constants.file}});
         o->constants.ring = ring->description();
         return sensitivity(*o);
     });
