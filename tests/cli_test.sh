@@ -193,6 +193,9 @@ assert b["new_evaluations"] < b["evaluations"]
 PY
 then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: optimize resume"; fi
 expect 2 "checkpoint .* belongs to another" optimize --problem "$small" --quiet --checkpoint "$work/ck.json" --seed 4
+# Every input that changes a score is in the fingerprint: another ring is refused, naming it.
+expect 2 "checkpoint .* belongs to another.*constants.payloads" optimize --problem "$small" --quiet --checkpoint "$work/ck.json" --payload 0.5:0.002
+expect 2 "checkpoint .* belongs to another.*constants.segments" optimize --problem "$small" --quiet --checkpoint "$work/ck.json" --segment 0.2:0.3:5:3
 expect 2 "unknown global algorithm 'magic'" optimize --problem "$small" --algorithm magic
 expect 2 "no such file or embedded problem" optimize --problem "$work/missing.json"
 echo '{"objective": "height", "level": 1, "shape": {"basis": "fourier", "cosines": [-1], "sines": [0]}, "variables": [{"name": "cosines[3]", "lower": -1, "upper": 1}]}' > "$work/badvar.json"

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <random>
 
 #include <ringjump/sim/model/errors.hpp>
@@ -310,6 +311,80 @@ TEST(Search, ResumesFromItsCheckpointToTheSameAnswer) {
         p.search.seed = 8;
         p.search.fingerprint["search"]["seed"] = 8;
         EXPECT_THROW(search(p.objective, p.search), InputError);
+        std::filesystem::remove(path);
+    }
+}
+
+// Every input that changes a score is in the fingerprint: a checkpoint made on one ring is
+// refused on another, naming what differs.
+TEST(Search, CheckpointOfAnotherRingIsRefusedNamingWhatDiffers) {
+    const nlohmann::json document = small_problem();
+    const OptimizeProblem paper = parse(document);
+    const std::string path =
+        (std::filesystem::temp_directory_path() / "ringjump-test-checkpoint-ring.json").string();
+    std::filesystem::remove(path);
+    SearchSettings settings = paper.search;
+    settings.checkpoint_path = path;
+    settings.interrupt_after = 12;
+    ASSERT_TRUE(search(paper.objective, settings).interrupted);
+    settings.interrupt_after = -1;
+
+    using Change = std::pair<std::string, void (*)(PhysicalConstants&)>;
+    for (const auto& [what, change] : std::vector<Change>{
+             {"payloads", [](PhysicalConstants& c) { c.payloads = {{0.5, 0.002}}; }},
+             {"segments", [](PhysicalConstants& c) { c.segments = {{0.2, 0.3, 5, 1, 3}}; }},
+             {"thickness_m", [](PhysicalConstants& c) { c.strip_thickness_m *= 2; }},
+             {"yield_strain", [](PhysicalConstants& c) { c.yield_strain *= 2; }},
+             {"diameter_m", [](PhysicalConstants& c) { c.diameter_m *= 1.5; }},
+             {"mass_kg", [](PhysicalConstants& c) { c.mass_kg *= 1.5; }},
+             {"flexural_rigidity_Nm2", [](PhysicalConstants& c) { c.flexural_rigidity_Nm2 *= 2; }},
+             {"b_bend", [](PhysicalConstants& c) { c.bend_damping_Nm2s *= 2; }},
+             {"mu_static", [](PhysicalConstants& c) { c.mu_static = 0.6; }},
+             {"gravity_m_per_s2", [](PhysicalConstants& c) { c.gravity_m_per_s2 = 1.62; }}}) {
+        SCOPED_TRACE(what);
+        PhysicalConstants constants;
+        change(constants);
+        const OptimizeProblem other = parse_optimize_problem(document, "test", constants);
+        SearchSettings resumed = other.search;
+        resumed.checkpoint_path = path;
+        try {
+            search(other.objective, resumed);
+            ADD_FAILURE() << "a checkpoint of the paper's ring resumed with another " << what;
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("constants." + what), std::string::npos) << e.what();
+        }
+    }
+    std::filesystem::remove(path);
+}
+
+// A replayed record must be the point the search asks for, not only of its dimension: a
+// checkpoint whose records were swapped (its checksum made to match) is refused, both where
+// NLopt asks one point at a time (crs2) and where a CMA-ES generation is asked at once.
+TEST(Search, ReplayRefusesARecordAtAnotherPointOfTheSameDimension) {
+    for (const std::string global : {"cmaes", "crs2"}) {
+        SCOPED_TRACE(global);
+        OptimizeProblem p = parse(small_problem());
+        p.search.global = global;
+        const std::string path =
+            (std::filesystem::temp_directory_path() / ("ringjump-test-swapped-" + global + ".json")).string();
+        std::filesystem::remove(path);
+        p.search.checkpoint_path = path;
+        p.search.interrupt_after = 45;
+        ASSERT_TRUE(search(p.objective, p.search).interrupted);
+        nlohmann::json checkpoint = nlohmann::json::parse(std::ifstream(path));
+        nlohmann::json& records = checkpoint["starts"][0]["records"];
+        ASSERT_GT(records.size(), 5u);
+        ASSERT_NE(records[3]["x"], records[4]["x"]);
+        std::swap(records[3]["x"], records[4]["x"]);
+        checkpoint["checksum"] = checkpoint_checksum(checkpoint["starts"]);
+        std::ofstream(path) << checkpoint.dump() << "\n";
+        p.search.interrupt_after = -1;
+        try {
+            search(p.objective, p.search);
+            ADD_FAILURE() << "a swapped record was replayed";
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("another point"), std::string::npos) << e.what();
+        }
         std::filesystem::remove(path);
     }
 }

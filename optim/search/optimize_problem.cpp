@@ -85,16 +85,14 @@ SearchSettings parse_search(const Json& search, const Reader& read) {
     return s;
 }
 
+// Every constant a score depends on: the ring's whole description (its thickness, yield,
+// segments and payloads too), the table's constants and gravity, so that a checkpoint's
+// fingerprint tells one ring from another.
 Json constants_json(const PhysicalConstants& c) {
-    return {{"diameter_m", c.diameter_m},
-            {"mass_kg", c.mass_kg},
-            {"flexural_rigidity_Nm2", c.flexural_rigidity_Nm2},
-            {"bend_damping_Nm2s", c.bend_damping_Nm2s},
-            {"ground_stiffness_N_per_m", c.ground_stiffness_N_per_m},
-            {"ground_damping_Ns_per_m", c.ground_damping_Ns_per_m},
-            {"mu_static", c.mu_static},
-            {"mu_kinetic", c.mu_kinetic},
-            {"gravity_m_per_s2", c.gravity_m_per_s2}};
+    Json j = ring_section(c);
+    for (const UserConstant& row : user_constants()) j[row.name] = row.value(c);
+    j["gravity_m_per_s2"] = c.gravity_m_per_s2;
+    return j;
 }
 
 // The "robust" part: the fit's draws into the objective, the fit's values as its nominal model.

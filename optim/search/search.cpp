@@ -93,6 +93,21 @@ Record record_from_json(const Json& j, const JsonReader& read, const std::string
     return r;
 }
 
+// The first key path at which two fingerprints differ ("constants.payloads"), for the message.
+std::string first_difference(const Json& a, const Json& b, const std::string& path) {
+    const std::string here = path.empty() ? "fingerprint" : path;
+    if (a.is_object() && b.is_object()) {
+        for (const auto& [key, value] : a.items()) {
+            const std::string inner = path.empty() ? key : path + "." + key;
+            if (!b.contains(key)) return inner;
+            if (value != b.at(key)) return first_difference(value, b.at(key), inner);
+        }
+        for (const auto& [key, value] : b.items())
+            if (!a.contains(key)) return path.empty() ? key : path + "." + key;
+    }
+    return here;
+}
+
 }  // namespace
 
 // A record as bytes between MPI ranks (batch.hpp): a generation's evaluations are spread over them.
@@ -505,9 +520,10 @@ std::vector<std::vector<Record>> read_checkpoint_file(const std::string& path,
     if (read.text(read.member(document, "(top)", "format"), "format") != "ringjump optimize checkpoint")
         read.fail("format", "not a ringjump optimize checkpoint");
     const long version = read.whole_in(read.member(document, "(top)", "version"), "version", 1, 2);
-    if (read.member(document, "(top)", "fingerprint") != settings.fingerprint)
+    if (const Json& saved = read.member(document, "(top)", "fingerprint"); saved != settings.fingerprint)
         throw InputError("checkpoint '" + path + "' belongs to another problem or other "
-                         "settings; remove it or choose another --checkpoint");
+                         "settings (its " + first_difference(saved, settings.fingerprint, "") +
+                         " differs from this run's); remove it or choose another --checkpoint");
     const Json& starts = read.array(read.member(document, "(top)", "starts"), "starts");
     if (version >= 2 &&
         read.text(read.member(document, "(top)", "checksum"), "checksum") != checkpoint_checksum(starts))
