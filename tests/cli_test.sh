@@ -79,6 +79,17 @@ expect 2 "clockwise" simulate --shape "$work/clockwise.csv"
 expect 2 "edge 0 .* must be l" simulate --shape "$work/stretched.csv"
 expect 2 "has 64" simulate --shape "$work/circle.csv" --particles 32
 expect 2 "fixes its own stored energy" simulate --shape "$work/circle.csv" --energy 0.05
+# A traced circle stores next to nothing (under the 1e-5 J floor): no conversion is reported.
+expect 0 '"conversion": null' simulate --shape "$work/circle.csv" --json
+expect 0 'conversion +none: .* under the floor' simulate --shape "$work/circle.csv"
+# Seeds are whole numbers from 0 to 2^63 - 1: never clamped or wrapped round.
+expect 2 "--seed: a seed is a whole number from 0 to 9223372036854775807, not 9223372036854775808" predict --shape dish --level 1 --seed 9223372036854775808
+expect 2 "--seed: a seed is a whole number from 0 to 9223372036854775807, not '-1'" fit-threads --shape dish --level 1 --seed -1
+expect 2 "--seed: a seed is a whole number" optimize --seed 1.5
+expect 2 "--seed: a seed is a whole number" reproduce --seed -3
+# Arc positions are in [0, 1): 1 is the same point as 0.
+expect 2 "payloads\[0\]\.at = 1 must be an arc position .*same point as 0" simulate --shape oval --level 1 --payload 1:0.002
+expect 2 "segments\[0\]\.to = 1 must be an arc position" simulate --shape oval --level 1 --segment 0.9:1:5:3
 expect 2 "non-physical constant: k_ground" simulate --shape oval --k-ground -5
 expect 2 "non-physical constant: mu_kinetic" simulate --shape oval --mu-kinetic 0.9
 expect 2 "cannot be built: .*(closer to itself|elastic limit)" simulate --shape oval --energy 0.3
@@ -206,6 +217,11 @@ expect 2 "broken.json: not valid JSON" optimize --problem "$work/broken.json"
 # calibrate: bad data files are refused with the file, line and what is wrong.
 printf 'shape,level\ndish,3\n' > "$work/nocol.csv"
 expect 2 "nocol.csv:1: the header has no column 'height_mm'" calibrate --data "$work/nocol.csv"
+# --save is checked as parsed, before the fit: an empty path, a folder.
+expect 2 "--save: an empty path" calibrate --save ''
+expect 4 "--save '$work/new/': names a folder" calibrate --save "$work/new/"
+echo '{"measurements": [{"shape": "dish", "level": 3, "height_mm": 100, "height_m": 0.1}]}' > "$work/two-units.json"
+expect 2 "two-units.json: measurements\[0\]: both height_mm and height_m" calibrate --data "$work/two-units.json"
 printf 'shape,level,height_mm\nbowl,3,500\n' > "$work/badshape.csv"
 expect 2 "badshape.csv:2: unknown shape 'bowl'" calibrate --data "$work/badshape.csv"
 printf 'shape,level,height_mm\ndish,3,-500\n' > "$work/neg.csv"
@@ -278,6 +294,12 @@ for key in ("mu", "mu_star", "sigma"):
     assert all(math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12) for x, y in zip(a[key], b[key])), key
 PY
 then passed=$((passed + 1)); else failed=$((failed + 1)); echo "FAIL: an exported design run back differs"; fi
+printf '# bumps[0].width b_bend\n0.055 2e-5\n0.06 2e-5\n' > "$work/swapped-design.txt"
+python3 - "$work/study-imp.json" "$work/study-swapped.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1])); d["design"] = "swapped-design.txt"; json.dump(d, open(sys.argv[2], "w"))
+PY
+expect 2 "swapped-design.txt:1: the names line .* is not the study's parameters" sensitivity --study "$work/study-swapped.json" --results "$work/x" --quiet
 printf '# b_bend bumps[0].width\n2e-5 0.055\n2e-5 0.07\n' > "$work/lin-design.txt"
 expect 2 "study-imp.json: design: .*lin-design.txt:3: value 2: 0.07 is outside its bounds" sensitivity --study "$work/study-imp.json" --results "$work/x" --quiet
 expect 2 "expected I/N" sensitivity --study "$work/study-small.json" --shard 3 --results "$work/x"

@@ -27,6 +27,9 @@
 #include <ringjump/sim/run/simulate.hpp>
 
 #include "helpers.hpp"
+#include <ringjump/sim/io/constants_file.hpp>
+#include <ringjump/sim/io/reports.hpp>
+#include <ringjump/sim/io/ring.hpp>
 #include <ringjump/sim/io/shape_files.hpp>
 
 namespace ringjump {
@@ -82,6 +85,40 @@ TEST(StrictJson, RefusesDuplicateKeysTrailingBytesAndOverflow) {
     expect_input_error([] { parse_json_strict(R"({"a": 1e400})", "f.json"); },
                        {"f.json", "1e400"});
     expect_input_error([] { parse_json_strict("", "f.json"); }, {"f.json", "not valid JSON"});
+}
+
+// nlohmann's lexer ends its input at a NUL: what follows one (garbage, a second value) must be
+// refused, by the parse itself and so by every reader of files.
+TEST(StrictJson, RefusesANulByteAndWhatFollowsItInEveryReader) {
+    const std::string nul("{\"a\": 1}\0garbage", 16);
+    expect_input_error([&] { parse_json_strict(nul, "f.json"); }, {"f.json", "NUL byte", "line 1, column 9"});
+    expect_input_error([] { parse_json_strict(std::string("{\"a\": 1}\0", 9), "f.json"); }, {"NUL byte"});
+    const auto dir = scratch("nul");
+    const std::string tail("\0junk", 5);
+    expect_input_error([&] { read_ring_argument(write(dir / "ring.json", R"({"diameter_m": 0.1})" + tail)); },
+                       {"ring.json", "NUL byte"});
+    expect_input_error([&] { read_constants_file(write(dir / "fit.json", R"({"constants": {"b_bend": 3e-5}})" + tail)); },
+                       {"fit.json", "NUL byte"});
+    expect_input_error([&] { load_shape_problem(write(dir / "shape.json", kGentleShape + tail)); },
+                       {"shape.json", "NUL byte"});
+    expect_input_error([&] {
+        optim::read_data_file(write(dir / "data.json", R"({"measurements": [{"shape": "dish", "level": 3, "height_mm": 100}]})" + tail));
+    }, {"data.json", "NUL byte"});
+}
+
+// A ring's key at the top of a file beside (or without) its "ring" section is refused, saying
+// where it belongs, in every file that has a ring section.
+TEST(StrictJson, ARingKeyAtTheTopOfAFileSaysItBelongsInTheRing) {
+    const auto dir = scratch("top-ring");
+    const std::string ring_file = write(dir / "ring.json", R"({"ring": {"mass_kg": 0.005}, "diameter_m": 0.2})");
+    expect_input_error([&] { read_ring_argument(ring_file); }, {"ring.json", "diameter_m", "belongs in the \"ring\""});
+    expect_input_error([] { shape_from(R"({"shape": {"basis": "fourier", "cosines": [-1], "sines": [0]}, "ring": {}, "payloads": []})"); },
+                       {"s.json", "payloads", "belongs in the \"ring\""});
+    expect_input_error([] { parse_constants_file(json::parse(R"({"constants": {"b_bend": 3e-5}, "mass_kg": 0.005})"), "c.json"); },
+                       {"c.json", "mass_kg", "belongs in the \"ring\""});
+    expect_input_error([&] {
+        optim::read_data_file(write(dir / "data.json", R"({"thickness_m": 1e-4, "measurements": [{"shape": "dish", "level": 3, "height_mm": 100}]})"));
+    }, {"data.json", "thickness_m", "belongs in the \"ring\""});
 }
 
 TEST(StrictJson, ShapeFilesRefuseUnknownKeysWrongTypesAndOutOfRangeNumbers) {
@@ -305,6 +342,89 @@ TEST(Calibration, DataFilesRefuseAbsurdSigmaAndTakeSpreadsheetFiles) {
                        {"inf.csv:2", "height_mm", "not a number"});
     expect_input_error([&] { optim::read_measurements(write(dir / "two.csv", "shape,level,height_mm,height_mm\ndish,3,1,1\n")); },
                        {"two.csv:1", "twice"});
+}
+
+// A JSON measurement is read by the CSV's rules: a height or a sigma in two units is refused,
+// never one of them kept.
+TEST(Calibration, AJsonMeasurementInTwoUnitsIsRefused) {
+    const auto dir = scratch("two-units");
+    auto data = [&](const std::string& row) {
+        return write(dir / "data.json", R"({"measurements": [)" + row + "]}");
+    };
+    expect_input_error([&] { optim::read_data_file(data(R"({"shape": "dish", "level": 3, "height_mm": 100, "height_m": 0.2})")); },
+                       {"data.json", "measurements[0]", "both height_mm and height_m"});
+    expect_input_error([&] { optim::read_data_file(data(R"({"shape": "dish", "level": 3, "height_mm": 100, "sigma_mm": 5, "sigma_m": 0.005})")); },
+                       {"data.json", "measurements[0]", "both sigma_mm and sigma_m"});
+    EXPECT_NO_THROW(optim::read_data_file(data(R"({"shape": "dish", "level": 3, "height_mm": 100, "sigma_mm": 5})")));
+}
+
+// k_bend and the ring's flexural rigidity are one constant (R_flex = k_bend x the paper's
+// particle length): a constants file's k_bend beside a ring's rigidity that disagrees is refused,
+// wherever the ring comes from; one that agrees, or a --k-bend flag over the file, is taken.
+TEST(Constants, AFilesKBendAndARingsRigidityThatDisagreeAreRefused) {
+    const auto dir = scratch("two-rigidities");
+    const PhysicalConstants paper;
+    const double paper_k_bend = constant_value(paper, "k_bend");
+    const std::string fit = write(dir / "fit.json", R"({"constants": {"k_bend": )" + json(2 * paper_k_bend).dump() + "}}");
+    RingDescription ring;
+    ring.flexural_rigidity_Nm2 = paper.flexural_rigidity_Nm2;
+    expect_input_error([&] { choose_constants(fit, {}, {}, ring); }, {"fit.json", "k_bend", "drop"});
+    expect_input_error([&] { choose_constants(fit, {}, ring, {}); }, {"fit.json", "k_bend", "drop"});
+    EXPECT_NO_THROW(choose_constants(fit, {{"k_bend", paper_k_bend}}, ring, {}));
+    EXPECT_NO_THROW(choose_constants(fit));
+    ring.flexural_rigidity_Nm2 = 2 * paper.flexural_rigidity_Nm2;
+    EXPECT_DOUBLE_EQ(choose_constants(fit, {}, {}, ring).physical.flexural_rigidity_Nm2, ring.flexural_rigidity_Nm2.value());
+    expect_input_error([] {
+        parse_constants_file(json::parse(R"({"constants": {"k_bend": 0.01}, "ring": {"flexural_rigidity_Nm2": 6.95e-4}})"), "c.json");
+    }, {"c.json", "k_bend", "drop"});
+}
+
+// An arc position is a fraction of the circumference in [0, 1): 1 is the same point as 0.
+TEST(Ring, ArcPositionsOfOneAreRefused) {
+    PhysicalConstants c;
+    c.payloads = {{1.0, 0.002}};
+    EXPECT_NE(c.validate().find("payloads[0].at"), std::string::npos);
+    EXPECT_NE(c.validate().find("same point as 0"), std::string::npos);
+    c.payloads = {{0.999, 0.002}};
+    EXPECT_EQ(c.validate(), "");
+    c.payloads.clear();
+    c.segments = {{0.9, 1.0, 5, 1, 3}};
+    EXPECT_NE(c.validate().find("segments[0].to"), std::string::npos);
+    c.segments = {{1.0, 0.1, 5, 1, 3}};
+    EXPECT_NE(c.validate().find("segments[0].from"), std::string::npos);
+    c.segments = {{0.9, 0.0, 5, 1, 3}};
+    EXPECT_EQ(c.validate(), "");
+    expect_input_error([] { parse_ring(json::parse(R"({"payloads": [{"at": 1.0, "mass_kg": 0.002}]})"), "r.json"); },
+                       {"r.json", "payloads[0].at"});
+}
+
+// A design's names line must name the study's parameters in order: a design of other
+// parameters, or with its columns swapped, is refused; a free comment is not a names line.
+TEST(Sensitivity, ADesignsNamesLineMustBeTheStudysParameters) {
+    const auto dir = scratch("design-names");
+    const Eigen::VectorXd lower = Eigen::VectorXd::Zero(2), upper = Eigen::VectorXd::Ones(2);
+    const std::vector<std::string> names = {"b_bend", "k_ground"};
+    expect_input_error([&] { optim::read_design_file(write(dir / "swapped.txt", "# k_ground b_bend\n0.1 0.2\n"), lower, upper, names); },
+                       {"swapped.txt:1", "names line", "# b_bend k_ground"});
+    expect_input_error([&] { optim::read_design_file(write(dir / "other.txt", "# x1 x2\n0.1 0.2\n"), lower, upper, names); },
+                       {"other.txt:1", "names line"});
+    EXPECT_NO_THROW(optim::read_design_file(write(dir / "same.txt", "# b_bend k_ground\n0.1 0.2\n"), lower, upper, names));
+    EXPECT_NO_THROW(optim::read_design_file(write(dir / "free.txt", "# made by SALib's saltelli.sample\n0.1 0.2\n"), lower, upper, names));
+}
+
+// Under the floor of stored energy (kMinStoredEnergy_J) the conversion is no number: null in
+// the outcome's JSON, on a traced circle and on the exact polygon alike.
+TEST(Limits, AConversionUnderTheEnergyFloorIsNotReported) {
+    Outcome o;
+    o.stored_energy_J = 4e-7;
+    o.conversion = 7731;
+    o.conversion_paper = 7731;
+    EXPECT_FALSE(conversion_reported(o));
+    EXPECT_TRUE(outcome_json(o)["conversion"].is_null());
+    EXPECT_TRUE(outcome_json(o)["conversion_paper"].is_null());
+    o.stored_energy_J = kMinStoredEnergy_J;
+    o.conversion = 0.25;
+    EXPECT_EQ(outcome_json(o)["conversion"], 0.25);
 }
 
 // A checkpoint with one record moved (its checksum made to match) does not replay: the search

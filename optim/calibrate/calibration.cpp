@@ -262,6 +262,14 @@ std::string column_list() {
     return list;
 }
 
+// A height (or a sigma) in two units is refused, not one of them kept: the CSV's header and a
+// JSON measurement's keys alike.
+void refuse_two_units(const std::vector<std::string>& columns, const std::string& where) {
+    auto has = [&](const char* c) { return std::find(columns.begin(), columns.end(), c) != columns.end(); };
+    if (has("height_mm") && has("height_m")) throw InputError(where + ": both height_mm and height_m; give one");
+    if (has("sigma_mm") && has("sigma_m")) throw InputError(where + ": both sigma_mm and sigma_m; give one");
+}
+
 // An outline named by a relative path sits beside the data file; so does a shape file, unless
 // it is only found from the working folder (as these were once read).
 void place_beside(Measurement& m, const std::filesystem::path& folder) {
@@ -393,10 +401,7 @@ std::vector<Measurement> parse_measurements(const std::string& text, const std::
                 for (std::size_t d = 0; d < c; ++d)
                     if (header[d] == h) throw InputError(where(number) + ": column '" + h + "' twice");
             }
-            if (has("height_mm") && has("height_m"))
-                throw InputError(where(number) + ": both height_mm and height_m; give one");
-            if (has("sigma_mm") && has("sigma_m"))
-                throw InputError(where(number) + ": both sigma_mm and sigma_m; give one");
+            refuse_two_units(header, where(number));
             continue;
         }
         if (fields.size() != header.size())
@@ -414,6 +419,7 @@ MeasuredData read_data_file(const std::string& path) {
     if (!json) return {read_measurements(path), {}};
     const nlohmann::json document = read_json_file(path);
     const JsonReader read{path};
+    refuse_ring_keys_at_top(document, path);
     read.only_keys(document, "(top)", {"description", "ring", "measurements"});
     MeasuredData data;
     if (document.contains("ring")) data.ring = parse_ring(document.at("ring"), path);
@@ -444,6 +450,7 @@ MeasuredData read_data_file(const std::string& path) {
             }
         }
         if (object.contains("description")) (void)read.text(object.at("description"), item + ".description");
+        refuse_two_units(header, path + ": " + item);
         Measurement m = measurement_from(header, fields, path + ": " + item);
         place_beside(m, folder);
         data.measurements.push_back(m);

@@ -145,6 +145,7 @@ OptimizeProblem parse_optimize_problem(const Json& document, const std::string& 
                                        const PhysicalConstants& constants,
                                        const std::string& constants_file) {
     const Reader read{where};
+    refuse_ring_keys_at_top(document, where);
     read.only_keys(document, "(top)",
                    {"description", "objective", "level", "stored_energy_J", "particles", "shape",
                     "validity", "variables", "search", "simulation", "robust", "ring", "min_height_m"});

@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cstring>
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <cstdio>
@@ -132,7 +133,9 @@ void import_design(Study& s, const Json& document, const JsonReader& read, const
         upper(i) = p.upper;
     }
     try {
-        s.imported_design = read_design_file(s.design_file, lower, upper);
+        std::vector<std::string> names;
+        for (const StudyParameter& p : s.parameters) names.push_back(p.name);
+        s.imported_design = read_design_file(s.design_file, lower, upper, names);
     } catch (const InputError& e) {
         read.fail("design", e.what());
     }
@@ -396,13 +399,26 @@ void write_design_file(const std::string& path, const std::vector<std::string>& 
 }
 
 Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd& lower,
-                                 const Eigen::VectorXd& upper) {
+                                 const Eigen::VectorXd& upper, const std::vector<std::string>& names) {
     const std::string text = read_text_file(path, "design");
     const Eigen::Index k = lower.size();
     std::vector<double> values;
     std::istringstream in(text);
     std::string line;
     for (long number = 1; std::getline(in, line); ++number) {
+        if (number == 1 && !names.empty() && trim_blanks(line).rfind('#', 0) == 0) {
+            std::istringstream header(trim_blanks(line).substr(1));
+            std::vector<std::string> words;
+            for (std::string word; header >> word;) words.push_back(word);
+            bool names_one = false;
+            for (const std::string& w : words) names_one = names_one || std::find(names.begin(), names.end(), w) != names.end();
+            if ((names_one || words.size() == names.size()) && words != names) {
+                std::string expected;
+                for (const std::string& n : names) expected += " " + n;
+                throw InputError(path + ":1: the names line '" + trim_blanks(line) + "' is not the study's parameters, in order (#" +
+                                 expected + "): a design for other parameters, or with its columns in another order");
+            }
+        }
         // As numpy.loadtxt: '#' starts a comment anywhere, a line of blanks holds no row; a
         // Windows line end is a blank.
         const std::string t = trim_blanks(line.substr(0, line.find('#')));

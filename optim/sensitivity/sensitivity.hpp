@@ -104,9 +104,11 @@ void write_design_file(const std::string& path, const std::vector<std::string>& 
                        const Eigen::MatrixXd& design);
 // Reads one (blank lines and comments from a '#' on skipped, as numpy.loadtxt does); InputError
 // naming the file and line unless every row holds lower.size() finite numbers, each within
-// [lower, upper].
+// [lower, upper]. Given `names`, a first line that is a names line (a comment of one word per
+// parameter, or one naming any of them) must name them, in order: a design made for other
+// parameters, or with its columns swapped, is refused, not run.
 Eigen::MatrixXd read_design_file(const std::string& path, const Eigen::VectorXd& lower,
-                                 const Eigen::VectorXd& upper);
+                                 const Eigen::VectorXd& upper, const std::vector<std::string>& names = {});
 
 // Checks that the study's scene can run at its base values (the model, the shape at its
 // energy): InputError naming the study, before any run is made.

@@ -29,6 +29,26 @@ double file_value(const ConstantsFile& file, const std::string& parameter) {
     return it->second;
 }
 
+namespace {
+
+// A rigidity given both by a constants file's k_bend and by a ring is refused unless the two
+// agree: neither silently beats the other, and the message says what to drop.
+void refuse_two_rigidities(const ConstantsFile& file, const RingDescription& ring, const std::string& ring_source) {
+    const auto k_bend = file.constants.find("k_bend");
+    if (k_bend == file.constants.end()) return;
+    if (!ring.flexural_rigidity_Nm2 && !ring.youngs_modulus_Pa && !ring.width_m) return;
+    const double from_file = user_constant("k_bend").field_per_value * k_bend->second;
+    const double from_ring = apply_ring(ring, {}, ring_source).flexural_rigidity_Nm2;
+    if (std::abs(from_file - from_ring) <= 1e-9 * from_ring) return;
+    throw InputError(file.source + ": constants.k_bend = " + JsonReader::readable(k_bend->second) +
+                     " N m/rad (a flexural rigidity of " + JsonReader::readable(from_file) +
+                     " N m^2) disagrees with the flexural rigidity of " + ring_source + ", " +
+                     JsonReader::readable(from_ring) + " N m^2: they are one constant; drop the file's "
+                     "k_bend or the ring's rigidity");
+}
+
+}  // namespace
+
 PhysicalConstants apply_constants(const ConstantsFile& file, PhysicalConstants base) {
     if (!file.ring.empty()) base = apply_ring(file.ring, base, file.source + ": ring");
     for (const auto& [name, value] : file.constants) set_constant(base, name, value);
@@ -40,11 +60,17 @@ PhysicalConstants apply_constants(const ConstantsFile& file, PhysicalConstants b
 ChosenConstants choose_constants(const std::string& path, const std::map<std::string, double>& overrides,
                                  const RingDescription& problem_ring, const RingDescription& given_ring) {
     ChosenConstants chosen;
+    ConstantsFile file;
     if (!path.empty()) {
-        const ConstantsFile file = read_constants_file(path);
+        file = read_constants_file(path);
         chosen.physical = apply_constants(file);
         chosen.shape_widths = file.shape_widths;
     }
+    // A --k-bend flag replaces the file's k_bend, as every flag does; without one, the file's
+    // k_bend and a ring's rigidity must agree.
+    if (!path.empty() && !overrides.count("k_bend"))
+        refuse_two_rigidities(file, ring_over(problem_ring, given_ring),
+                              "the ring (--ring, --flexural-rigidity or the problem's \"ring\")");
     RingDescription given = given_ring;
     std::map<std::string, double> constants = overrides;
     if (const auto k_bend = constants.find("k_bend"); k_bend != constants.end()) {
@@ -64,6 +90,7 @@ ChosenConstants choose_constants(const std::string& path, const std::map<std::st
 
 ConstantsFile parse_constants_file(const Json& document, const std::string& where) {
     const JsonReader read{where};
+    refuse_ring_keys_at_top(document, where);
     read.only_keys(document, "(top)", {"made_by", "description", "ring", "constants", "shapes", "posterior", "fit"});
     ConstantsFile file;
     file.source = where;
@@ -82,6 +109,7 @@ ConstantsFile parse_constants_file(const Json& document, const std::string& wher
         file.constants[name] = x;
     }
     if (document.contains("ring")) file.ring = parse_ring(document.at("ring"), where);
+    refuse_two_rigidities(file, file.ring, "its own \"ring\"");
     PhysicalConstants physical = file.ring.empty() ? PhysicalConstants{} : apply_ring(file.ring, {}, where + ": ring");
     for (const auto& [name, value] : file.constants) set_constant(physical, name, value);
     if (const std::string problem = physical.validate(); !problem.empty())

@@ -2,6 +2,7 @@
 // a malformed file, a duplicate or unknown key, a wrong type or a number out of range.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <initializer_list>
 #include <limits>
@@ -84,9 +85,18 @@ inline std::string plain_json_message(const std::exception& e) {
 
 }  // namespace detail
 
-// Parses JSON text strictly: one value, nothing after it but white space, no key twice, every
-// number finite (1e400 is refused). InputError naming `where` (and the line and column).
+// Parses JSON text strictly: one value, nothing after it but white space, no NUL byte, no key
+// twice, every number finite (1e400 is refused). InputError naming `where` (and the line and column).
 inline nlohmann::json parse_json_strict(const std::string& text, const std::string& where) {
+    // nlohmann's lexer takes a NUL for the end of the input, so anything after one (garbage, a
+    // second document) would be ignored: refused here, wherever it is.
+    if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+        const std::size_t line_start = text.rfind('\n', nul);
+        const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + nul, '\n'));
+        const std::size_t column = nul - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
+        throw InputError(where + ": not valid JSON: a NUL byte at line " + std::to_string(line) + ", column " +
+                         std::to_string(column) + " (a text file has none)");
+    }
     nlohmann::json result;
     detail::StrictSax sax(result, where);
     try {

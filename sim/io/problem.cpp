@@ -140,6 +140,7 @@ ShapeProblem parse_shape_problem(const Json& document, const std::string& where)
     const Reader read{where};
     // A shape file: what `ringjump optimize --out`, `fit-threads --out` and the presets hold,
     // nothing else ("optimum" and "fit" say how it was found).
+    refuse_ring_keys_at_top(document, where);
     read.only_keys(document, "(top)",
                    {"description", "particles", "shape", "validity", "stored_energy_J", "preset", "optimum",
                     "fit", "ring"});

@@ -5,8 +5,11 @@
 #include <sstream>
 
 #include <ringjump/sim/io/output.hpp>
+#include <ringjump/sim/model/limits.hpp>
 
 namespace ringjump {
+
+bool conversion_reported(const Outcome& r) { return r.stored_energy_J >= kMinStoredEnergy_J; }
 
 nlohmann::ordered_json outcome_json(const Outcome& r) {
     using Json = nlohmann::ordered_json;
@@ -20,8 +23,8 @@ nlohmann::ordered_json outcome_json(const Outcome& r) {
     j["horizontal_displacement_m"] = r.horizontal_displacement_m;
     j["takeoff_angle_deg"] = r.took_off ? Json(r.takeoff_angle_deg) : Json(nullptr);
     j["takeoff_spin_rad_per_s"] = r.took_off ? Json(r.takeoff_spin_rad_per_s) : Json(nullptr);
-    j["conversion"] = r.conversion;
-    j["conversion_paper"] = r.conversion_paper;
+    j["conversion"] = conversion_reported(r) ? Json(r.conversion) : Json(nullptr);
+    j["conversion_paper"] = conversion_reported(r) ? Json(r.conversion_paper) : Json(nullptr);
     j["stored_energy_J"] = r.stored_energy_J;
     j["ring_mass_kg"] = r.ring_mass_kg;
     j["uniform_ring"] = r.uniform_ring;

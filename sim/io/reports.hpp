@@ -13,6 +13,10 @@ namespace ringjump {
 
 // The outcome as the JSON object `ringjump simulate --json` prints (keys in the README).
 nlohmann::ordered_json outcome_json(const Outcome& outcome);
+// Whether the outcome's conversion means anything: below the floor of stored energy
+// (kMinStoredEnergy_J) the energy is the rounding of a circle's, and a ratio over it is noise, so
+// the conversion is written as null (a note in text), never as a number.
+bool conversion_reported(const Outcome& outcome);
 
 // Writes series.csv and frames.csv into `directory` (created if needed).
 void write_recording(const std::string& directory, const Recording& recording);

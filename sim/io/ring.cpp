@@ -211,6 +211,17 @@ RingDescription parse_ring(const nlohmann::json& section, const std::string& whe
     return ring;
 }
 
+void refuse_ring_keys_at_top(const nlohmann::json& document, const std::string& where) {
+    if (!document.is_object()) return;
+    for (const auto& [key, value] : document.items()) {
+        bool ring_key = key == "segments" || key == "payloads";
+        for (const Part& part : kParts) ring_key = ring_key || key == part.key;
+        if (ring_key)
+            throw InputError(where + ": " + key + ": unknown key at the top of the file: a ring's key, it belongs "
+                             "in the \"ring\" section");
+    }
+}
+
 RingDescription read_ring_argument(const std::string& name_or_path) {
     for (const std::string& preset : ring_preset_names())
         if (name_or_path == preset) return ring_preset(preset);
@@ -223,7 +234,10 @@ RingDescription read_ring_argument(const std::string& name_or_path) {
                          "(ring-stainless-150mm, ring-paper-servo-battery) nor a ring file (.json)");
     // The file is a ring section, or holds one under "ring" (a problem or shape file's).
     const nlohmann::json file = read_json_file(name_or_path);
-    if (file.is_object() && file.contains("ring")) return parse_ring(file.at("ring"), name_or_path);
+    if (file.is_object() && file.contains("ring")) {
+        refuse_ring_keys_at_top(file, name_or_path);
+        return parse_ring(file.at("ring"), name_or_path);
+    }
     return parse_ring(file, name_or_path);
 }
 

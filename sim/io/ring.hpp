@@ -59,6 +59,10 @@ PhysicalConstants apply_ring(const RingDescription& ring, PhysicalConstants base
 // first, the other keys over it. `where` names the source (the file and the section's path).
 // mass_kg is then the uniform strip's; segments scale it over their arcs, payloads add to it.
 RingDescription parse_ring(const nlohmann::json& section, const std::string& where);
+// Refuses a ring's key (diameter_m, payloads, ...) at the top of a file (a shape, problem,
+// constants or data file, or a ring file with a "ring" section): it would be ignored there, so
+// the message says it belongs in "ring".
+void refuse_ring_keys_at_top(const nlohmann::json& document, const std::string& where);
 // --ring NAME|FILE.json: a preset by name, or a file that is one ring section or holds one under
 // "ring" (a problem or shape file's).
 RingDescription read_ring_argument(const std::string& name_or_path);

@@ -19,6 +19,10 @@ void check(std::ostringstream& out, bool ok, const char* name, double value, con
     }
 }
 
+// A fraction of the circumference from particle 0: 1 is the whole way round, the same point as 0.
+constexpr const char* kArcPosition =
+    "an arc position from 0 up to, not including, 1 (a fraction of the circumference; 1 is the same point as 0)";
+
 }  // namespace
 
 std::string PhysicalConstants::validate() const {
@@ -36,10 +40,8 @@ std::string PhysicalConstants::validate() const {
     for (std::size_t i = 0; i < segments.size(); ++i) {
         const RingSegment& s = segments[i];
         const std::string name = "segments[" + std::to_string(i) + "].";
-        check(out, s.from >= 0 && s.from <= 1, (name + "from").c_str(), s.from,
-              "an arc position from 0 to 1 (a fraction of the circumference)");
-        check(out, s.to >= 0 && s.to <= 1, (name + "to").c_str(), s.to,
-              "an arc position from 0 to 1 (a fraction of the circumference)");
+        check(out, s.from >= 0 && s.from < 1, (name + "from").c_str(), s.from, kArcPosition);
+        check(out, s.to >= 0 && s.to < 1, (name + "to").c_str(), s.to, kArcPosition);
         check(out, arc_length(s) > 0 && arc_length(s) < 1, (name + "to").c_str(), s.to,
               "an arc position other than from's, the ring round: a segment covers part of the "
               "ring (for the whole ring, give its own rigidity or mass)");
@@ -57,8 +59,7 @@ std::string PhysicalConstants::validate() const {
     for (std::size_t i = 0; i < payloads.size(); ++i) {
         const PointPayload& p = payloads[i];
         const std::string name = "payloads[" + std::to_string(i) + "].";
-        check(out, p.at >= 0 && p.at <= 1, (name + "at").c_str(), p.at,
-              "an arc position from 0 to 1 (a fraction of the circumference)");
+        check(out, p.at >= 0 && p.at < 1, (name + "at").c_str(), p.at, kArcPosition);
         check(out, p.mass_kg > 0 && p.mass_kg <= 1e3, (name + "mass_kg").c_str(), p.mass_kg,
               "positive, at most 1e3 kg");
     }

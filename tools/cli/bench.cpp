@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <random>
@@ -835,7 +836,7 @@ void setup_bench(CLI::App& app) {
                       "time the scenes with and without self-contact (prints; writes nothing)");
     command->add_option("--runs", o->stress_runs, "random cases of the stress suite")
         ->capture_default_str();
-    command->add_option("--seed", o->seed, "seed of the stress suite")->capture_default_str();
+    command->add_option("--seed", o->seed, "seed of the stress suite")->check(seed_range(std::numeric_limits<unsigned>::max()))->capture_default_str();
     command->add_option("--baseline", o->baseline,
                         "a ringjump program of an earlier commit, timed on the same scenes");
     examples(*command, {"bench --quick", "bench --scenes dish:3,cap:1 --results bench-out",

@@ -460,6 +460,9 @@ int calibrate(const CalibrateOptions& o) {
     const RingDescription ring = ring_over(measured.ring, o.ring);
     const bool writes = batch::is_root();  // rank 0 writes every output; the fit is everyone's
     if (writes) prepare_output_folder(o.results_dir, "--results");
+    // A path spelt as a folder is refused now, as a folder that exists is (exit 4), not after the fit.
+    if (writes && !o.save.empty() && o.save.back() == '/')
+        throw IoError("--save '" + o.save + "': names a folder; name the constants file to write (FOLDER/fit.json)");
     if (writes) prepare_output_file(o.save, "--save");
     if (o.threads > 0) omp_set_num_threads(capped_threads(o.threads));
     CalibrationSettings settings;
@@ -550,7 +553,13 @@ void setup_calibrate(CLI::App& app) {
     command->add_flag("--json", o->json, "print one JSON object instead of the summary");
     command->add_flag("--quiet", o->quiet, "no progress lines");
     command->add_option("--save", o->save,
-                        "write the fit as a constants file (FIT.json) for --constants elsewhere");
+                        "write the fit as a constants file (FIT.json) for --constants elsewhere")
+        // Checked as parsed: an empty path would be taken for no --save and ignored.
+        ->check(CLI::Validator(
+            [](std::string& path) -> std::string {
+                return path.empty() ? "an empty path: name the constants file to write (FIT.json)" : "";
+            },
+            "FILE", "constants file"));
     command->add_option("--results", o->results_dir,
                         "write calibration.md and calibration.json here (with a step scan)");
     examples(*command, {"calibrate --save fit.json", "calibrate --data my-heights.csv --params b_bend,k_ground",

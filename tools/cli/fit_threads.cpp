@@ -193,7 +193,7 @@ void setup_fit_threads(CLI::App& app) {
     command->add_option("--starts", o->starts,
                         "starts in all: the given, then symmetric layouts, then random ones")
         ->check(CLI::Range(1, 1000))->capture_default_str();
-    command->add_option("--seed", o->seed, "seed of the random starts")->capture_default_str();
+    command->add_option("--seed", o->seed, "seed of the random starts")->check(seed_range())->capture_default_str();
     command->add_option("--threads", o->threads, "threads over the starts (0: all cores)")
         ->capture_default_str();
     command->add_option("--iterations", o->iterations, "Ceres iterations per start")

@@ -255,7 +255,7 @@ void setup_optimize(CLI::App& app) {
     command->add_option("--local", o->local, "local polish: bobyqa, cobyla, sbplx, neldermead or none");
     command->add_option("--evals", o->evaluations, "evaluations per start, both stages");
     command->add_option("--starts", o->starts, "independent seeded starts");
-    command->add_option("--seed", o->seed, "seed of the search");
+    command->add_option("--seed", o->seed, "seed of the search")->check(seed_range());
     command->add_option("--threads", o->threads, "OpenMP threads (0: all cores)");
     command->add_option("--time-limit", o->time_limit_s, "stop after this wall time [s]");
     command->add_option("--target", o->target, "stop a start once its best reaches this score");

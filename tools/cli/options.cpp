@@ -2,6 +2,8 @@
 
 #include "options.hpp"
 
+#include <charconv>
+#include <cstdint>
 #include <iomanip>
 #include <sstream>
 #include <utility>
@@ -45,6 +47,21 @@ void on_run(CLI::App& command, std::function<int()> run) {
 }
 
 int exit_code() { return ran_code; }
+
+CLI::Validator seed_range(std::uint64_t max) {
+    return CLI::Validator(
+        [max](std::string& text) -> std::string {
+            const std::string range = "a seed is a whole number from 0 to " + std::to_string(max);
+            if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
+                return range + ", not '" + text + "'";
+            std::uint64_t value = 0;
+            const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+            if (error != std::errc() || end != text.data() + text.size() || value > max)
+                return range + ", not " + text;
+            return "";
+        },
+        "SEED", "seed_range");
+}
 
 void examples(CLI::App& command, std::initializer_list<const char*> lines) {
     std::string text = "Examples:";

@@ -28,6 +28,10 @@ void on_run(CLI::App& command, std::function<int()> run);
 // The exit code of the subcommand that ran; 0 if none did.
 int exit_code();
 
+// A --seed as typed: a whole number from 0 to `max` (2^63 - 1 unless the seed's type is narrower),
+// digits only; anything else is refused, never clamped or wrapped round (-1 is not 2^64 - 1).
+CLI::Validator seed_range(std::uint64_t max = 9223372036854775807ULL);
+
 // Two or three examples at the end of a command's --help.
 void examples(CLI::App& command, std::initializer_list<const char*> lines);
 

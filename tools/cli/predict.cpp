@@ -90,7 +90,7 @@ void setup_predict(CLI::App& app) {
     command->add_option("--constants", o->constants, "the fit's constants file (calibrate --save)")
         ->required();
     command->add_option("--samples", o->samples, "posterior samples")->capture_default_str();
-    command->add_option("--seed", o->seed, "seed of the samples")->capture_default_str();
+    command->add_option("--seed", o->seed, "seed of the samples")->check(seed_range())->capture_default_str();
     command->add_option("--quantile", o->quantile, "also report this quantile (0 to 1)");
     command->add_option("--dt", o->dt_s,
                         "time step [s] (default: each draw's own, 1.5e-5 at the paper's constants, less for a nearly undamped or a heavily damped ring)");

@@ -371,7 +371,7 @@ void setup_reproduce(CLI::App& app) {
                         "a fit's constants file: each scene's 90 % band over its posterior");
     command->add_option("--samples", o->samples, "posterior draws for --bands")
         ->capture_default_str();
-    command->add_option("--seed", o->seed, "seed of the draws")->capture_default_str();
+    command->add_option("--seed", o->seed, "seed of the draws")->check(seed_range())->capture_default_str();
     examples(*command, {"reproduce", "reproduce --json --results ''",
                         "reproduce --constants fit.json --bands fit.json"});
     on_run(*command, [o] { return reproduce(*o); });

@@ -54,9 +54,13 @@ void print_summary(const std::string& label, const ringjump::Outcome& r) {
         std::cout << "take-off         " << r.takeoff_time_s * 1e3 << " ms\n";
     else
         std::cout << "take-off         never left the ground\n";
-    std::cout << "conversion       " << r.conversion * 100 << " % (M g dh / dU); paper's "
-              << "convention " << r.conversion_paper * 100 << " %\n"
-              << "ground impulse   " << r.ground_impulse_Ns * 1e3 << " mN s\n";
+    if (conversion_reported(r))
+        std::cout << "conversion       " << r.conversion * 100 << " % (M g dh / dU); paper's "
+                  << "convention " << r.conversion_paper * 100 << " %\n";
+    else
+        std::cout << "conversion       none: " << r.stored_energy_J << " J stored, under the floor of "
+                  << kMinStoredEnergy_J << " J (a circle's rounding, nothing to convert)\n";
+    std::cout << "ground impulse   " << r.ground_impulse_Ns * 1e3 << " mN s\n";
     if (std::isfinite(r.min_self_clearance_m))
         std::cout << "self-clearance   " << r.min_self_clearance_m * 1e3 << " mm at the nearest ("
                   << (r.self_contact ? "the strip met itself" : "no self-contact") << ")\n";
